@@ -1,0 +1,1 @@
+"""Thin service shells around ``shared/``: settings, bus wiring and loops."""

@@ -1,0 +1,49 @@
+"""The ``octofleet`` console command. Each subcommand lives in ``services/commands/<name>.py`` and exposes
+``register(subparsers)``; adding a command means adding a file there and naming it in COMMANDS."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+# Command modules, in help order. Each module's register() adds its subparser(s).
+COMMANDS = ["world", "run", "bench", "up", "robot", "serve"]
+
+EXIT_BAD_INPUT = 2
+
+
+class CliError(Exception):
+    """Bad input from the user: printed as one line on stderr, exit code 2."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Return the full argument parser, with every available command module registered."""
+    parser = argparse.ArgumentParser(prog="octofleet", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    for name in COMMANDS:
+        try:
+            module = importlib.import_module(f"services.commands.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name == f"services.commands.{name}":
+                continue  # command not built yet
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Parse ``argv`` and run the chosen command; return its exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except CliError as exc:
+        print(f"octofleet: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""One module per ``octofleet`` subcommand; see services/cli.py."""

@@ -1,0 +1,1 @@
+"""control for the OctoFleet robot and server systems."""

@@ -1,0 +1,1 @@
+"""coordination for the OctoFleet robot and server systems."""

@@ -1,0 +1,1 @@
+"""exploration for the OctoFleet robot and server systems."""

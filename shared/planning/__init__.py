@@ -1,0 +1,1 @@
+"""planning for the OctoFleet robot and server systems."""
