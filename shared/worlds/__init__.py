@@ -1,0 +1,1 @@
+"""The shipped worlds (``<name>.yaml``), loaded by ``shared.world.load_world``."""
