@@ -1,0 +1,59 @@
+"""A set of exploration goals matched within a planar tolerance (the thesis's *Unreachable Goals*)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+
+
+class GoalSet:
+    """Goals (x, y) or (x, y, z) in metres; two goals match when their planar distance is <= tolerance_m."""
+
+    def __init__(self, tolerance_m: float) -> None:
+        if tolerance_m < 0.0:
+            raise ValueError(f"tolerance_m must be >= 0, got {tolerance_m}")
+        self.tolerance_m = float(tolerance_m)
+        self._goals: list[tuple[float, ...]] = []
+        self._xy = np.empty((0, 2), dtype=np.float64)
+
+    def __len__(self) -> int:
+        return len(self._goals)
+
+    def add(self, goal: Sequence[float]) -> bool:
+        """Add a goal unless an equal one (within tolerance) is held; return True when it was added."""
+        if self.contains(goal):
+            return False
+        self._goals.append(tuple(float(v) for v in goal))
+        self._xy = np.vstack([self._xy, np.asarray(goal, dtype=np.float64)[:2]])
+        return True
+
+    def contains(self, goal: Sequence[float]) -> bool:
+        """Return True when some held goal lies within tolerance of ``goal``."""
+        return bool(self._matched(np.asarray(goal, dtype=np.float64).reshape(1, -1))[0])
+
+    def filter(self, goals: np.ndarray) -> np.ndarray:
+        """Return the rows of ``goals`` (K, 2|3) that match no held goal, in their order."""
+        goals = np.asarray(goals, dtype=np.float64)
+        if len(goals) == 0:
+            return goals.copy()
+        return goals[~self._matched(goals)]
+
+    def to_list(self) -> list[list[float]]:
+        """Return the held goals as plain lists (for messages and snapshots)."""
+        return [list(g) for g in self._goals]
+
+    @classmethod
+    def from_list(cls, goals: Iterable[Sequence[float]], tolerance_m: float) -> GoalSet:
+        """Build a set from plain goal lists."""
+        out = cls(tolerance_m)
+        for g in goals:
+            out.add(g)
+        return out
+
+    def _matched(self, goals: np.ndarray) -> np.ndarray:
+        """Return a bool per row: does it match a held goal."""
+        if len(self._goals) == 0:
+            return np.zeros(len(goals), dtype=bool)
+        d = goals[:, None, :2] - self._xy[None, :, :]
+        return np.any(np.einsum("kgi,kgi->kg", d, d) <= self.tolerance_m**2, axis=1)
