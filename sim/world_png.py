@@ -97,9 +97,17 @@ def _draw_evaluation(ax, world: World) -> None:
     )
 
 
+def _figure_size_in(arena: Arena) -> tuple[float, float]:
+    """Return a figure size in inches that roughly follows the arena's aspect ratio."""
+    width_m = arena.max_xy[0] - arena.min_xy[0]
+    height_m = arena.max_xy[1] - arena.min_xy[1]
+    ratio = min(max(height_m / width_m, 0.4), 2.5)
+    return (8.0, 8.0 * ratio + 0.6) if ratio <= 1 else ((8.0 / ratio) + 0.6, 8.0)
+
+
 def draw_world_png(world: World, path: str | Path) -> Path:
     """Draw ``world`` from above into a PNG file at ``path`` and return the path."""
-    fig = Figure(figsize=(8, 8), dpi=100)
+    fig = Figure(figsize=_figure_size_in(world.arena), dpi=100)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     _draw_arena(ax, world.arena)
