@@ -1,0 +1,95 @@
+"""A 2D occupancy grid (the down-projected octomap), obstacle inflation and clearance cost."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from shared.mapping import OCCUPIED, UNKNOWN
+
+
+@dataclass
+class OccupancyGrid2D:
+    """Cells int8 (nx, ny) indexed [ix, iy]; ``origin_xy`` is the lower corner of cell [0, 0] in metres."""
+
+    cells: np.ndarray
+    origin_xy: tuple[float, float]
+    resolution_m: float
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """Return (nx, ny)."""
+        return self.cells.shape  # type: ignore[return-value]
+
+    def world_to_cell(self, x: float, y: float) -> tuple[int, int]:
+        """Return the (ix, iy) of the cell holding (x, y); it may lie outside the grid."""
+        return (
+            math.floor((x - self.origin_xy[0]) / self.resolution_m),
+            math.floor((y - self.origin_xy[1]) / self.resolution_m),
+        )
+
+    def cell_to_world(self, ix: int, iy: int) -> tuple[float, float]:
+        """Return the centre of cell (ix, iy) in metres."""
+        return (
+            self.origin_xy[0] + (ix + 0.5) * self.resolution_m,
+            self.origin_xy[1] + (iy + 0.5) * self.resolution_m,
+        )
+
+    def in_bounds(self, ix: int, iy: int) -> bool:
+        """Return True when (ix, iy) is a cell of the grid."""
+        return 0 <= ix < self.cells.shape[0] and 0 <= iy < self.cells.shape[1]
+
+
+def obstacle_mask(grid: OccupancyGrid2D, unknown_is_free: bool) -> np.ndarray:
+    """Return the bool (nx, ny) of OCCUPIED cells, plus UNKNOWN ones unless unknown_is_free."""
+    obstacles = grid.cells == OCCUPIED
+    if not unknown_is_free:
+        obstacles |= grid.cells == UNKNOWN
+    return obstacles
+
+
+def distance_to_mask_m(mask: np.ndarray, resolution_m: float) -> np.ndarray:
+    """Return per cell the centre-to-centre distance in metres to the nearest True cell (inf if none)."""
+    if not mask.any():
+        return np.full(mask.shape, np.inf)
+    return ndimage.distance_transform_edt(~mask) * resolution_m
+
+
+def blocked_mask(grid: OccupancyGrid2D, robot_radius_m: float, unknown_is_free: bool) -> np.ndarray:
+    """Return the bool (nx, ny) of cells whose centre is within robot_radius_m of an obstacle cell centre."""
+    obstacles = obstacle_mask(grid, unknown_is_free)
+    if robot_radius_m <= 0.0:
+        return obstacles
+    return distance_to_mask_m(obstacles, grid.resolution_m) <= robot_radius_m + 1e-9
+
+
+def clearance_cost(
+    grid: OccupancyGrid2D, blocked: np.ndarray, decay_m: float, max_cost: float = 2.0
+) -> np.ndarray:
+    """Return float32 (nx, ny) extra step cost: max_cost on blocked cells, linearly down to 0 at decay_m."""
+    if decay_m <= 0.0:
+        return np.zeros(blocked.shape, dtype=np.float32)
+    d_m = distance_to_mask_m(blocked, grid.resolution_m)
+    return (max_cost * np.clip(1.0 - d_m / decay_m, 0.0, 1.0)).astype(np.float32)
+
+
+def nearest_free_cell(
+    blocked: np.ndarray, cell: tuple[int, int], max_radius_cells: int
+) -> tuple[int, int] | None:
+    """Return the free cell nearest (Euclidean) to ``cell`` within max_radius_cells, None if there is none."""
+    ix, iy = cell
+    nx, ny = blocked.shape
+    x0, x1 = max(ix - max_radius_cells, 0), min(ix + max_radius_cells + 1, nx)
+    y0, y1 = max(iy - max_radius_cells, 0), min(iy + max_radius_cells + 1, ny)
+    if x0 >= x1 or y0 >= y1:
+        return None
+    gx, gy = np.mgrid[x0:x1, y0:y1]
+    d2 = (gx - ix) ** 2 + (gy - iy) ** 2
+    d2 = np.where(blocked[x0:x1, y0:y1] | (d2 > max_radius_cells**2), np.iinfo(np.int64).max, d2)
+    k = int(np.argmin(d2))
+    if d2.flat[k] == np.iinfo(np.int64).max:
+        return None
+    return int(gx.flat[k]), int(gy.flat[k])
