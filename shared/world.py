@@ -191,7 +191,10 @@ class _StrictLoader(yaml.SafeLoader):
         duplicate = _find_duplicate_key(node, "", set())
         if duplicate:
             raise WorldError(source, duplicate[0], f"duplicate key (line {duplicate[1]})")
-        return self.construct_document(node)
+        try:
+            return self.construct_document(node)
+        except ValueError as exc:
+            raise WorldError(source, "", f"a value cannot be read: {exc}") from exc
 
 
 def _load_yaml(text: str, source: str) -> object:
@@ -246,7 +249,7 @@ def _number(value: object, source: str, path: str) -> float:
     except OverflowError:
         number = math.inf
     if not math.isfinite(number):
-        raise WorldError(source, path, f"must be a finite number, got {value!r}")
+        raise WorldError(source, path, f"must be a finite number, got {_describe(value)}")
     return number
 
 
@@ -318,9 +321,11 @@ def _parse_evaluation(value: object, arena: Arena, source: str) -> Aabb:
         raise WorldError(source, "evaluation.min", f"z must be >= 0 (the floor), got {lo[2]:g}")
     for axis in (0, 1):
         if lo[axis] < arena.min_xy[axis]:
-            raise WorldError(source, "evaluation.min", f"{'xy'[axis]} lies outside the arena")
+            fault = f"{'xy'[axis]} = {lo[axis]:g} lies outside the arena (min {arena.min_xy[axis]:g})"
+            raise WorldError(source, "evaluation.min", fault)
         if hi[axis] > arena.max_xy[axis]:
-            raise WorldError(source, "evaluation.max", f"{'xy'[axis]} lies outside the arena")
+            fault = f"{'xy'[axis]} = {hi[axis]:g} lies outside the arena (max {arena.max_xy[axis]:g})"
+            raise WorldError(source, "evaluation.max", fault)
     return Aabb(lo, hi)  # type: ignore[arg-type]
 
 
@@ -335,7 +340,7 @@ def _parse_shape(value: object, source: str, path: str) -> str:
             source, f"{path}.shape", f"must be box, cylinder or sphere, got {_describe(value['shape'])}"
         )
     if value["shape"] != "box" and "yaw" in value:
-        raise WorldError(source, f"{path}.yaw", "yaw is allowed on boxes only (cylinders stand upright)")
+        raise WorldError(source, f"{path}.yaw", f"yaw is allowed on boxes only, not on a {value['shape']}")
     return value["shape"]
 
 
