@@ -61,8 +61,15 @@ class SimSettings:
             value = getattr(self, f.name)
             if isinstance(value, float | int) and not isinstance(value, bool) and not math.isfinite(value):
                 raise ValueError(f"SimSettings.{f.name} must be finite, got {value}")
-        positive = ("physics_dt_s", "max_speed_mps", "max_yaw_rate_radps", "max_accel_mps2",
-                    "max_yaw_accel_radps2", "robot_radius_m", "robot_height_m")  # fmt: skip
+        positive = (
+            "physics_dt_s",
+            "max_speed_mps",
+            "max_yaw_rate_radps",
+            "max_accel_mps2",
+            "max_yaw_accel_radps2",
+            "robot_radius_m",
+            "robot_height_m",
+        )
         for name in positive:
             if getattr(self, name) <= 0:
                 raise ValueError(f"SimSettings.{name} must be > 0, got {getattr(self, name)}")
@@ -199,8 +206,15 @@ class PyBulletSim(SimBackend):
         )
         for j, q in enumerate(start.as_tuple()):
             p.resetJointState(body, j, q, 0.0, physicsClientId=c)
-            p.changeDynamics(body, j, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0,
-                             lateralFriction=0.2, physicsClientId=c)  # fmt: skip
+            p.changeDynamics(
+                body,
+                j,
+                linearDamping=0.0,
+                angularDamping=0.0,
+                jointDamping=0.0,
+                lateralFriction=0.2,
+                physicsClientId=c,
+            )
         p.setCollisionFilterPair(body, self._floor, 2, -1, 0, physicsClientId=c)  # the body never rests on it
         return body
 
@@ -389,8 +403,9 @@ class PyBulletSim(SimBackend):
         """Cast robot ``name``'s depth sensor now; other robots are visible."""
         r, spec = self._robot(name), self.settings.sensor
         c, s = math.cos(r.pose.yaw), math.sin(r.pose.yaw)
-        origin = np.array([r.pose.x + c * spec.mount_forward_m, r.pose.y + s * spec.mount_forward_m,
-                           spec.mount_height_m])  # fmt: skip
+        origin = np.array(
+            [r.pose.x + c * spec.mount_forward_m, r.pose.y + s * spec.mount_forward_m, spec.mount_height_m]
+        )
         d = self._dirs
         dirs = np.column_stack([c * d[:, 0] - s * d[:, 1], s * d[:, 0] + c * d[:, 1], d[:, 2]])
         origins = np.broadcast_to(origin, dirs.shape)

@@ -10,6 +10,7 @@ import pytest
 from shared.geometry import Aabb, Pose2D
 from shared.sensor import ray_directions
 from shared.world import Arena, Box, Cylinder, Sphere, World
+from sim.bench import bench_sim
 from sim.pybullet_sim import PyBulletSim, SimSettings
 
 QUIET = SimSettings(sensor_noise=False)
@@ -370,3 +371,13 @@ def test_settings_validation(kwargs) -> None:
     """Bad settings raise ValueError naming the field."""
     with pytest.raises(ValueError, match=next(iter(kwargs))):
         SimSettings(**kwargs)
+
+
+def test_bench_runs_and_reports() -> None:
+    """bench_sim returns the figures for a short run (no timing assertions)."""
+    world = _world([Box((6.0, 6.0, 0.5), (1.0, 1.0, 1.0))], size_m=10.0)
+    world = World(
+        world.name, "", world.arena, world.evaluation, world.obstacles, ((2.0, 2.0, 0.0), (3.0, 2.0, 90.0))
+    )
+    r = bench_sim(world, 2, sim_seconds=2.0)
+    assert r["robots"] == 2 and r["sim_s"] == pytest.approx(2.0) and r["wall_s"] > 0 and r["rtf"] > 0
