@@ -340,9 +340,8 @@ class PyBulletSim(SimBackend):
         ds_m = math.cos(mid) * dx + math.sin(mid) * dy  # wheels only measure motion along the heading
         n_trans, n_yaw = (float(n) for n in robot.odom_rng.standard_normal(2))
         ds_m += s.odom_trans_noise_frac * math.sqrt(abs(ds_m)) * n_trans  # variance grows with distance
-        dyaw_rad += s.odom_yaw_noise_frac * math.sqrt(abs(dyaw_rad)) * n_yaw + s.odom_yaw_bias_radpm * abs(
-            ds_m
-        )
+        dyaw_rad += s.odom_yaw_noise_frac * math.sqrt(abs(dyaw_rad)) * n_yaw
+        dyaw_rad += s.odom_yaw_bias_radpm * abs(ds_m)  # systematic drift, e.g. unequal wheel radii
         o = robot.odom
         mid = o.yaw + dyaw_rad / 2.0  # midpoint heading for the arc
         robot.odom = Pose2D(
