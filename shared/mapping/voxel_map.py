@@ -1,0 +1,241 @@
+"""A robot's probabilistic 3D occupancy map: a dense, auto-growing log-odds voxel grid with OctoMap semantics.
+
+Voxels align with OctoMap's key grid (index i = floor(x / res), centre (i + 0.5) * res), updates follow
+OccupancyOcTreeBase::insertPointCloud, and the map exports to OctoMap's .bt format. The grid grows in x and
+y in aligned chunks as scans reach outside it; its z range is fixed at construction.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from shared.mapping import FREE, OCCUPIED, UNKNOWN
+from shared.mapping.octomap_io import states_to_bt_bytes
+from shared.mapping.raycast_kernels import integrate_scan
+
+# Grid growth step in x and y, in voxels; extents stay multiples of it so that growth is rare.
+CHUNK_VOXELS = 64
+# Tolerance (in voxels) when turning metre bounds into voxel index bounds, against rounding like 1.8/0.05.
+_INDEX_EPS = 1e-9
+
+Box3 = tuple[float, float, float]
+
+
+def logodds(p: float) -> float:
+    """Return the log-odds of probability p."""
+    return math.log(p / (1.0 - p))
+
+
+def _as_octomap_coords(points: np.ndarray) -> np.ndarray:
+    """Return points rounded to float32 like OctoMap's point3d, as contiguous float64.
+
+    OctoMap keys single-precision coordinates, so a point on a voxel border (e.g. z = 0.35 m at 5 cm)
+    lands in the voxel the float32 value falls in; rounding the same way keeps the two maps aligned.
+    """
+    return np.ascontiguousarray(np.asarray(points, dtype=np.float32), dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class OccupancyParams:
+    """OctoMap's sensor model and thresholds, as probabilities (OctoMap's defaults)."""
+
+    prob_hit: float = 0.7
+    prob_miss: float = 0.4
+    clamp_min: float = 0.1192
+    clamp_max: float = 0.971
+    occupancy_threshold: float = 0.5
+
+    def __post_init__(self) -> None:
+        probs = (self.prob_hit, self.prob_miss, self.clamp_min, self.clamp_max, self.occupancy_threshold)
+        if not all(0.0 < p < 1.0 for p in probs):
+            raise ValueError("occupancy probabilities must lie in (0, 1)")
+        if not (self.prob_miss < 0.5 < self.prob_hit):
+            raise ValueError("need prob_miss < 0.5 < prob_hit")
+        if not (self.clamp_min < self.occupancy_threshold < self.clamp_max):
+            raise ValueError("need clamp_min < occupancy_threshold < clamp_max")
+
+    def logodds_f32(self) -> dict[str, np.float32]:
+        """Return the parameters as float32 log-odds, the precision OctoMap stores nodes in."""
+        return {
+            "hit": np.float32(logodds(self.prob_hit)),
+            "miss": np.float32(logodds(self.prob_miss)),
+            "clamp_lo": np.float32(logodds(self.clamp_min)),
+            "clamp_hi": np.float32(logodds(self.clamp_max)),
+            "threshold": np.float32(logodds(self.occupancy_threshold)),
+        }
+
+
+class VoxelMap:
+    """Occupancy voxels (float32 log-odds, NaN = unknown) over a grid that grows in x and y."""
+
+    def __init__(
+        self,
+        resolution_m: float = 0.05,
+        z_min_m: float = -0.2,
+        z_max_m: float = 1.8,
+        params: OccupancyParams = OccupancyParams(),  # noqa: B008 - frozen, so a shared default is safe
+        max_range_m: float | None = None,
+    ) -> None:
+        if resolution_m <= 0.0:
+            raise ValueError("resolution_m must be positive")
+        if z_max_m <= z_min_m:
+            raise ValueError("need z_min_m < z_max_m")
+        if max_range_m is not None and max_range_m <= 0.0:
+            raise ValueError("max_range_m must be positive (or None for unlimited)")
+        self.resolution_m = float(resolution_m)
+        self.z_min_m = float(z_min_m)
+        self.z_max_m = float(z_max_m)
+        self.params = params
+        self.max_range_m = max_range_m
+        self._inv_res = 1.0 / self.resolution_m  # OctoMap's resolution_factor: keys use x * (1/res)
+        self._model = params.logodds_f32()
+        # Voxels covering [z_min, z_max): index range fixed for the map's life.
+        iz_lo = math.floor(self.z_min_m * self._inv_res + _INDEX_EPS)
+        iz_hi = math.ceil(self.z_max_m * self._inv_res - _INDEX_EPS)
+        self._lo = np.array([0, 0, iz_lo], dtype=np.int64)  # global index of grid voxel [0, 0, 0]
+        self._logodds = np.full((0, 0, iz_hi - iz_lo), np.nan, dtype=np.float32)
+        self._stamp = np.zeros(self._logodds.shape, dtype=np.int32)  # last scan id that updated a voxel
+        self._scan_id = 0
+
+    # -- integration ---------------------------------------------------------------------------------
+
+    def insert_scan(self, origin: np.ndarray, hits: np.ndarray, max_range_ends: np.ndarray) -> None:
+        """Integrate one scan as OctoMap's insertPointCloud does: hits end occupied, all rays clear free."""
+        origin = _as_octomap_coords(origin).reshape(3)
+        hits = _as_octomap_coords(hits).reshape(-1, 3)
+        ends = _as_octomap_coords(max_range_ends).reshape(-1, 3)
+        if hits.shape[0] + ends.shape[0] == 0:
+            return
+        self._grow_to_cover(np.vstack([origin[None, :], self._cut_at_max_range(origin, hits),
+                                       self._cut_at_max_range(origin, ends)]))
+        self._scan_id += 1
+        m = self._model
+        integrate_scan(
+            self._logodds, self._stamp, self._scan_id, self._lo, self.resolution_m, origin, hits, ends,
+            -1.0 if self.max_range_m is None else float(self.max_range_m),
+            m["hit"], m["miss"], m["clamp_lo"], m["clamp_hi"],
+        )
+
+    def _cut_at_max_range(self, origin: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """Return the points pulled in to at most max_range_m from the origin (the part rays can touch)."""
+        if self.max_range_m is None or points.shape[0] == 0:
+            return points
+        offsets = points - origin
+        dist = np.linalg.norm(offsets, axis=1)
+        scale = np.minimum(1.0, self.max_range_m / np.maximum(dist, 1e-12))
+        return origin + offsets * scale[:, None]
+
+    def _grow_to_cover(self, points: np.ndarray) -> None:
+        """Enlarge the grid in x and y, in whole aligned chunks, so that it contains all the points."""
+        idx = np.floor(points[:, :2] * self._inv_res).astype(np.int64)
+        # One voxel of margin: the DDA may step one voxel off a segment's bounding box by rounding.
+        need_lo, need_hi = idx.min(axis=0) - 1, idx.max(axis=0) + 2
+        nx, ny, nz = self._logodds.shape
+        if nx > 0:
+            cur_lo, cur_hi = self._lo[:2], self._lo[:2] + (nx, ny)
+            if np.all(need_lo >= cur_lo) and np.all(need_hi <= cur_hi):
+                return
+            need_lo, need_hi = np.minimum(need_lo, cur_lo), np.maximum(need_hi, cur_hi)
+        new_lo = (need_lo // CHUNK_VOXELS) * CHUNK_VOXELS
+        new_hi = -((-need_hi) // CHUNK_VOXELS) * CHUNK_VOXELS
+        shape = (int(new_hi[0] - new_lo[0]), int(new_hi[1] - new_lo[1]), nz)
+        grown = np.full(shape, np.nan, dtype=np.float32)
+        if nx > 0:
+            ox, oy = (self._lo[:2] - new_lo).tolist()
+            grown[ox:ox + nx, oy:oy + ny, :] = self._logodds
+        self._logodds = grown
+        self._stamp = np.zeros(shape, dtype=np.int32)  # stamps only matter within one scan
+        self._lo = np.array([new_lo[0], new_lo[1], self._lo[2]], dtype=np.int64)
+
+    # -- queries -------------------------------------------------------------------------------------
+
+    def states_at(self, points: np.ndarray) -> np.ndarray:
+        """Return the int8 state of the voxel containing each (N, 3) point in metres."""
+        return self._classify(self.logodds_at(points))
+
+    def logodds_at(self, points: np.ndarray) -> np.ndarray:
+        """Return the float32 log-odds of the voxel containing each (N, 3) point, NaN where unknown."""
+        pts = _as_octomap_coords(points).reshape(-1, 3)
+        idx = np.floor(pts * self._inv_res).astype(np.int64) - self._lo
+        inside = np.all((idx >= 0) & (idx < self._logodds.shape), axis=1)
+        values = np.full(pts.shape[0], np.nan, dtype=np.float32)
+        i = idx[inside]
+        values[inside] = self._logodds[i[:, 0], i[:, 1], i[:, 2]]
+        return values
+
+    def states_box(self, lo: Box3, hi: Box3) -> tuple[np.ndarray, np.ndarray]:
+        """Return int8 states of the voxels whose centres lie in [lo, hi] and voxel [0,0,0]'s lower corner."""
+        lo_index = np.ceil(np.asarray(lo, dtype=np.float64) * self._inv_res - 0.5 - _INDEX_EPS)
+        hi_index = np.floor(np.asarray(hi, dtype=np.float64) * self._inv_res - 0.5 + _INDEX_EPS)
+        lo_index = lo_index.astype(np.int64)
+        shape = np.maximum(hi_index.astype(np.int64) - lo_index + 1, 0)
+        states = self._classify(self._logodds_block(lo_index, shape))
+        return states, lo_index * self.resolution_m
+
+    def project_2d(
+        self, z_lo_m: float, z_hi_m: float, lo_xy: tuple[float, float], hi_xy: tuple[float, float]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Return an int8 2D map of the voxel columns in the height band, and cell [0,0]'s lower corner.
+
+        A column is OCCUPIED if any of its voxels is, FREE if none is occupied and one is free, else UNKNOWN.
+        """
+        states, corner = self.states_box((lo_xy[0], lo_xy[1], z_lo_m), (hi_xy[0], hi_xy[1], z_hi_m))
+        grid = np.full(states.shape[:2], UNKNOWN, dtype=np.int8)
+        grid[np.any(states == FREE, axis=2)] = FREE
+        grid[np.any(states == OCCUPIED, axis=2)] = OCCUPIED
+        return grid, corner[:2]
+
+    def known_mask(self, lo_index: tuple[int, int, int], shape: tuple[int, int, int]) -> np.ndarray:
+        """Return a bool grid, True where the voxel (global indices lo_index + [0, shape)) is known."""
+        return ~np.isnan(self._logodds_block(np.asarray(lo_index, dtype=np.int64), np.asarray(shape)))
+
+    def extent(self) -> tuple[tuple[int, int, int], tuple[int, int, int]]:
+        """Return the allocated grid's (lowest, one-past-highest) global voxel indices."""
+        hi = self._lo + self._logodds.shape
+        return tuple(int(v) for v in self._lo), tuple(int(v) for v in hi)
+
+    def count_known(self) -> int:
+        """Return how many voxels have been observed."""
+        return int(np.count_nonzero(~np.isnan(self._logodds)))
+
+    def copy(self) -> VoxelMap:
+        """Return an independent copy of the map."""
+        twin = VoxelMap(self.resolution_m, self.z_min_m, self.z_max_m, self.params, self.max_range_m)
+        twin._lo = self._lo.copy()
+        twin._logodds = self._logodds.copy()
+        twin._stamp = np.zeros(self._logodds.shape, dtype=np.int32)
+        return twin
+
+    # -- export --------------------------------------------------------------------------------------
+
+    def to_bt_bytes(self) -> bytes:
+        """Return the map as OctoMap .bt file content (maximum-likelihood states, pruned)."""
+        lo, _ = self.extent()
+        return states_to_bt_bytes(self._classify(self._logodds), lo, self.resolution_m)
+
+    def write_bt(self, path: str | Path) -> None:
+        """Write the map to an OctoMap .bt file."""
+        Path(path).write_bytes(self.to_bt_bytes())
+
+    # -- helpers -------------------------------------------------------------------------------------
+
+    def _classify(self, logodds_values: np.ndarray) -> np.ndarray:
+        """Return int8 states for log-odds values: NaN unknown, >= threshold occupied (isNodeOccupied)."""
+        occupied = np.where(logodds_values >= self._model["threshold"], OCCUPIED, FREE)
+        return np.where(np.isnan(logodds_values), UNKNOWN, occupied).astype(np.int8)
+
+    def _logodds_block(self, lo_index: np.ndarray, shape: np.ndarray) -> np.ndarray:
+        """Return log-odds over a global index box, NaN where it lies outside the allocated grid."""
+        block = np.full(tuple(int(s) for s in shape), np.nan, dtype=np.float32)
+        src_lo = np.maximum(lo_index, self._lo)
+        src_hi = np.minimum(lo_index + shape, self._lo + self._logodds.shape)
+        if np.any(src_hi <= src_lo):
+            return block
+        a, b = src_lo - self._lo, src_hi - self._lo
+        c, d = src_lo - lo_index, src_hi - lo_index
+        block[c[0]:d[0], c[1]:d[1], c[2]:d[2]] = self._logodds[a[0]:b[0], a[1]:b[1], a[2]:b[2]]
+        return block
