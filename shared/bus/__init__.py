@@ -1,5 +1,23 @@
-"""The message bus seam: one interface, a Zenoh implementation and an in-memory synchronous twin."""
+"""The message bus seam: one interface, a Zenoh implementation and an in-memory synchronous twin.
 
-from shared.bus.base import Bus, BusClosedError, Sample
+``ZenohBus`` lives in ``shared.bus.zenoh_bus`` (imported on demand so memory-only users never load zenoh).
+"""
 
-__all__ = ["Bus", "BusClosedError", "Sample"]
+from shared.bus.base import Bus, BusClosedError, Handle, Sample
+from shared.bus.keyexpr import KeyExprError, key_expr_matches, key_exprs_intersect
+from shared.bus.keys import Keys, robot_name_from_key
+from shared.bus.memory import InMemoryBus, InMemoryNetwork
+
+__all__ = [
+    "Bus",
+    "BusClosedError",
+    "Handle",
+    "InMemoryBus",
+    "InMemoryNetwork",
+    "KeyExprError",
+    "Keys",
+    "Sample",
+    "key_expr_matches",
+    "key_exprs_intersect",
+    "robot_name_from_key",
+]

@@ -36,7 +36,8 @@ class Bus(ABC):
 
     @abstractmethod
     def put(self, key: str, payload: bytes) -> None:
-        """Publish ``payload`` on the concrete ``key``. Raises BusClosedError after close()."""
+        """Publish ``payload`` on the concrete ``key``. Raises BusClosedError after close(), and
+        ``shared.bus.keyexpr.KeyExprError`` (a ValueError) for an invalid or wildcard key."""
 
     @abstractmethod
     def subscribe(self, key_expr: str, callback: Callable[[Sample], None]) -> Handle:
@@ -45,7 +46,8 @@ class Bus(ABC):
     @abstractmethod
     def queryable(self, key_expr: str, handler: Callable[[str, bytes], bytes | None]) -> Handle:
         """Answer gets on ``key_expr``: ``handler(concrete_key, request_payload)`` returns the reply bytes,
-        or None for no reply. The reply is sent on the queryable's concrete key."""
+        or None for no reply. The reply is sent on the queryable's concrete key (for a wildcard queryable,
+        on the query's key expression). Every matching queryable's reply is returned by ``get``."""
 
     @abstractmethod
     def get(self, key_expr: str, payload: bytes = b"", timeout_s: float = 1.0) -> list[Sample]:
