@@ -127,14 +127,15 @@ class _Bool(_Spec):
 class _Str(_Spec):
     """A short string, optionally one of fixed choices."""
 
-    def __init__(self, choices: Sequence[str] | None = None) -> None:
+    def __init__(self, choices: Sequence[str] | None = None, max_chars: int = MAX_TEXT_CHARS) -> None:
         self.choices = tuple(choices) if choices is not None else None
+        self.max_chars = max_chars
 
     def check(self, value: Any, path: str) -> str:
         """Return ``value`` if it is an allowed string."""
         if not isinstance(value, str):
             raise MessageError(f"{path}: not a string", type(value).__name__)
-        if len(value) > MAX_TEXT_CHARS:
+        if len(value) > self.max_chars:
             raise MessageError(f"{path}: string too long", str(len(value)))
         if self.choices is not None and value not in self.choices:
             raise MessageError(f"{path}: not one of {'/'.join(self.choices)}", value[:40])
@@ -559,6 +560,9 @@ class BoundaryMsg(Message):
     KIND: ClassVar[str] = "boundary"
     min: Vec3 = _f(_VEC3)
     max: Vec3 = _f(_VEC3)
+    # Pose (x, y, yaw) of the box's frame in the fleet frame: the server's re-publication to robots
+    # (``server/boundary``) sets the root robot's initial pose here; the dashboard leaves it at 0.
+    frame_pose: Vec3 = _f(_POSE, default=(0.0, 0.0, 0.0))
 
     def _validate(self) -> None:
         """max > min on every axis."""
@@ -605,7 +609,21 @@ class JoinReply(Message):
     ok: bool = _f(_Bool())
     start_index: int = _f(_Int(min_value=-1))
     initial_pose: Vec3 = _f(_POSE)
+    area_min: Vec3 = _f(_VEC3, default=(0.0, 0.0, 0.0))  # the operator's exploration area, fleet frame
+    area_max: Vec3 = _f(_VEC3, default=(1.0, 1.0, 1.0))
     reason: str = _f(_Str(), default="")
+
+
+MAX_METRICS_CHARS = 1_000_000
+
+
+@dataclass(frozen=True, eq=False)
+class MetricsMsg(Message):
+    """The evaluator's live measures, as a JSON object text (for dashboards and logs)."""
+
+    KIND: ClassVar[str] = "metrics"
+    sim_s: float = _f(_STAMP)
+    body_json: str = _f(_Str(max_chars=MAX_METRICS_CHARS))
 
 
 ALL_MESSAGES: tuple[type[Message], ...] = (
@@ -623,6 +641,7 @@ ALL_MESSAGES: tuple[type[Message], ...] = (
     TruthMsg,
     JoinRequest,
     JoinReply,
+    MetricsMsg,
 )
 
 

@@ -17,6 +17,7 @@ key (after ``octofleet/<fleet>/``) kind        publisher         payload / meani
 ``sim/join``                    queryable    sim              JoinRequest → JoinReply
 ``sim/status``                  queryable    sim              status
 ``server/goals``                put          server           GoalsMsg (all robots' goals by name)
+``server/boundary``             put          server           BoundaryMsg in force (frame_pose = root)
 ``server/status``               queryable    server           status
 ``server/map.bt``               queryable    server           the merged OctoMap (.bt bytes)
 ``ops/boundary``                put          dashboard        BoundaryMsg
@@ -146,6 +147,11 @@ class Keys:
     def server_map_bt(self) -> str:
         """Queryable: the merged OctoMap as .bt bytes."""
         return self._k("server", "map.bt")
+
+    @property
+    def server_boundary(self) -> str:
+        """The boundary in force, re-published by the server for the robots (BoundaryMsg, frame_pose set)."""
+        return self._k("server", "boundary")
 
     @property
     def ops_boundary(self) -> str:

@@ -1,0 +1,88 @@
+"""What every service shell shares: an inbox filled by bus callbacks, decoding with reject counting, and
+an optional pool of m input workers (thesis Fig. 4.2) that decode and validate off the transport thread."""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections import deque
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+
+from shared.bus.base import Bus, Handle, Sample
+from shared.messages import RejectCounter, decode_or_count
+
+log = logging.getLogger("octofleet")
+
+
+class ServiceShell:
+    """Bus wiring for one service: ``listen`` declares typed subscriptions; ``drain`` returns what arrived."""
+
+    def __init__(self, bus: Bus, name: str, input_workers: int = 0) -> None:
+        self.bus = bus
+        self.name = name
+        self.rejects = RejectCounter()
+        self.inbox: deque[tuple[str, object]] = deque()
+        self.handles: list[Handle] = []
+        self._pool = (
+            ThreadPoolExecutor(input_workers, thread_name_prefix=f"{name}-in") if input_workers > 0 else None
+        )
+        self._lock = threading.Lock()
+
+    def listen(self, key_expr: str, msg_cls: type, kind: str) -> None:
+        """Decode every sample on ``key_expr`` as ``msg_cls`` and queue it as (kind, message)."""
+
+        def on_sample(sample: Sample) -> None:
+            if self._pool is None:
+                self._accept(kind, msg_cls, sample)
+            else:
+                self._pool.submit(self._accept, kind, msg_cls, sample)
+
+        self.handles.append(self.bus.subscribe(key_expr, on_sample))
+
+    def listen_liveliness(self, key_expr: str, kind: str) -> None:
+        """Queue (kind, (key, alive)) for each liveliness change on ``key_expr``."""
+        self.handles.append(
+            self.bus.subscribe_liveliness(key_expr, lambda k, a: self.inbox.append((kind, (k, a))))
+        )
+
+    def serve(self, key_expr: str, handler: Callable[[str, bytes], bytes | None]) -> None:
+        """Declare a queryable whose handler errors are logged, never raised into the transport."""
+
+        def safe(key: str, payload: bytes) -> bytes | None:
+            try:
+                return handler(key, payload)
+            except Exception:  # a bad query must not kill the queryable
+                log.exception("%s: query on %s failed", self.name, key)
+                return None
+
+        self.handles.append(self.bus.queryable(key_expr, safe))
+
+    def alive(self, key: str) -> None:
+        """Declare this service's liveliness token."""
+        self.handles.append(self.bus.declare_liveliness(key))
+
+    def put(self, key: str, msg: object) -> None:
+        """Encode and publish a message."""
+        self.bus.put(key, msg.encode())  # type: ignore[attr-defined]
+
+    def drain(self) -> list[tuple[str, object]]:
+        """Return and clear everything that arrived since the last call, in arrival order."""
+        out = []
+        with self._lock:
+            while self.inbox:
+                out.append(self.inbox.popleft())
+        return out
+
+    def close(self) -> None:
+        """Undeclare everything this shell declared and stop its input workers."""
+        for h in self.handles:
+            h.undeclare()
+        self.handles.clear()
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+
+    def _accept(self, kind: str, msg_cls: type, sample: Sample) -> None:
+        msg = decode_or_count(msg_cls, sample, self.rejects)
+        if msg is not None:
+            self.inbox.append((kind, msg))

@@ -1,0 +1,1 @@
+"""The robot service: one process per robot, wrapping shared.robot.RobotSystem."""

@@ -1,0 +1,136 @@
+"""The robot service shell: bus wiring around shared.robot.RobotSystem."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from services.common import ServiceShell
+from services.robot.settings import RobotSettings
+from shared.bus.base import Bus
+from shared.bus.keys import Keys
+from shared.control.waypoint_follower import ControlLimits
+from shared.geometry import Aabb, Pose2D
+from shared.messages import (
+    BoundaryMsg,
+    CloudMsg,
+    CmdVelMsg,
+    DepthMsg,
+    GoalsMsg,
+    JoinReply,
+    OdomMsg,
+    SlamMsg,
+    StateMsg,
+    UnreachableMsg,
+)
+from shared.robot.robot_system import RobotConfig, RobotSystem
+from shared.strategies import make_strategy
+
+
+def build_robot_system(settings: RobotSettings, join: JoinReply) -> RobotSystem:
+    """Return the robot's logic for the start pose and area the sim granted it."""
+    cfg = RobotConfig(
+        name=settings.name,
+        initial_pose_fleet=Pose2D(*join.initial_pose),
+        area_fleet=Aabb(tuple(join.area_min), tuple(join.area_max)),
+        limits=ControlLimits(
+            max_speed_mps=settings.max_speed_mps, max_yaw_rate_radps=settings.max_yaw_rate_radps
+        ),
+        replan_period_s=settings.replan_period_s,
+        server_timeout_s=settings.server_timeout_s,
+    )
+    return RobotSystem(cfg, make_strategy(settings.strategy), seed=settings.seed)
+
+
+class RobotService:
+    """Feeds sim and server messages into the robot's logic and publishes its commands and data."""
+
+    def __init__(self, settings: RobotSettings, bus: Bus, system: RobotSystem) -> None:
+        self.settings = settings
+        self.system = system
+        self.keys = Keys(settings.fleet)
+        self.shell = ServiceShell(bus, f"robot-{settings.name}", settings.input_workers)
+        name, k = settings.name, self.keys
+        self.shell.listen(k.sim_odom(name), OdomMsg, "odom")
+        self.shell.listen(k.sim_slam(name), SlamMsg, "slam")
+        self.shell.listen(k.sim_depth(name), DepthMsg, "depth")
+        self.shell.listen(k.server_goals, GoalsMsg, "goals")
+        self.shell.listen(k.robot_state("*"), StateMsg, "peer")
+        self.shell.listen(k.server_boundary, BoundaryMsg, "boundary")
+        self.shell.listen_liveliness(k.alive_robot("*"), "peer_alive")
+        self.shell.alive(k.alive_robot(name))
+        self._next_control_s = 0.0
+        self._next_state_s = 0.0
+        self.now_s = 0.0
+
+    def step(self, now_s: float) -> None:
+        """Handle what arrived, and run one control period when it is due (sim time ``now_s``)."""
+        self.now_s = now_s
+        for kind, msg in self.shell.drain():
+            self._handle(kind, msg)
+        if now_s + 1e-9 >= self._next_control_s:
+            dt = 1.0 / self.settings.control_hz
+            self._next_control_s = now_s + dt
+            v, w = self.system.tick(now_s, dt)
+            self.shell.put(
+                self.keys.robot_cmd_vel(self.settings.name), CmdVelMsg(self.settings.name, now_s, v, w)
+            )
+            self._publish_unreachable(now_s)
+        if now_s + 1e-9 >= self._next_state_s:
+            self._next_state_s = now_s + 1.0 / self.settings.state_hz
+            self.shell.put(self.keys.robot_state(self.settings.name), self.state_msg(now_s))
+
+    def state_msg(self, now_s: float) -> StateMsg:
+        """Return this robot's state message."""
+        s, p = self.system, self.system.pose
+        goal = None if s.goal is None else tuple(float(v) for v in s.goal[:3])
+        return StateMsg(
+            robot=self.settings.name,
+            stamp_s=now_s,
+            initial_pose=s.cfg.initial_pose_fleet.as_tuple(),
+            pose=p.as_tuple(),
+            v_mps=float(s.follower.last_command[0]),
+            mode=s.mode,
+            goal=goal,
+            last_cloud_seq=s.frames_integrated,
+        )
+
+    def close(self) -> None:
+        """Withdraw this robot from the bus."""
+        self.shell.close()
+
+    def _handle(self, kind: str, msg) -> None:
+        s = self.system
+        if kind == "odom":
+            s.on_odometry(Pose2D(msg.x, msg.y, msg.yaw))
+        elif kind == "slam":
+            s.on_slam(Pose2D(msg.x, msg.y, msg.yaw))
+        elif kind == "depth":
+            self._on_depth(msg)
+        elif kind == "goals":
+            s.on_goals(self.now_s, msg.goals, list(msg.manual), msg.done)
+        elif kind == "peer" and msg.robot != self.settings.name:
+            s.on_neighbour(msg.robot, Pose2D(*msg.initial_pose), Pose2D(*msg.pose), self.now_s)
+        elif kind == "peer_alive":
+            key, alive = msg
+            if not alive:
+                s.forget_neighbour(key.rsplit("/", 1)[-1])
+        elif kind == "boundary":
+            s.set_area(Aabb(tuple(msg.min), tuple(msg.max)), Pose2D(*msg.frame_pose))
+
+    def _on_depth(self, msg: DepthMsg) -> None:
+        frame = self.system.on_depth(msg.stamp_s, msg.ranges_m)
+        cloud = CloudMsg(
+            robot=frame.robot,
+            seq=frame.seq,
+            stamp_s=frame.stamp_s,
+            origin=np.asarray(frame.origin, dtype=np.float32),
+            hits=frame.hits,
+            ends=frame.ends,
+            pose=frame.pose.as_tuple(),
+        )
+        self.shell.put(self.keys.robot_cloud(self.settings.name), cloud)
+
+    def _publish_unreachable(self, now_s: float) -> None:
+        for goal in self.system.take_unreachable_reports():
+            msg = UnreachableMsg(self.settings.name, now_s, tuple(float(v) for v in goal[:3]))
+            self.shell.put(self.keys.robot_unreachable(self.settings.name), msg)

@@ -1,0 +1,199 @@
+"""One exploration episode, deterministic for a seed: the same services as the fleet, composed over the
+in-memory bus and stepped by the sim clock. It has no logic of its own beyond starting, stepping, stopping
+and writing the summary (a contract: see README)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from services.evaluator.service import EvaluatorService
+from services.evaluator.settings import EvaluatorSettings
+from services.robot.service import RobotService, build_robot_system
+from services.robot.settings import RobotSettings
+from services.server.service import ServerService, build_server_core
+from services.server.settings import ServerSettings
+from services.sim.service import SimService
+from services.sim.settings import SimServiceSettings
+from shared.bus.memory import InMemoryNetwork
+from shared.strategies import strategy_class
+from shared.world import World, check_robot_count
+from sim.pybullet_sim import PyBulletSim, SimSettings
+from sim.truth import TruthSettings, cached_explorable_volume
+
+FLEET = "episode"
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    """What to run; times in sim seconds."""
+
+    world: World
+    robots: int
+    strategy: str
+    seed: int
+    max_sim_s: float = 1800.0
+    stop_at_percent: float | None = None
+    timeline_hz: float = 2.0
+    sim: SimSettings = field(default_factory=SimSettings)
+
+
+@dataclass
+class Episode:
+    """The composed services of one episode."""
+
+    cfg: EpisodeConfig
+    sim: SimService
+    robots: list[RobotService]
+    server: ServerService | None
+    evaluator: EvaluatorService
+    timeline: list[dict] = field(default_factory=list)
+
+    def services(self) -> list:
+        """Return the services stepped after the sim, in a fixed order."""
+        return [*self.robots, *([self.server] if self.server else []), self.evaluator]
+
+
+def build_episode(cfg: EpisodeConfig) -> Episode:
+    """Compose sim, robots, server (when the strategy coordinates several robots) and evaluator.
+
+    Raises ValueError/KeyError (WorldError, unknown strategy) for bad input."""
+    check_robot_count(cfg.world, cfg.robots)
+    strat = strategy_class(cfg.strategy)
+    truth = cached_explorable_volume(
+        cfg.world, TruthSettings(sensor=cfg.sim.sensor, robot_radius_m=cfg.sim.robot_radius_m)
+    )
+    net = InMemoryNetwork()
+    backend = PyBulletSim(cfg.world, cfg.sim, seed=cfg.seed)
+    sim = SimService(
+        SimServiceSettings(fleet=FLEET, world=cfg.world.name, seed=cfg.seed),
+        net.endpoint("sim"),
+        backend,
+        cfg.world,
+    )
+    robots = []
+    for i in range(cfg.robots):
+        rs = RobotSettings(
+            fleet=FLEET,
+            name=f"r{i + 1}",
+            strategy=cfg.strategy,
+            seed=cfg.seed * 1000 + i,
+            max_speed_mps=cfg.sim.max_speed_mps,
+            max_yaw_rate_radps=cfg.sim.max_yaw_rate_radps,
+        )
+        reply = sim.join(rs.name)
+        if not reply.ok:
+            raise ValueError(f"robot {rs.name} cannot join: {reply.reason}")
+        robots.append(RobotService(rs, net.endpoint(rs.name), build_robot_system(rs, reply)))
+    server = None
+    if cfg.robots > 1 and strat.coordinator is not None:
+        ev = cfg.world.evaluation
+        ss = ServerSettings(
+            fleet=FLEET, coordinator=strat.coordinator, area_min=ev.lo, area_max=ev.hi, input_workers=0
+        )
+        server = ServerService(ss, net.endpoint("server"), build_server_core(ss))
+    evaluator = EvaluatorService(
+        EvaluatorSettings(fleet=FLEET, world=cfg.world.name, stop_at_percent=cfg.stop_at_percent),
+        net.endpoint("evaluator"),
+        truth,
+    )
+    return Episode(cfg, sim, robots, server, evaluator)
+
+
+def run_episode(cfg: EpisodeConfig, out_dir: Path | None = None) -> dict:
+    """Run one episode to its end and return the summary (also written to ``out_dir`` when given)."""
+    wall0 = time.perf_counter()
+    ep = build_episode(cfg)
+    try:
+        reason = _run(ep)
+        ep.evaluator.step(ep.sim.time_s)
+        ep.evaluator.refresh()
+        summary = _summary(ep, reason, time.perf_counter() - wall0)
+    finally:
+        _close(ep)
+    if out_dir is not None:
+        write_outputs(Path(out_dir), summary, ep.timeline)
+    return summary
+
+
+def _run(ep: Episode) -> str:
+    """Step every service in lockstep until done; return the done reason."""
+    cfg = ep.cfg
+    next_sample_s = 0.0
+    while True:
+        ep.sim.step()
+        now = ep.sim.time_s
+        for svc in ep.services():
+            svc.step(now)
+        if now + 1e-9 >= next_sample_s:
+            next_sample_s = now + 1.0 / cfg.timeline_hz
+            _sample(ep, now)
+        if ep.evaluator.fleet_done():
+            return "no_goals"
+        if cfg.stop_at_percent is not None and ep.evaluator.explored_pct >= cfg.stop_at_percent:
+            return "explored"
+        if now >= cfg.max_sim_s:
+            return "timeout"
+
+
+def _sample(ep: Episode, now: float) -> None:
+    """Append one timeline row: sim time, explored %, each robot's true pose and speeds."""
+    row = {"sim_s": round(now, 4), "explored_percent": round(ep.evaluator.refresh(), 4)}
+    for name in ep.sim.backend.robot_names():
+        t = ep.sim.backend.truth(name)
+        row.update(
+            {
+                f"{name}_x": round(t.pose.x, 4),
+                f"{name}_y": round(t.pose.y, 4),
+                f"{name}_yaw": round(t.pose.yaw, 4),
+                f"{name}_v": round(t.v_mps, 4),
+                f"{name}_w": round(t.w_radps, 4),
+            }
+        )
+    ep.timeline.append(row)
+
+
+def _summary(ep: Episode, reason: str, wall_s: float) -> dict:
+    m = ep.evaluator.metrics()
+    sim_s = ep.sim.time_s
+    return {
+        "world": ep.cfg.world.name,
+        "robots": ep.cfg.robots,
+        "strategy": ep.cfg.strategy,
+        "seed": ep.cfg.seed,
+        "done_reason": reason,
+        "time_to_explore_s": round(sim_s, 4),
+        "explored_percent": m["explored_percent"],
+        "explored_volume_m3": m["explored_volume_m3"],
+        "explorable_volume_m3": m["explorable_volume_m3"],
+        "path_length_total_m": m["path_length_total_m"],
+        "path_length_mean_m": m["path_length_mean_m"],
+        "path_length_sd_m": m["path_length_sd_m"],
+        "lateral_stress_total": m["lateral_stress_total"],
+        "tangential_stress_total": m["tangential_stress_total"],
+        "collisions_total": m["collisions_total"],
+        "sim_s": round(sim_s, 4),
+        "wall_s": round(wall_s, 3),
+        "per_robot": m["per_robot"],
+    }
+
+
+def write_outputs(out_dir: Path, summary: dict, timeline: list[dict]) -> None:
+    """Write ``summary.json`` and ``timeline.csv``."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if timeline:
+        with (out_dir / "timeline.csv").open("w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=list(timeline[-1]))
+            w.writeheader()
+            w.writerows(timeline)
+
+
+def _close(ep: Episode) -> None:
+    for svc in ep.services():
+        svc.close()
+    ep.sim.close()
+    ep.sim.backend.close()

@@ -1,0 +1,1 @@
+"""The coordination server service (stage 2), wrapping shared.server.ServerCore."""

@@ -1,0 +1,143 @@
+"""The server service shell: robots' states, clouds and unreachable reports in; one goals message out."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from services.common import ServiceShell
+from services.server.settings import ServerSettings
+from shared.bus.base import Bus
+from shared.bus.keys import Keys
+from shared.coordination.coordinator import make_coordinator
+from shared.geometry import Aabb, Pose2D
+from shared.merging import CloudFrame
+from shared.messages import BoundaryMsg, CloudMsg, GoalsMsg, ManualGoalMsg, StateMsg, UnreachableMsg
+from shared.server.server_core import ServerConfig, ServerCore
+
+
+def build_server_core(settings: ServerSettings) -> ServerCore:
+    """Return the server logic for these settings."""
+    c = settings.cluster_size_m
+    cfg = ServerConfig(
+        area_fleet=Aabb(settings.area_min, settings.area_max),
+        root_robot=settings.root_robot,
+        map_resolution_m=settings.map_resolution_m,
+        cluster_size_m=(c, c, c),
+        unknown_fraction=settings.unknown_fraction,
+        robot_timeout_s=settings.robot_timeout_s,
+    )
+    return ServerCore(cfg, make_coordinator(settings.coordinator))
+
+
+class ServerService:
+    """Runs ServerCore's cycle at ``cycle_hz`` (sim time) and serves status and the merged map."""
+
+    def __init__(self, settings: ServerSettings, bus: Bus, core: ServerCore) -> None:
+        self.settings = settings
+        self.core = core
+        self.keys = k = Keys(settings.fleet)
+        self.shell = ServiceShell(bus, "server", settings.input_workers)
+        self.shell.listen(k.robot_state("*"), StateMsg, "state")
+        self.shell.listen(k.robot_cloud("*"), CloudMsg, "cloud")
+        self.shell.listen(k.robot_unreachable("*"), UnreachableMsg, "unreachable")
+        self.shell.listen(k.ops_boundary, BoundaryMsg, "boundary")
+        self.shell.listen(k.ops_goal("*"), ManualGoalMsg, "manual")
+        self.shell.listen_liveliness(k.alive_robot("*"), "alive")
+        self.shell.serve(k.server_status, lambda key, p: json.dumps(self.status()).encode())
+        self.shell.serve(k.server_map_bt, lambda key, p: self.core.map.to_bt_bytes())
+        self.shell.alive(k.alive_server)
+        self._next_cycle_s = 0.0
+        self.now_s = 0.0
+        self.seq = 0
+        self.last_goals: GoalsMsg | None = None
+
+    def step(self, now_s: float) -> None:
+        """Handle inputs; run a cycle and publish the goals when one is due."""
+        self.now_s = now_s
+        for kind, msg in self.shell.drain():
+            self._handle(kind, msg)
+        self._drop_silent_robots(now_s)
+        if now_s + 1e-9 >= self._next_cycle_s:
+            self._next_cycle_s = now_s + 1.0 / self.settings.cycle_hz
+            self._run_cycle(now_s)
+
+    def _run_cycle(self, now_s: float) -> None:
+        out = self.core.cycle(now_s)
+        if out is None:
+            return
+        self.seq += 1
+        self.last_goals = GoalsMsg(self.seq, now_s, out.goals, out.manual, out.done)
+        self.shell.put(self.keys.server_goals, self.last_goals)
+        self._publish_boundary()
+
+    def _publish_boundary(self) -> None:
+        b = self.core.boundary()
+        if b is None or self.core.root_initial_fleet is None:
+            return
+        frame = self.core.root_initial_fleet.compose(b.T_local_box)
+        self.shell.put(self.keys.server_boundary, BoundaryMsg(b.box.lo, b.box.hi, frame.as_tuple()))
+
+    def _handle(self, kind: str, msg) -> None:
+        core = self.core
+        if kind == "state":
+            core.on_state(msg.robot, Pose2D(*msg.initial_pose), Pose2D(*msg.pose), self.now_s, msg.mode)
+        elif kind == "cloud":
+            frame = CloudFrame(
+                msg.robot,
+                msg.seq,
+                msg.stamp_s,
+                np.asarray(msg.origin, dtype=float),
+                msg.hits,
+                msg.ends,
+                Pose2D(*msg.pose),
+            )
+            if not core.on_cloud(frame):
+                self.shell.rejects.record(self.keys.robot_cloud(msg.robot), "unknown robot")
+        elif kind == "unreachable":
+            if not core.on_unreachable(msg.robot, np.asarray(msg.goal, dtype=float)):
+                self.shell.rejects.record(self.keys.robot_unreachable(msg.robot), "unknown robot")
+        elif kind == "boundary":
+            core.on_boundary(Aabb(tuple(msg.min), tuple(msg.max)))
+        elif kind == "manual":
+            goal = None if msg.goal is None else np.asarray(msg.goal, dtype=float)
+            if not core.on_manual_goal(msg.robot, goal):
+                self.shell.rejects.record(self.keys.ops_goal(msg.robot), "unknown robot")
+        elif kind == "alive":
+            key, alive = msg
+            if not alive:
+                core.remove_robot(key.rsplit("/", 1)[-1])
+
+    def _drop_silent_robots(self, now_s: float) -> None:
+        for name, rec in list(self.core.robots.items()):
+            if now_s - rec.last_seen_s > self.settings.robot_timeout_s:
+                self.core.remove_robot(name)
+
+    def status(self) -> dict:
+        """Return the server's status: robots, root, boundary, timings, unreachable count, rejects."""
+        c = self.core
+        b = c.boundary()
+        return {
+            "sim_s": self.now_s,
+            "root": c.root_name,
+            "robots": {
+                n: {
+                    "pose_root": list(r.pose_root.as_tuple()),
+                    "frames_merged": r.frames_merged,
+                    "mode": r.mode,
+                    "goal": None if self.last_goals is None else self.last_goals.goals.get(n),
+                }
+                for n, r in sorted(c.robots.items())
+            },
+            "boundary": None if b is None else {"min": list(b.box.lo), "max": list(b.box.hi)},
+            "candidates": c.last_candidates,
+            "unreachable": len(c.unreachable),
+            "done": bool(self.last_goals.done) if self.last_goals else False,
+            "cycle_timing": c.timing_stats(),
+            "rejected": self.shell.rejects.snapshot(),
+        }
+
+    def close(self) -> None:
+        """Withdraw from the bus."""
+        self.shell.close()

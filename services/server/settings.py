@@ -1,0 +1,25 @@
+"""Typed settings of the server service."""
+
+from __future__ import annotations
+
+from pydantic import Field
+
+from shared.settings import ServiceSettings
+
+
+class ServerSettings(ServiceSettings):
+    """The coordination server. Env: OCTOFLEET_SERVER_<FIELD>."""
+
+    env_prefix: str = "SERVER"
+    fleet: str = "default"
+    coordinator: str = "voronoi"
+    root_robot: str | None = None
+    area_min: tuple[float, float, float] = (-5.0, -5.0, 0.0)
+    area_max: tuple[float, float, float] = (5.0, 5.0, 0.5)
+    cycle_hz: float = Field(1.0, gt=0, le=50)
+    map_resolution_m: float = Field(0.05, gt=0.005, le=1.0)
+    cluster_size_m: float = Field(0.25, gt=0)
+    unknown_fraction: float = Field(0.5, gt=0, le=1)
+    robot_timeout_s: float = Field(10.0, gt=0)
+    input_workers: int = Field(2, ge=0, le=32)
+    snapshot_path: str | None = None

@@ -1,0 +1,1 @@
+"""The simulation service: the PyBullet world on the bus."""

@@ -1,0 +1,56 @@
+"""The thesis's coordinator (§4.2.4): Voronoi partition of the goals (Algorithm 2), then each robot's
+nearest goal in its own cell (Algorithm 3).
+
+Two additions, both switchable: goals closer to a robot than ``min_goal_distance_m`` rank last (the depth
+sensor cannot see the floor that close, so such a goal is better seen from further away), and a robot whose
+cell is empty takes the nearest goal that no other robot was given, instead of idling.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from shared.coordination.coordinator import Coordinator, register
+from shared.coordination.voronoi import assign_goals_to_robots
+
+
+@register
+class VoronoiCoordinator(Coordinator):
+    """Algorithms 2 and 3."""
+
+    name = "voronoi"
+
+    def __init__(self, min_goal_distance_m: float = 0.8, fill_empty_cells: bool = True) -> None:
+        self.min_goal_distance_m = min_goal_distance_m
+        self.fill_empty_cells = fill_empty_cells
+
+    def assign(
+        self, goals: np.ndarray, robots: dict[str, tuple[float, float]]
+    ) -> dict[str, np.ndarray | None]:
+        """Return each robot's goal from its Voronoi cell (None for an empty cell unless filled)."""
+        out: dict[str, np.ndarray | None] = {name: None for name in robots}
+        if len(goals) == 0 or not robots:
+            return out
+        cells = assign_goals_to_robots(goals, robots)
+        taken: set[int] = set()
+        for name in sorted(robots):
+            idx = self._nearest(goals, cells[name], robots[name])
+            if idx is not None:
+                out[name] = goals[idx]
+                taken.add(idx)
+        if self.fill_empty_cells:
+            free = np.array([i for i in range(len(goals)) if i not in taken], dtype=int)
+            for name in sorted(robots):
+                if out[name] is None and len(free):
+                    idx = self._nearest(goals, free, robots[name])
+                    out[name] = goals[idx]
+                    free = free[free != idx]
+        return out
+
+    def _nearest(self, goals: np.ndarray, indices: np.ndarray, xy: tuple[float, float]) -> int | None:
+        """Return the index (from ``indices``) of the nearest observable goal, or None."""
+        if len(indices) == 0:
+            return None
+        d = np.hypot(goals[indices, 0] - xy[0], goals[indices, 1] - xy[1])
+        key = np.where(d < self.min_goal_distance_m, d + 1e6, d)
+        return int(indices[int(np.argmin(key))])

@@ -1,0 +1,1 @@
+"""The robot system (thesis §4.3): control, mapping, exploration, planning and client modules."""

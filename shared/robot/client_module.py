@@ -1,0 +1,58 @@
+"""The client module (thesis §4.3.5): this robot's side of the server link.
+
+It picks this robot's goal out of the server's one-message-for-all goals, decides whether the server is
+alive (a goals message within ``server_timeout_s``), and is the goal multiplexer's input: a manual goal
+beats a server goal, which beats the exploration module's own goal (§4.3.3). While the server is silent,
+the robot explores alone with stage 1, and takes the server's goals again when they return.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from shared.exploration.goal_set import GoalSet
+from shared.geometry import Pose2D
+
+
+class ClientModule:
+    """Server goals, liveness and the goal multiplexer for one robot."""
+
+    def __init__(self, name: str, initial_pose_fleet: Pose2D, server_timeout_s: float) -> None:
+        self.name = name
+        self.initial_pose_fleet = initial_pose_fleet
+        self.server_timeout_s = server_timeout_s
+        self.server_goal: np.ndarray | None = None
+        self.goal_is_manual = False
+        self.server_done = False
+        self.last_goals_s: float | None = None
+        self.goals_received = 0
+        self._rejected = GoalSet(0.05)
+
+    def on_goals(self, now_s: float, goals: dict, manual: list[str], done: bool) -> np.ndarray | None:
+        """Take a goals message; return this robot's goal (own frame) or None."""
+        self.last_goals_s = now_s
+        self.goals_received += 1
+        self.server_done = bool(done)
+        g = goals.get(self.name)
+        self.goal_is_manual = self.name in manual
+        if g is None or (not self.goal_is_manual and self._rejected.contains(np.asarray(g, dtype=float))):
+            self.server_goal = None
+        else:
+            self.server_goal = np.asarray(g, dtype=float)
+        return self.server_goal
+
+    def server_alive(self, now_s: float) -> bool:
+        """Return True while goals messages keep arriving within the timeout."""
+        return self.last_goals_s is not None and now_s - self.last_goals_s <= self.server_timeout_s
+
+    def multiplex(self, now_s: float) -> tuple[str, np.ndarray | None]:
+        """Return (source, goal): ("manual" or "server", goal) while the server has one, else ("local", None)."""
+        if self.server_goal is not None and self.server_alive(now_s):
+            return ("manual" if self.goal_is_manual else "server"), self.server_goal
+        return "local", None
+
+    def reject(self, goal: np.ndarray) -> None:
+        """Stop taking ``goal`` from the server while it keeps sending it (it has been reported)."""
+        self._rejected.add(np.asarray(goal, dtype=float))
+        if self.server_goal is not None and self._rejected.contains(self.server_goal):
+            self.server_goal = None

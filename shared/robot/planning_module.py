@@ -1,0 +1,141 @@
+"""The planning module (thesis §4.3.3): down-project the map to a 2D grid within the robot's height band,
+inflate it, plan with A*, and convert the path to sparse waypoints."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from shared.mapping.voxel_map import VoxelMap
+from shared.planning.astar import astar
+from shared.planning.grid import OccupancyGrid2D, blocked_mask, clearance_cost, nearest_free_cell
+from shared.planning.path_simplify import cells_to_waypoints, shortcut_path, simplify_path
+from shared.robot.boundary import Boundary
+
+
+@dataclass(frozen=True)
+class PlanningSettings:
+    """Grid projection and A* settings; lengths in metres."""
+
+    robot_radius_m: float = 0.18
+    inflation_margin_m: float = 0.07
+    band_lo_m: float = 0.08  # above floor noise: the floor itself is not an obstacle
+    band_hi_m: float = 0.55  # robot height 0.45 m plus headroom
+    unknown_is_free: bool = True
+    clearance_decay_m: float = 0.35
+    goal_snap_radius_m: float = 0.6
+    escape_radius_m: float = 0.6
+    planning_margin_m: float = 0.6
+    neighbour_radius_m: float = 0.25  # another robot's body plus its pose's staleness
+
+    def __post_init__(self) -> None:
+        if self.robot_radius_m <= 0 or self.band_hi_m <= self.band_lo_m:
+            raise ValueError("planning needs a positive robot radius and band_hi_m > band_lo_m")
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """A planned path: ``waypoints`` (x, y) ending at ``target``, or None with ``reason``."""
+
+    waypoints: list[tuple[float, float]] | None
+    target: tuple[float, float] | None = None
+    reason: str = ""
+    escape: tuple[float, float] | None = None  # where to back out to when the start cell is blocked
+    blocked_by_robots: bool = False
+
+
+class PlanningModule:
+    """Stateless planner over the robot's current map."""
+
+    def __init__(self, settings: PlanningSettings = PlanningSettings()) -> None:
+        self.settings = settings
+
+    def grid(
+        self, vmap: VoxelMap, boundary: Boundary, extra_xy: list[tuple[float, float]]
+    ) -> OccupancyGrid2D:
+        """Project the map within the boundary (grown by a margin, and holding ``extra_xy``) to 2D."""
+        area = boundary.aabb_local()
+        m = self.settings.planning_margin_m
+        lo = [area.lo[0] - m, area.lo[1] - m]
+        hi = [area.hi[0] + m, area.hi[1] + m]
+        for x, y in extra_xy:
+            lo = [min(lo[0], x - m), min(lo[1], y - m)]
+            hi = [max(hi[0], x + m), max(hi[1], y + m)]
+        cells, origin = vmap.project_2d(
+            self.settings.band_lo_m, self.settings.band_hi_m, tuple(lo), tuple(hi)
+        )
+        return OccupancyGrid2D(
+            cells=cells, origin_xy=np.asarray(origin, dtype=float), resolution_m=vmap.resolution_m
+        )
+
+    def blocked(self, grid: OccupancyGrid2D, neighbours: list[tuple[float, float]]) -> np.ndarray:
+        """Return the inflated blocked mask, with other robots' discs added."""
+        s = self.settings
+        mask = blocked_mask(grid, s.robot_radius_m + s.inflation_margin_m, s.unknown_is_free)
+        return mark_discs(
+            mask, grid, neighbours, s.neighbour_radius_m + s.robot_radius_m + s.inflation_margin_m
+        )
+
+    def plan(
+        self,
+        vmap: VoxelMap,
+        boundary: Boundary,
+        start_xy: tuple[float, float],
+        goal_xy: tuple[float, float],
+        neighbours: list[tuple[float, float]] = (),
+    ) -> PlanResult:
+        """Plan from ``start_xy`` to the free cell nearest ``goal_xy`` (Algorithm 5, lines 5-15)."""
+        grid = self.grid(vmap, boundary, [start_xy, goal_xy])
+        static = self.blocked(grid, [])
+        return self._plan_on(grid, static, start_xy, goal_xy, list(neighbours))
+
+    def _plan_on(self, grid, static, start_xy, goal_xy, neighbours) -> PlanResult:
+        s = self.settings
+        res = grid.resolution_m
+        start = grid.world_to_cell(*start_xy)
+        if static[start]:
+            esc = nearest_free_cell(static, start, int(s.escape_radius_m / res))
+            if esc is None:
+                return PlanResult(None, reason="start blocked, no free cell nearby")
+            return PlanResult(None, reason="start blocked", escape=grid.cell_to_world(*esc))
+        goal = nearest_free_cell(static, grid.world_to_cell(*goal_xy), int(s.goal_snap_radius_m / res))
+        if goal is None:
+            return PlanResult(None, reason="goal in an obstacle")
+        extra = clearance_cost(grid, static, s.clearance_decay_m)
+        cells, by_robots = None, False
+        if neighbours:
+            dynamic = mark_discs(static.copy(), grid, neighbours, s.neighbour_radius_m + s.robot_radius_m)
+            dynamic[start] = False
+            cells = astar(dynamic, start, goal, extra)
+        if cells is None:
+            cells = astar(static, start, goal, extra)
+            by_robots = cells is not None and bool(neighbours)
+        if cells is None:
+            return PlanResult(None, reason="no path")
+        cells = shortcut_path(static, simplify_path(cells))
+        waypoints = cells_to_waypoints(grid, cells)
+        return PlanResult(
+            waypoints[1:] or [grid.cell_to_world(*goal)],
+            target=grid.cell_to_world(*goal),
+            blocked_by_robots=by_robots,
+        )
+
+
+def mark_discs(
+    mask: np.ndarray, grid: OccupancyGrid2D, centres: list[tuple[float, float]], radius_m: float
+) -> np.ndarray:
+    """Set the cells within ``radius_m`` of each centre to True (in place) and return the mask."""
+    if not centres:
+        return mask
+    res = grid.resolution_m
+    r = int(np.ceil(radius_m / res))
+    nx, ny = mask.shape
+    for x, y in centres:
+        cx, cy = int((x - grid.origin_xy[0]) / res), int((y - grid.origin_xy[1]) / res)
+        x0, x1, y0, y1 = max(cx - r, 0), min(cx + r + 1, nx), max(cy - r, 0), min(cy + r + 1, ny)
+        if x0 >= x1 or y0 >= y1:
+            continue
+        ix, iy = np.ogrid[x0:x1, y0:y1]
+        mask[x0:x1, y0:y1] |= ((ix - cx) ** 2 + (iy - cy) ** 2) * res * res <= radius_m * radius_m
+    return mask

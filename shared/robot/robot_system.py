@@ -1,0 +1,407 @@
+"""The robot system (thesis §4.3) as pure logic: inputs arrive through ``on_*`` methods, ``tick`` returns
+the velocity command, and outgoing data waits in small outboxes for the service to publish.
+
+Module order, as in the thesis: control (Algorithm 6 pose fusion) → mapping (integrate each depth frame at
+the fused pose) → exploration (the strategy; Algorithms 1 and 4 for ``oens``) → planning (projection, A*,
+waypoint pruning, multiplexer, Algorithm 5) → control (waypoint following). The client module's state
+(server goals, boundary widening, the stage-1 fallback) lives in ``ClientModule``.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from shared.control.pose_fusion import PoseFusion
+from shared.control.waypoint_follower import ControlLimits, WaypointFollower
+from shared.exploration.goal_set import GoalSet
+from shared.geometry import Aabb, Pose2D
+from shared.mapping import OCCUPIED
+from shared.mapping.voxel_map import VoxelMap
+from shared.merging import CloudFrame, split_robot_hits
+from shared.robot.boundary import Boundary
+from shared.robot.client_module import ClientModule
+from shared.robot.planning_module import PlanningModule, PlanningSettings, PlanResult
+from shared.sensor import SensorSpec, ranges_to_points
+from shared.strategies.base import ExplorationContext, ExplorationStrategy
+
+FULL_TURN_RAD = 2.0 * math.pi
+
+
+class Phase(enum.Enum):
+    """What the robot is doing."""
+
+    START = "start"
+    SELECT = "select"
+    FOLLOW = "follow"
+    SCAN = "scan"
+    BACKOUT = "backout"
+    WAIT = "wait"
+    DONE = "done"
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """Settings of one robot's logic; lengths in metres, times in seconds."""
+
+    name: str
+    initial_pose_fleet: Pose2D
+    area_fleet: Aabb
+    sensor: SensorSpec = SensorSpec()
+    map_resolution_m: float = 0.05
+    limits: ControlLimits = field(default_factory=ControlLimits)
+    planning: PlanningSettings = PlanningSettings()
+    replan_period_s: float = 1.0
+    server_timeout_s: float = 5.0
+    scan_at_start: bool = True
+    unreachable_tolerance_m: float = 0.15
+    max_goal_tries: int = 6
+    stuck_replan_s: float = 2.0
+    stuck_abandon_s: float = 15.0
+    neighbour_timeout_s: float = 2.0
+    robot_radius_m: float = 0.18
+    robot_height_m: float = 0.45
+    boundary_margin_m: float = 0.5
+
+
+@dataclass
+class ActiveGoal:
+    """The goal being pursued and where it came from (``local``, ``server`` or ``manual``)."""
+
+    source: str
+    goal: np.ndarray
+    target: tuple[float, float] | None = None
+
+
+@dataclass
+class Neighbour:
+    """Another robot's last reported position, in this robot's frame."""
+
+    xy: tuple[float, float]
+    stamp_s: float
+
+
+class RobotSystem:
+    """One robot's exploration stack, with no I/O."""
+
+    def __init__(self, cfg: RobotConfig, strategy: ExplorationStrategy, seed: int = 0) -> None:
+        self.cfg = cfg
+        self.strategy = strategy
+        self.rng = np.random.default_rng(seed)
+        self.fusion = PoseFusion()
+        self.map = VoxelMap(resolution_m=cfg.map_resolution_m)
+        self.planner = PlanningModule(cfg.planning)
+        self.follower = WaypointFollower(cfg.limits)
+        self.unreachable = GoalSet(cfg.unreachable_tolerance_m)
+        self.client = ClientModule(cfg.name, cfg.initial_pose_fleet, cfg.server_timeout_s)
+        self.boundary = Boundary(cfg.area_fleet, cfg.initial_pose_fleet.inverse())
+        self.phase = Phase.START
+        self.active: ActiveGoal | None = None
+        self.neighbours: dict[str, Neighbour] = {}
+        self.frames_integrated = 0
+        self._seq = 0
+        self._last_plan_s = -math.inf
+        self._last_reconsider_s = -math.inf
+        self._blocked_since_s: float | None = None
+        self.unreachable_reports: list[np.ndarray] = []
+        self.finished_goals = 0
+
+    # --- inputs -------------------------------------------------------------------------------------
+
+    @property
+    def pose(self) -> Pose2D:
+        """Return the fused pose (Algorithm 6) in the robot's own frame."""
+        return self.fusion.fused()
+
+    def on_odometry(self, pose: Pose2D) -> None:
+        """Take a high-rate odometry pose."""
+        self.fusion.on_odometry(pose)
+
+    def on_slam(self, pose: Pose2D) -> None:
+        """Take a low-rate SLAM pose."""
+        self.fusion.on_slam(pose)
+
+    def on_depth(self, stamp_s: float, ranges_m: np.ndarray) -> CloudFrame:
+        """Integrate one depth frame at the fused pose and return it as a cloud frame for the server."""
+        p = self.pose
+        origin, hits, ends = ranges_to_points(self.cfg.sensor, ranges_m, p.x, p.y, p.yaw)
+        hits, free_ends = split_robot_hits(
+            origin,
+            hits,
+            self._neighbour_xy(stamp_s),
+            self.cfg.robot_radius_m + 0.12,
+            self.cfg.robot_height_m + 0.1,
+        )
+        if len(free_ends):
+            ends = np.concatenate([ends, free_ends])
+        self.map.insert_scan(origin, hits, ends)
+        self.frames_integrated += 1
+        self._seq += 1
+        return CloudFrame(
+            self.cfg.name, self._seq, stamp_s, origin, hits.astype(np.float32), ends.astype(np.float32), p
+        )
+
+    def on_goals(self, now_s: float, goals: dict, manual: list[str], done: bool) -> None:
+        """Take the server's goals message; widen the boundary so this robot's goal fits (Fig. 4.15)."""
+        goal = self.client.on_goals(now_s, goals, manual, done)
+        if goal is not None:
+            self.boundary = self.boundary.widened_to(goal[0], goal[1], self.cfg.boundary_margin_m)
+
+    def on_neighbour(self, name: str, initial_pose_fleet: Pose2D, pose_own: Pose2D, stamp_s: float) -> None:
+        """Take another robot's reported pose (its own frame) and keep it in this robot's frame."""
+        if name == self.cfg.name:
+            return
+        T = self.cfg.initial_pose_fleet.inverse().compose(initial_pose_fleet)
+        self.neighbours[name] = Neighbour(T.transform_point(pose_own.x, pose_own.y), stamp_s)
+
+    def forget_neighbour(self, name: str) -> None:
+        """Drop a robot that left the fleet."""
+        self.neighbours.pop(name, None)
+
+    def set_area(self, box: Aabb, box_frame_fleet: Pose2D | None = None) -> None:
+        """Replace the exploration boundary at run time: ``box`` is axis-aligned in a frame whose pose in
+        the fleet frame is ``box_frame_fleet`` (the root robot's initial pose for an operator boundary)."""
+        self.boundary = Boundary(box, self.cfg.initial_pose_fleet.inverse().compose(box_frame_fleet or Pose2D()))
+        if self.phase is Phase.DONE:
+            self.phase = Phase.SELECT
+
+    # --- outputs ------------------------------------------------------------------------------------
+
+    def take_unreachable_reports(self) -> list[np.ndarray]:
+        """Return and clear the server goals this robot will not pursue again."""
+        out, self.unreachable_reports = self.unreachable_reports, []
+        return out
+
+    @property
+    def mode(self) -> str:
+        """Return the mode reported to the fleet: server, manual, local, idle or done."""
+        if self.phase is Phase.DONE:
+            return "done"
+        if self.active is not None:
+            return self.active.source
+        return "idle"
+
+    @property
+    def goal(self) -> np.ndarray | None:
+        """Return the goal being pursued, if any."""
+        return None if self.active is None else self.active.goal
+
+    # --- the loop -----------------------------------------------------------------------------------
+
+    def tick(self, now_s: float, dt_s: float) -> tuple[float, float]:
+        """Advance the robot's logic by one control period and return the (v, ω) command."""
+        if self.phase is Phase.START:
+            self._begin_scan() if self.cfg.scan_at_start else self._set_phase(Phase.SELECT)
+        elif self.phase in (Phase.SCAN, Phase.BACKOUT):
+            if self.follower.done:
+                self._after_motion(now_s)
+        elif self.phase is Phase.FOLLOW and self.follower.done:
+            self._arrived(now_s)
+        elif now_s - self._last_plan_s >= self.cfg.replan_period_s or self.phase is Phase.SELECT:
+            self._plan_step(now_s)
+        blocked = self.phase is Phase.FOLLOW and self._blocked_ahead(now_s)
+        self._watch_stuck(now_s, blocked)
+        return self.follower.update(self.pose, dt_s, blocked_ahead=blocked)
+
+    def _set_phase(self, phase: Phase) -> None:
+        self.phase = phase
+        if phase in (Phase.WAIT, Phase.DONE, Phase.SELECT):
+            self.follower.clear()
+
+    def _begin_scan(self) -> None:
+        self.follower.rotate_by(FULL_TURN_RAD)
+        self._set_phase(Phase.SCAN)
+
+    def _after_motion(self, now_s: float) -> None:
+        if self.phase is Phase.SCAN and self.active is not None:
+            self._finish_goal()
+        self._set_phase(Phase.SELECT)
+        self._plan_step(now_s)
+
+    def _arrived(self, now_s: float) -> None:
+        if self.active is not None and (self.active.source == "server" or self.strategy.scan_on_arrival):
+            self._begin_scan()
+            return
+        self._finish_goal()
+        self._set_phase(Phase.SELECT)
+        self._plan_step(now_s)
+
+    def _finish_goal(self) -> None:
+        a, self.active = self.active, None
+        if a is None:
+            return
+        self.finished_goals += 1
+        if a.source == "local":
+            self.strategy.on_finished(a.goal, self._context(0.0))
+        else:
+            self._give_up_external(a.goal)  # reached and scanned: the server must not resend it
+
+    # --- planning (Algorithm 5) ----------------------------------------------------------------------
+
+    def _plan_step(self, now_s: float) -> None:
+        self._last_plan_s = now_s
+        source, goal = self.client.multiplex(now_s)
+        if source != "local":
+            self._pursue_external(now_s, source, goal)
+            return
+        if self.client.server_alive(now_s):
+            self._drop_local_if_any()
+            self._set_phase(Phase.DONE if self.client.server_done else Phase.WAIT)
+            return
+        self._pursue_local(now_s)
+
+    def _give_up(self, a: ActiveGoal, now_s: float) -> None:
+        """Never pursue goal ``a`` again: locally, or by reporting it to the server."""
+        if a.source == "local":
+            self.strategy.on_unreachable(a.goal, self._context(now_s))
+        else:
+            self._give_up_external(a.goal)
+
+    def _give_up_external(self, goal: np.ndarray) -> None:
+        self.unreachable_reports.append(goal)
+        self.client.reject(goal)
+
+    def _drop_local_if_any(self) -> None:
+        if self.active is not None and self.active.source == "local":
+            self.active = None
+
+    def _pursue_external(self, now_s: float, source: str, goal: np.ndarray) -> None:
+        same = (
+            self.active is not None and self.active.source == source and np.allclose(self.active.goal, goal)
+        )
+        if same and self.phase is Phase.FOLLOW:
+            self._replan_active(now_s)
+            return
+        self.active = ActiveGoal(source, np.asarray(goal, dtype=float))
+        if not self._plan_to_active(now_s):
+            self._give_up_external(self.active.goal)
+            self.active = None
+            self._set_phase(Phase.WAIT)
+
+    def _pursue_local(self, now_s: float) -> None:
+        ctx = self._context(now_s)
+        if self.active is not None and self.active.source == "local":
+            if now_s - self._last_reconsider_s >= self.strategy.reconsider_period_s:
+                self._last_reconsider_s = now_s
+                if not self.strategy.still_useful(self.active.goal, ctx):
+                    self.active = None
+            if self.active is not None:
+                self._replan_active(now_s)
+                return
+        self.active = None
+        for goal in self.strategy.candidates(ctx)[: self.cfg.max_goal_tries]:
+            self.active = ActiveGoal("local", np.asarray(goal, dtype=float))
+            if self._plan_to_active(now_s):
+                self._last_reconsider_s = now_s
+                return
+            self.strategy.on_unreachable(self.active.goal, ctx)
+            self.active = None
+        if len(self.strategy.candidates(ctx)) == 0:
+            self._set_phase(Phase.DONE)
+        else:
+            self._set_phase(Phase.SELECT)
+
+    def _replan_active(self, now_s: float) -> None:
+        if not self._plan_to_active(now_s):
+            a, self.active = self.active, None
+            if a is None:
+                return
+            self._give_up(a, now_s)
+            self._set_phase(Phase.SELECT)
+
+    def _plan_to_active(self, now_s: float) -> bool:
+        """Plan a path to the active goal and hand it to the follower; False when there is no path."""
+        p = self.pose
+        result: PlanResult = self.planner.plan(
+            self.map,
+            self.boundary,
+            (p.x, p.y),
+            (self.active.goal[0], self.active.goal[1]),
+            self._neighbour_xy(now_s),
+        )
+        if result.escape is not None:
+            self._back_out(result.escape)
+            return True
+        if result.waypoints is None:
+            return False
+        self.active.target = result.target
+        self.follower.set_path(result.waypoints)
+        self._set_phase(Phase.FOLLOW)
+        return True
+
+    def _back_out(self, escape_xy: tuple[float, float]) -> None:
+        """Algorithm 5 line 9: the robot's own cell is blocked, so move to the nearest free cell first."""
+        p = self.pose
+        bearing = math.atan2(escape_xy[1] - p.y, escape_xy[0] - p.x) - p.yaw
+        behind = math.cos(bearing) < 0.0
+        self.follower.set_path([escape_xy], reverse=behind)
+        self._set_phase(Phase.BACKOUT)
+
+    # --- safety ---------------------------------------------------------------------------------------
+
+    def _blocked_ahead(self, now_s: float) -> bool:
+        """Return True when an obstacle or robot lies in the swept corridor just ahead of the robot."""
+        p = self.pose
+        c, s = math.cos(p.yaw), math.sin(p.yaw)
+        lim = self.cfg.limits
+        reach = self.cfg.robot_radius_m + 0.12 + lim.max_speed_mps**2 / (2.0 * lim.max_accel_mps2)
+        for nx, ny in self._neighbour_xy(now_s):
+            dx, dy = nx - p.x, ny - p.y
+            ahead, side = dx * c + dy * s, -dx * s + dy * c
+            if (
+                0.0 < ahead < reach + self.cfg.robot_radius_m + 0.1
+                and abs(side) < 2.0 * self.cfg.robot_radius_m + 0.1
+            ):
+                return True
+        pts = _corridor_points(
+            p,
+            self.cfg.robot_radius_m + 0.03,
+            self.cfg.robot_radius_m,
+            reach,
+            self.cfg.planning.band_lo_m,
+            self.cfg.planning.band_hi_m,
+        )
+        return bool(np.any(self.map.states_at(pts) == OCCUPIED))
+
+    def _watch_stuck(self, now_s: float, blocked: bool) -> None:
+        if not blocked:
+            self._blocked_since_s = None
+            return
+        if self._blocked_since_s is None:
+            self._blocked_since_s = now_s
+        waited = now_s - self._blocked_since_s
+        if waited >= self.cfg.stuck_abandon_s and self.active is not None:
+            self._blocked_since_s = None
+            self._give_up(self.active, now_s)
+            self.active = None
+            self._set_phase(Phase.SELECT)
+        elif waited >= self.cfg.stuck_replan_s and now_s - self._last_plan_s >= self.cfg.stuck_replan_s:
+            self._last_plan_s = now_s
+            self._replan_active(now_s)
+
+    # --- helpers --------------------------------------------------------------------------------------
+
+    def _context(self, now_s: float) -> ExplorationContext:
+        return ExplorationContext(self.map, self.pose, self.boundary, self.unreachable, now_s, self.rng)
+
+    def _neighbour_xy(self, now_s: float) -> list[tuple[float, float]]:
+        limit = self.cfg.neighbour_timeout_s
+        return [n.xy for n in self.neighbours.values() if now_s - n.stamp_s <= limit]
+
+
+def _corridor_points(
+    p: Pose2D, half_width_m: float, start_m: float, reach_m: float, z_lo: float, z_hi: float
+) -> np.ndarray:
+    """Return sample points (N, 3) covering the corridor ahead of pose ``p`` within the height band."""
+    step = 0.05
+    fwd = np.arange(start_m, reach_m + 1e-9, step)
+    side = np.arange(-half_width_m, half_width_m + 1e-9, step)
+    zs = np.arange(z_lo + 0.025, z_hi, step)
+    F, S, Z = np.meshgrid(fwd, side, zs, indexing="ij")
+    c, s = math.cos(p.yaw), math.sin(p.yaw)
+    x = p.x + F * c - S * s
+    y = p.y + F * s + S * c
+    return np.stack([x.ravel(), y.ravel(), Z.ravel()], axis=1)

@@ -1,0 +1,1 @@
+"""The server system (thesis §4.2): merged map, goal evaluation and assignment, as pure logic."""

@@ -1,0 +1,261 @@
+"""The coordination server's logic (stage 2): robots by name, the merged map in the root robot's frame,
+Algorithm 1 on the merged map, a Coordinator (Algorithms 2 and 3 for ``voronoi``), and the unreachable set.
+
+Every cycle: merge the frames that arrived (eq. 4.1, ray-cast from each frame's own sensor origin, other
+robots' bodies removed), evaluate the merged map within the boundary, assign, and transform each goal back
+into its robot's frame (eq. 4.2 inverted). All goals leave in one message keyed by robot name.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from shared.coordination.coordinator import Coordinator
+from shared.exploration.goal_set import GoalSet
+from shared.geometry import Aabb, Pose2D
+from shared.mapping.voxel_map import VoxelMap
+from shared.merging import CloudFrame, relative_transform, split_robot_hits
+from shared.robot.boundary import Boundary
+from shared.strategies.base import ExplorationContext
+from shared.strategies.oens import unexplored_clusters
+
+
+@dataclass(frozen=True)
+class ServerConfig:
+    """Server settings; lengths in metres, times in seconds."""
+
+    area_fleet: Aabb
+    root_robot: str | None = None  # None: the first robot to report becomes the root
+    map_resolution_m: float = 0.05
+    cluster_size_m: tuple[float, float, float] = (0.25, 0.25, 0.25)
+    unknown_fraction: float = 0.5
+    unreachable_tolerance_m: float = 0.15
+    robot_radius_m: float = 0.18
+    robot_height_m: float = 0.45
+    max_frames_per_cycle: int = 400
+    robot_timeout_s: float = 10.0
+
+
+@dataclass
+class RobotRecord:
+    """What the server keeps per robot: initial pose (fleet and root frames), current pose, frames."""
+
+    name: str
+    initial_pose_fleet: Pose2D
+    T_root_robot: Pose2D
+    pose_own: Pose2D = Pose2D()
+    last_seen_s: float = 0.0
+    frames_merged: int = 0
+    last_seq: int = 0
+    mode: str = "idle"
+
+    @property
+    def pose_root(self) -> Pose2D:
+        """Return the current pose in the root frame (eq. 4.2)."""
+        return self.T_root_robot.compose(self.pose_own)
+
+
+@dataclass
+class CycleTiming:
+    """Milliseconds spent in each stage of one server cycle."""
+
+    merge_ms: float
+    evaluate_ms: float
+    assign_ms: float
+    frames: int
+    goals: int
+
+
+@dataclass
+class GoalsOut:
+    """One cycle's output: goals in each robot's own frame, manual-goal robots, and whether all is done."""
+
+    goals: dict[str, tuple[float, float, float] | None]
+    manual: list[str]
+    done: bool
+    candidates: int
+
+
+class ServerCore:
+    """The server system without I/O."""
+
+    def __init__(self, cfg: ServerConfig, coordinator: Coordinator) -> None:
+        self.cfg = cfg
+        self.coordinator = coordinator
+        self.robots: dict[str, RobotRecord] = {}
+        self.root_name: str | None = cfg.root_robot
+        self.root_initial_fleet: Pose2D | None = None
+        self.map = VoxelMap(resolution_m=cfg.map_resolution_m)
+        self.unreachable = GoalSet(cfg.unreachable_tolerance_m)
+        self.area_root: Aabb | None = None  # operator boundary, root frame; None: the configured area
+        self.manual_root: dict[str, np.ndarray] = {}
+        self.pending: deque[CloudFrame] = deque()
+        self.timings: deque[CycleTiming] = deque(maxlen=2000)
+        self.cycles = 0
+        self.last_candidates = 0
+
+    # --- inputs ---------------------------------------------------------------------------------------
+
+    def on_state(
+        self, name: str, initial_pose_fleet: Pose2D, pose_own: Pose2D, now_s: float, mode: str = ""
+    ) -> None:
+        """Register or update robot ``name`` (robots may join at any time)."""
+        if self.root_name is None:
+            self.root_name = name
+        if name == self.root_name and self.root_initial_fleet is None:
+            self.root_initial_fleet = initial_pose_fleet
+            for r in self.robots.values():
+                r.T_root_robot = relative_transform(initial_pose_fleet, r.initial_pose_fleet)
+        rec = self.robots.get(name)
+        if rec is None or rec.initial_pose_fleet != initial_pose_fleet:
+            rec = RobotRecord(name, initial_pose_fleet, self._root_transform(initial_pose_fleet))
+            self.robots[name] = rec
+        rec.pose_own, rec.last_seen_s = pose_own, now_s
+        rec.mode = mode or rec.mode
+
+    def on_cloud(self, frame: CloudFrame) -> bool:
+        """Queue a cloud frame from a known robot; return False (and drop it) for an unknown robot."""
+        rec = self.robots.get(frame.robot)
+        if rec is None:
+            return False
+        rec.last_seq = max(rec.last_seq, frame.seq)
+        self.pending.append(frame)
+        return True
+
+    def on_unreachable(self, name: str, goal_own: np.ndarray) -> bool:
+        """Add a goal reported by robot ``name`` (its own frame) to the unreachable set, forever."""
+        rec = self.robots.get(name)
+        if rec is None:
+            return False
+        if self._manual_reached(name, goal_own):
+            del self.manual_root[name]  # a manual goal is done once reached; it is no exploration goal
+            return True
+        self.unreachable.add(rec.T_root_robot.transform_points(np.asarray(goal_own, dtype=float)[None, :])[0])
+        return True
+
+    def on_boundary(self, area_root: Aabb) -> None:
+        """Replace the exploration boundary (root frame) at run time."""
+        self.area_root = area_root
+
+    def on_manual_goal(self, name: str, goal_root: np.ndarray | None) -> bool:
+        """Set (or clear, with None) a manual goal for robot ``name``; False for an unknown robot."""
+        if name not in self.robots:
+            return False
+        if goal_root is None:
+            self.manual_root.pop(name, None)
+        else:
+            self.manual_root[name] = np.asarray(goal_root, dtype=float)
+        return True
+
+    def remove_robot(self, name: str) -> None:
+        """Forget a robot that left: its region goes to the others; what it mapped stays."""
+        self.robots.pop(name, None)
+        self.manual_root.pop(name, None)
+
+    # --- the cycle ------------------------------------------------------------------------------------
+
+    def boundary(self) -> Boundary | None:
+        """Return the exploration boundary in the root frame, or None before the root is known."""
+        if self.area_root is not None:
+            return Boundary(self.area_root)
+        if self.root_initial_fleet is None:
+            return None
+        return Boundary(self.cfg.area_fleet, self.root_initial_fleet.inverse())
+
+    def cycle(self, now_s: float) -> GoalsOut | None:
+        """Merge, evaluate and assign; return the goals message content (None before any robot/root)."""
+        bound = self.boundary()
+        if bound is None or not self.robots:
+            return None
+        t0 = time.perf_counter()
+        frames = self.merge_pending()
+        t1 = time.perf_counter()
+        goals = self.candidate_goals(bound, now_s)
+        t2 = time.perf_counter()
+        out = self.assign(goals)
+        t3 = time.perf_counter()
+        self.cycles += 1
+        self.timings.append(
+            CycleTiming((t1 - t0) * 1e3, (t2 - t1) * 1e3, (t3 - t2) * 1e3, frames, len(goals))
+        )
+        return out
+
+    def merge_pending(self) -> int:
+        """Insert up to ``max_frames_per_cycle`` queued frames into the merged map; return how many."""
+        n = 0
+        while self.pending and n < self.cfg.max_frames_per_cycle:
+            self.merge_frame(self.pending.popleft())
+            n += 1
+        return n
+
+    def merge_frame(self, frame: CloudFrame) -> None:
+        """Transform one frame into the root frame (eq. 4.1) and ray-cast it from its own sensor origin."""
+        rec = self.robots.get(frame.robot)
+        if rec is None:
+            return
+        f = frame.transformed(rec.T_root_robot)
+        others = [(r.pose_root.x, r.pose_root.y) for r in self.robots.values() if r.name != frame.robot]
+        hits, free_ends = split_robot_hits(
+            f.origin, f.hits, others, self.cfg.robot_radius_m + 0.12, self.cfg.robot_height_m + 0.1
+        )
+        ends = np.concatenate([f.ends, free_ends]) if len(free_ends) else f.ends
+        self.map.insert_scan(f.origin, hits, ends)
+        rec.frames_merged += 1
+
+    def candidate_goals(self, bound: Boundary, now_s: float) -> np.ndarray:
+        """Return Algorithm 1's goals on the merged map, minus the unreachable set (root frame)."""
+        ctx = ExplorationContext(self.map, Pose2D(), bound, self.unreachable, now_s, np.random.default_rng(0))
+        goals = unexplored_clusters(ctx, self.cfg.cluster_size_m, self.cfg.unknown_fraction)
+        self.last_candidates = len(goals)
+        return goals
+
+    def assign(self, goals: np.ndarray) -> GoalsOut:
+        """Run the coordinator, overlay manual goals, and express each goal in its robot's own frame."""
+        names = sorted(self.robots)
+        auto = [n for n in names if n not in self.manual_root]
+        chosen = self.coordinator.assign(
+            goals, {n: (self.robots[n].pose_root.x, self.robots[n].pose_root.y) for n in auto}
+        )
+        chosen.update({n: g for n, g in self.manual_root.items() if n in self.robots})
+        out: dict[str, tuple[float, float, float] | None] = {}
+        for n in names:
+            g = chosen.get(n)
+            if g is None:
+                out[n] = None
+                continue
+            local = (
+                self.robots[n].T_root_robot.inverse().transform_points(np.asarray(g, dtype=float)[None, :])[0]
+            )
+            out[n] = (float(local[0]), float(local[1]), float(local[2]))
+        done = len(goals) == 0 and not self.manual_root and self.cycles > 0
+        return GoalsOut(out, sorted(n for n in self.manual_root if n in self.robots), done, len(goals))
+
+    # --- helpers --------------------------------------------------------------------------------------
+
+    def _root_transform(self, initial_pose_fleet: Pose2D) -> Pose2D:
+        if self.root_initial_fleet is None:
+            return Pose2D()
+        return relative_transform(self.root_initial_fleet, initial_pose_fleet)
+
+    def _manual_reached(self, name: str, goal_own: np.ndarray) -> bool:
+        g = self.manual_root.get(name)
+        if g is None:
+            return False
+        local = self.robots[name].T_root_robot.inverse().transform_points(g[None, :])[0]
+        return float(np.hypot(local[0] - goal_own[0], local[1] - goal_own[1])) < 0.05
+
+    def timing_stats(self) -> dict:
+        """Return median and p95 of the total cycle time, in ms, over the kept cycles."""
+        if not self.timings:
+            return {"cycles": 0}
+        tot = np.array([t.merge_ms + t.evaluate_ms + t.assign_ms for t in self.timings])
+        return {
+            "cycles": self.cycles,
+            "median_ms": float(np.median(tot)),
+            "p95_ms": float(np.percentile(tot, 95)),
+            "last": asdict(self.timings[-1]),
+        }

@@ -1,0 +1,94 @@
+"""``oens``: the thesis's two-stage OctoMap exploration (robot stage: Algorithms 1 and 4).
+
+Alone, a robot evaluates its own map with Algorithm 1 and drives to the nearest candidate. With more than one
+robot the fleet also runs the server (stage 2, Voronoi assignment), whose goals win in the multiplexer.
+``oens-independent`` is the same robot logic with no server: the baseline that shows what coordination buys.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from shared.exploration.cluster_goals import cluster_goals
+from shared.mapping import FREE
+from shared.strategies.base import ExplorationContext, ExplorationStrategy, register
+
+
+def unexplored_clusters(ctx: ExplorationContext, cluster_size_m, unknown_fraction: float) -> np.ndarray:
+    """Return Algorithm 1's candidate goals inside the (possibly rotated) boundary, minus unreachable ones."""
+    area = ctx.boundary.aabb_local()
+    states, origin = ctx.map.states_box(area.lo, area.hi)
+    if states.size == 0:
+        return np.zeros((0, 3))
+    inside = ctx.boundary.column_mask(origin, ctx.map.resolution_m, states.shape[:2])
+    # Voxels outside the real area count as known, so they never make a cluster look unexplored.
+    states = np.where(inside[:, :, None], states, np.int8(FREE))
+    goals = cluster_goals(states, origin, ctx.map.resolution_m, cluster_size_m, unknown_fraction)
+    if len(goals):
+        goals = goals[ctx.boundary.contains_xy(goals)]
+    return ctx.unreachable.filter(goals)
+
+
+def order_nearest_observable(goals: np.ndarray, x: float, y: float, min_goal_distance_m: float) -> np.ndarray:
+    """Order goals nearest first (Algorithm 4, applied repeatedly), but put goals closer than
+    ``min_goal_distance_m`` last: the sensor cannot see the floor that close, so they are best seen later
+    from further away."""
+    if len(goals) == 0:
+        return goals
+    d = np.hypot(goals[:, 0] - x, goals[:, 1] - y)
+    key = np.where(d < min_goal_distance_m, d + 1e6, d)
+    return goals[np.argsort(key, kind="stable")]
+
+
+@register
+class Oens(ExplorationStrategy):
+    """Nearest unexplored voxel cluster (Algorithms 1 and 4); Voronoi server with several robots."""
+
+    name = "oens"
+    coordinator = "voronoi"
+    scan_on_arrival = True
+
+    def __init__(
+        self,
+        cluster_size_m: tuple[float, float, float] = (0.25, 0.25, 0.25),
+        unknown_fraction: float = 0.5,
+        min_goal_distance_m: float = 0.8,
+    ) -> None:
+        if not 0.0 < unknown_fraction <= 1.0:
+            raise ValueError("unknown_fraction must be in (0, 1]")
+        if min(cluster_size_m) <= 0:
+            raise ValueError("cluster_size_m must be positive")
+        self.cluster_size_m = tuple(cluster_size_m)
+        self.unknown_fraction = unknown_fraction
+        self.min_goal_distance_m = min_goal_distance_m
+        self._last: np.ndarray = np.zeros((0, 3))
+
+    def candidates(self, ctx: ExplorationContext) -> np.ndarray:
+        """Return Algorithm 1's candidates, nearest observable first."""
+        goals = unexplored_clusters(ctx, self.cluster_size_m, self.unknown_fraction)
+        self._last = goals
+        return order_nearest_observable(goals, ctx.pose.x, ctx.pose.y, self.min_goal_distance_m)
+
+    def still_useful(self, goal: np.ndarray, ctx: ExplorationContext) -> bool:
+        """Keep the goal while its cluster is still a candidate."""
+        goals = unexplored_clusters(ctx, self.cluster_size_m, self.unknown_fraction)
+        self._last = goals
+        if len(goals) == 0:
+            return False
+        return bool(
+            np.min(np.hypot(goals[:, 0] - goal[0], goals[:, 1] - goal[1]) + np.abs(goals[:, 2] - goal[2]))
+            < 1e-6
+        )
+
+    def on_finished(self, goal: np.ndarray, ctx: ExplorationContext) -> None:
+        """A goal still unexplored after the robot reached it and scanned cannot be explored: drop it."""
+        if self.still_useful(goal, ctx):
+            ctx.unreachable.add(goal)
+
+
+@register
+class OensIndependent(Oens):
+    """The same robot logic with no server: every robot explores alone."""
+
+    name = "oens-independent"
+    coordinator = None
