@@ -113,8 +113,16 @@ def _write_tree_stream(flat, offsets, shapes, keys_lo, out):
         kx, ky, kz = 2 * stack[top, 1], 2 * stack[top, 2], 2 * stack[top, 3]
         first, second = 0, 0
         for pos in range(8):
-            c = _child_code(flat, offsets, shapes, keys_lo, child_level,
-                            kx + (pos & 1), ky + ((pos >> 1) & 1), kz + ((pos >> 2) & 1))
+            c = _child_code(
+                flat,
+                offsets,
+                shapes,
+                keys_lo,
+                child_level,
+                kx + (pos & 1),
+                ky + ((pos >> 1) & 1),
+                kz + ((pos >> 2) & 1),
+            )
             codes[pos] = c
             if c != 0:
                 n_nodes += 1

@@ -4,6 +4,9 @@ Conventions shared with OctoMap (OcTreeBaseImpl / OccupancyOcTreeBase): voxel in
 along each axis (OctoMap key = i + 32768), voxel centre (i + 0.5) * res. The grid holds float32 log-odds,
 NaN for never-observed voxels. ``stamp`` records the id of the last scan that updated each voxel, which is
 how each voxel gets at most one update per scan without building OctoMap's key sets.
+
+Argument bundles: ``grid_lo`` is the (x, y, z) global index of grid voxel [0, 0, 0]; ``model`` is the
+float32 log-odds (hit, miss, clamp_lo, clamp_hi); points are (x, y, z) tuples in metres.
 """
 
 from __future__ import annotations
@@ -15,11 +18,18 @@ import numpy as np
 
 
 @numba.njit(cache=True)
-def _updated_logodds(value, delta, clamp_lo, clamp_hi):
+def _updated_logodds(value, delta, model):
     """Return a voxel's log-odds after one update; NaN (unobserved) starts at 0 like a new OctoMap node."""
     if np.isnan(value):
         value = np.float32(0.0)
-    return min(max(value + delta, clamp_lo), clamp_hi)
+    return min(max(value + delta, model[2]), model[3])
+
+
+@numba.njit(cache=True)
+def _voxel_index(point, res):
+    """Return the global voxel index of a point, as OctoMap's coordToKey: floor(x * (1/res))."""
+    inv_res = 1.0 / res
+    return math.floor(point[0] * inv_res), math.floor(point[1] * inv_res), math.floor(point[2] * inv_res)
 
 
 @numba.njit(cache=True)
@@ -41,37 +51,33 @@ def _nearest_border_axis(t_x, t_y, t_z):
 
 
 @numba.njit(cache=True)
-def _clear_ray(logodds, stamp, scan_id, gx, gy, gz, inv_res, res,
-               ox, oy, oz, ex, ey, ez, miss, clamp_lo, clamp_hi):
-    """Miss-update every voxel the segment o->e traverses, the end voxel excluded (computeRayKeys's walk).
+def _clear_ray(logodds, stamp, scan_id, grid_lo, res, start, end, model):
+    """Miss-update every voxel the segment start->end traverses, the end voxel excluded (computeRayKeys).
 
     Voxels off the grid (outside the z range) are skipped; voxels already updated this scan are left alone.
     """
-    kx = math.floor(ox * inv_res)
-    ky = math.floor(oy * inv_res)
-    kz = math.floor(oz * inv_res)
-    end_x = math.floor(ex * inv_res)
-    end_y = math.floor(ey * inv_res)
-    end_z = math.floor(ez * inv_res)
+    kx, ky, kz = _voxel_index(start, res)
+    end_x, end_y, end_z = _voxel_index(end, res)
     if kx == end_x and ky == end_y and kz == end_z:
         return
     # OctoMap forms the direction in single precision (point3d); doing the same keeps rays that end a hair
     # from a voxel border walking the same voxels as OctoMap's.
-    dx = np.float32(ex) - np.float32(ox)
-    dy = np.float32(ey) - np.float32(oy)
-    dz = np.float32(ez) - np.float32(oz)
+    dx = np.float32(end[0]) - np.float32(start[0])
+    dy = np.float32(end[1]) - np.float32(start[1])
+    dz = np.float32(end[2]) - np.float32(start[2])
     length = math.sqrt(dx * dx + dy * dy + dz * dz)
     norm = np.float32(length)
-    step_x, t_x, dt_x = _axis_setup(ox, dx / norm, kx, res)
-    step_y, t_y, dt_y = _axis_setup(oy, dy / norm, ky, res)
-    step_z, t_z, dt_z = _axis_setup(oz, dz / norm, kz, res)
+    step_x, t_x, dt_x = _axis_setup(start[0], dx / norm, kx, res)
+    step_y, t_y, dt_y = _axis_setup(start[1], dy / norm, ky, res)
+    step_z, t_z, dt_z = _axis_setup(start[2], dz / norm, kz, res)
+    gx, gy, gz = grid_lo
     nx, ny, nz = logodds.shape
     while True:
         # The per-voxel update stays inline: a call taking the arrays costs refcounting on every voxel.
         x, y, z = kx - gx, ky - gy, kz - gz
         if 0 <= x < nx and 0 <= y < ny and 0 <= z < nz and stamp[x, y, z] != scan_id:
             stamp[x, y, z] = scan_id
-            logodds[x, y, z] = _updated_logodds(logodds[x, y, z], miss, clamp_lo, clamp_hi)
+            logodds[x, y, z] = _updated_logodds(logodds[x, y, z], model[1], model)
         dim = _nearest_border_axis(t_x, t_y, t_z)
         if dim == 0:
             kx += step_x
@@ -90,53 +96,43 @@ def _clear_ray(logodds, stamp, scan_id, gx, gy, gz, inv_res, res,
 
 
 @numba.njit(cache=True)
-def _clear_cut_ray(logodds, stamp, scan_id, gx, gy, gz, inv_res, res, ox, oy, oz, end, max_range,
-                   miss, clamp_lo, clamp_hi):
-    """Clear the ray towards ``end``, cut at ``max_range`` metres from the origin when it is longer."""
-    dx = end[0] - ox
-    dy = end[1] - oy
-    dz = end[2] - oz
-    length = math.sqrt(dx * dx + dy * dy + dz * dz)
-    scale = 1.0
-    if max_range >= 0.0 and length > max_range:
-        scale = max_range / length
-    _clear_ray(logodds, stamp, scan_id, gx, gy, gz, inv_res, res,
-               ox, oy, oz, ox + dx * scale, oy + dy * scale, oz + dz * scale, miss, clamp_lo, clamp_hi)
+def _beyond_range(start, end, max_range):
+    """Return whether end lies further than max_range metres from start (max_range < 0: no limit)."""
+    dx, dy, dz = end[0] - start[0], end[1] - start[1], end[2] - start[2]
+    return max_range >= 0.0 and math.sqrt(dx * dx + dy * dy + dz * dz) > max_range
 
 
 @numba.njit(cache=True)
-def integrate_scan(logodds, stamp, scan_id, grid_lo, res, origin, hits, max_range_ends, max_range,
-                   hit, miss, clamp_lo, clamp_hi):
+def _cut_at_max_range(start, end, max_range):
+    """Return end, pulled in to max_range metres from start when it lies further."""
+    if not _beyond_range(start, end, max_range):
+        return end
+    dx, dy, dz = end[0] - start[0], end[1] - start[1], end[2] - start[2]
+    scale = max_range / math.sqrt(dx * dx + dy * dy + dz * dz)
+    return (start[0] + dx * scale, start[1] + dy * scale, start[2] + dz * scale)
+
+
+@numba.njit(cache=True)
+def integrate_scan(logodds, stamp, scan_id, grid_lo, res, origin, hits, max_range_ends, max_range, model):
     """Integrate one scan like OctoMap's insertPointCloud(cloud, origin, max_range, False, False).
 
     Hits within ``max_range`` (metres, < 0 for unlimited) mark their end voxel occupied and the voxels before
     it free; longer hits and all ``max_range_ends`` only clear, cut at ``max_range``. Each voxel is updated at
     most once and an occupied end voxel wins over free space, because hits are applied before any clearing.
     """
-    gx, gy, gz = grid_lo[0], grid_lo[1], grid_lo[2]
-    inv_res = 1.0 / res
-    ox, oy, oz = origin[0], origin[1], origin[2]
+    start = (origin[0], origin[1], origin[2])
+    gx, gy, gz = grid_lo
     nx, ny, nz = logodds.shape
-    n_hits = hits.shape[0]
-    is_hit = np.empty(n_hits, dtype=np.bool_)
-    for i in range(n_hits):
-        dx = hits[i, 0] - ox
-        dy = hits[i, 1] - oy
-        dz = hits[i, 2] - oz
-        is_hit[i] = max_range < 0.0 or math.sqrt(dx * dx + dy * dy + dz * dz) <= max_range
-        x = math.floor(hits[i, 0] * inv_res) - gx
-        y = math.floor(hits[i, 1] * inv_res) - gy
-        z = math.floor(hits[i, 2] * inv_res) - gz
-        if is_hit[i] and 0 <= x < nx and 0 <= y < ny and 0 <= z < nz and stamp[x, y, z] != scan_id:
+    for i in range(hits.shape[0]):
+        end = (hits[i, 0], hits[i, 1], hits[i, 2])
+        if _beyond_range(start, end, max_range):
+            continue
+        kx, ky, kz = _voxel_index(end, res)
+        x, y, z = kx - gx, ky - gy, kz - gz
+        if 0 <= x < nx and 0 <= y < ny and 0 <= z < nz and stamp[x, y, z] != scan_id:
             stamp[x, y, z] = scan_id
-            logodds[x, y, z] = _updated_logodds(logodds[x, y, z], hit, clamp_lo, clamp_hi)
-    for i in range(n_hits):
-        if is_hit[i]:
-            _clear_ray(logodds, stamp, scan_id, gx, gy, gz, inv_res, res,
-                       ox, oy, oz, hits[i, 0], hits[i, 1], hits[i, 2], miss, clamp_lo, clamp_hi)
-        else:
-            _clear_cut_ray(logodds, stamp, scan_id, gx, gy, gz, inv_res, res,
-                           ox, oy, oz, hits[i], max_range, miss, clamp_lo, clamp_hi)
-    for i in range(max_range_ends.shape[0]):
-        _clear_cut_ray(logodds, stamp, scan_id, gx, gy, gz, inv_res, res,
-                       ox, oy, oz, max_range_ends[i], max_range, miss, clamp_lo, clamp_hi)
+            logodds[x, y, z] = _updated_logodds(logodds[x, y, z], model[0], model)
+    for rays in (hits, max_range_ends):
+        for i in range(rays.shape[0]):
+            end = _cut_at_max_range(start, (rays[i, 0], rays[i, 1], rays[i, 2]), max_range)
+            _clear_ray(logodds, stamp, scan_id, grid_lo, res, start, end, model)

@@ -58,15 +58,14 @@ class OccupancyParams:
         if not (self.clamp_min < self.occupancy_threshold < self.clamp_max):
             raise ValueError("need clamp_min < occupancy_threshold < clamp_max")
 
-    def logodds_f32(self) -> dict[str, np.float32]:
-        """Return the parameters as float32 log-odds, the precision OctoMap stores nodes in."""
-        return {
-            "hit": np.float32(logodds(self.prob_hit)),
-            "miss": np.float32(logodds(self.prob_miss)),
-            "clamp_lo": np.float32(logodds(self.clamp_min)),
-            "clamp_hi": np.float32(logodds(self.clamp_max)),
-            "threshold": np.float32(logodds(self.occupancy_threshold)),
-        }
+    def update_model(self) -> tuple[np.float32, np.float32, np.float32, np.float32]:
+        """Return float32 log-odds (hit, miss, clamp_lo, clamp_hi): OctoMap's node precision."""
+        probs = (self.prob_hit, self.prob_miss, self.clamp_min, self.clamp_max)
+        return tuple(np.float32(logodds(p)) for p in probs)
+
+    def threshold_logodds(self) -> np.float32:
+        """Return the occupancy threshold as float32 log-odds."""
+        return np.float32(logodds(self.occupancy_threshold))
 
 
 class VoxelMap:
@@ -77,7 +76,7 @@ class VoxelMap:
         resolution_m: float = 0.05,
         z_min_m: float = -0.2,
         z_max_m: float = 1.8,
-        params: OccupancyParams = OccupancyParams(),  # noqa: B008 - frozen, so a shared default is safe
+        params: OccupancyParams = OccupancyParams(),
         max_range_m: float | None = None,
     ) -> None:
         if resolution_m <= 0.0:
@@ -92,7 +91,8 @@ class VoxelMap:
         self.params = params
         self.max_range_m = max_range_m
         self._inv_res = 1.0 / self.resolution_m  # OctoMap's resolution_factor: keys use x * (1/res)
-        self._model = params.logodds_f32()
+        self._model = params.update_model()
+        self._threshold = params.threshold_logodds()
         # Voxels covering [z_min, z_max): index range fixed for the map's life.
         iz_lo = math.floor(self.z_min_m * self._inv_res + _INDEX_EPS)
         iz_hi = math.ceil(self.z_max_m * self._inv_res - _INDEX_EPS)
@@ -110,14 +110,22 @@ class VoxelMap:
         ends = _as_octomap_coords(max_range_ends).reshape(-1, 3)
         if hits.shape[0] + ends.shape[0] == 0:
             return
-        self._grow_to_cover(np.vstack([origin[None, :], self._cut_at_max_range(origin, hits),
-                                       self._cut_at_max_range(origin, ends)]))
+        reach = [origin[None, :], self._cut_at_max_range(origin, hits), self._cut_at_max_range(origin, ends)]
+        self._grow_to_cover(np.vstack(reach))
         self._scan_id += 1
-        m = self._model
+        max_range = -1.0 if self.max_range_m is None else float(self.max_range_m)
+        grid_lo = tuple(int(v) for v in self._lo)
         integrate_scan(
-            self._logodds, self._stamp, self._scan_id, self._lo, self.resolution_m, origin, hits, ends,
-            -1.0 if self.max_range_m is None else float(self.max_range_m),
-            m["hit"], m["miss"], m["clamp_lo"], m["clamp_hi"],
+            self._logodds,
+            self._stamp,
+            self._scan_id,
+            grid_lo,
+            self.resolution_m,
+            origin,
+            hits,
+            ends,
+            max_range,
+            self._model,
         )
 
     def _cut_at_max_range(self, origin: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -146,7 +154,7 @@ class VoxelMap:
         grown = np.full(shape, np.nan, dtype=np.float32)
         if nx > 0:
             ox, oy = (self._lo[:2] - new_lo).tolist()
-            grown[ox:ox + nx, oy:oy + ny, :] = self._logodds
+            grown[ox : ox + nx, oy : oy + ny, :] = self._logodds
         self._logodds = grown
         self._stamp = np.zeros(shape, dtype=np.int32)  # stamps only matter within one scan
         self._lo = np.array([new_lo[0], new_lo[1], self._lo[2]], dtype=np.int64)
@@ -225,7 +233,7 @@ class VoxelMap:
 
     def _classify(self, logodds_values: np.ndarray) -> np.ndarray:
         """Return int8 states for log-odds values: NaN unknown, >= threshold occupied (isNodeOccupied)."""
-        occupied = np.where(logodds_values >= self._model["threshold"], OCCUPIED, FREE)
+        occupied = np.where(logodds_values >= self._threshold, OCCUPIED, FREE)
         return np.where(np.isnan(logodds_values), UNKNOWN, occupied).astype(np.int8)
 
     def _logodds_block(self, lo_index: np.ndarray, shape: np.ndarray) -> np.ndarray:
@@ -237,5 +245,5 @@ class VoxelMap:
             return block
         a, b = src_lo - self._lo, src_hi - self._lo
         c, d = src_lo - lo_index, src_hi - lo_index
-        block[c[0]:d[0], c[1]:d[1], c[2]:d[2]] = self._logodds[a[0]:b[0], a[1]:b[1], a[2]:b[2]]
+        block[c[0] : d[0], c[1] : d[1], c[2] : d[2]] = self._logodds[a[0] : b[0], a[1] : b[1], a[2] : b[2]]
         return block

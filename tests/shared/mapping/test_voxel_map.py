@@ -146,6 +146,7 @@ def test_known_mask_and_copy():
 
 # -- agreement with the OctoMap library -------------------------------------------------------------------
 
+
 def octomap_labels(tree: octomap.OcTree, lo_index: np.ndarray, shape: tuple) -> np.ndarray:
     """Return OctoMap's -1/0/1 labels at the centres of a block of voxels (global indices)."""
     idx = np.indices(shape).reshape(3, -1).T + lo_index
