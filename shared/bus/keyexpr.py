@@ -18,6 +18,7 @@ class KeyExprError(ValueError):
     """A string is not a valid (supported, canonical) key expression."""
 
 
+@lru_cache(maxsize=16384)
 def validate_key_expr(expr: str) -> str:
     """Return ``expr`` unchanged if it is a valid canonical key expression, else raise KeyExprError."""
     if not isinstance(expr, str) or not expr:
@@ -61,8 +62,9 @@ def key_expr_matches(expr: str, key: str) -> bool:
     return key_exprs_intersect(expr, key)
 
 
+@lru_cache(maxsize=16384)
 def key_exprs_intersect(a: str, b: str) -> bool:
-    """Return True if some concrete key matches both ``a`` and ``b``."""
+    """Return True if some concrete key matches both ``a`` and ``b`` (memoised: it runs on every put)."""
     validate_key_expr(a)
     validate_key_expr(b)
     return _intersect(tuple(a.split("/")), tuple(b.split("/")))

@@ -46,7 +46,7 @@ class ClientModule:
         return self.last_goals_s is not None and now_s - self.last_goals_s <= self.server_timeout_s
 
     def multiplex(self, now_s: float) -> tuple[str, np.ndarray | None]:
-        """Return (source, goal): ("manual" or "server", goal) while the server has one, else ("local", None)."""
+        """Return (source, goal): a manual or server goal while the server has one, else ("local", None)."""
         if self.server_goal is not None and self.server_alive(now_s):
             return ("manual" if self.goal_is_manual else "server"), self.server_goal
         return "local", None

@@ -19,12 +19,12 @@ from shared.control.pose_fusion import PoseFusion
 from shared.control.waypoint_follower import ControlLimits, WaypointFollower
 from shared.exploration.goal_set import GoalSet
 from shared.geometry import Aabb, Pose2D
-from shared.mapping import OCCUPIED
 from shared.mapping.voxel_map import VoxelMap
 from shared.merging import CloudFrame, split_robot_hits
 from shared.robot.boundary import Boundary
 from shared.robot.client_module import ClientModule
 from shared.robot.planning_module import PlanningModule, PlanningSettings, PlanResult
+from shared.robot.safety import Corridor, SweptArea, check_corridor, corridor_points, robot_in_corridor
 from shared.sensor import SensorSpec, ranges_to_points
 from shared.strategies.base import ExplorationContext, ExplorationStrategy
 
@@ -65,6 +65,9 @@ class RobotConfig:
     robot_radius_m: float = 0.18
     robot_height_m: float = 0.45
     boundary_margin_m: float = 0.5
+    peek_back_m: float = 0.3
+    peek_interval_s: float = 6.0
+    stall_s: float = 1.5
 
 
 @dataclass
@@ -108,6 +111,10 @@ class RobotSystem:
         self._blocked_since_s: float | None = None
         self.unreachable_reports: list[np.ndarray] = []
         self.finished_goals = 0
+        self.swept = SweptArea(cfg.map_resolution_m, cfg.robot_radius_m)
+        self._last_peek: tuple[float, float, float] | None = None  # (time, x, y)
+        self._stall_ref: tuple[float, float, float] | None = None  # (time, x, y) when pushing began
+        self.stalls = 0
 
     # --- inputs -------------------------------------------------------------------------------------
 
@@ -164,7 +171,9 @@ class RobotSystem:
     def set_area(self, box: Aabb, box_frame_fleet: Pose2D | None = None) -> None:
         """Replace the exploration boundary at run time: ``box`` is axis-aligned in a frame whose pose in
         the fleet frame is ``box_frame_fleet`` (the root robot's initial pose for an operator boundary)."""
-        self.boundary = Boundary(box, self.cfg.initial_pose_fleet.inverse().compose(box_frame_fleet or Pose2D()))
+        self.boundary = Boundary(
+            box, self.cfg.initial_pose_fleet.inverse().compose(box_frame_fleet or Pose2D())
+        )
         if self.phase is Phase.DONE:
             self.phase = Phase.SELECT
 
@@ -193,6 +202,8 @@ class RobotSystem:
 
     def tick(self, now_s: float, dt_s: float) -> tuple[float, float]:
         """Advance the robot's logic by one control period and return the (v, ω) command."""
+        p = self.pose
+        self.swept.add(p.x, p.y)
         if self.phase is Phase.START:
             self._begin_scan() if self.cfg.scan_at_start else self._set_phase(Phase.SELECT)
         elif self.phase in (Phase.SCAN, Phase.BACKOUT):
@@ -202,9 +213,11 @@ class RobotSystem:
             self._arrived(now_s)
         elif now_s - self._last_plan_s >= self.cfg.replan_period_s or self.phase is Phase.SELECT:
             self._plan_step(now_s)
-        blocked = self.phase is Phase.FOLLOW and self._blocked_ahead(now_s)
+        blocked = self._look_ahead(now_s)
         self._watch_stuck(now_s, blocked)
-        return self.follower.update(self.pose, dt_s, blocked_ahead=blocked)
+        cmd = self.follower.update(self.pose, dt_s, blocked_ahead=blocked)
+        self._watch_stall(now_s, cmd)
+        return cmd
 
     def _set_phase(self, phase: Phase) -> None:
         self.phase = phase
@@ -342,29 +355,80 @@ class RobotSystem:
 
     # --- safety ---------------------------------------------------------------------------------------
 
-    def _blocked_ahead(self, now_s: float) -> bool:
-        """Return True when an obstacle or robot lies in the swept corridor just ahead of the robot."""
+    def _look_ahead(self, now_s: float) -> bool:
+        """Return True when the robot must not drive on: the corridor it moves into is blocked, or unknown
+        and the robot backs up to look at it first."""
+        mode = str(self.follower.mode)
+        if self.phase not in (Phase.FOLLOW, Phase.BACKOUT) or mode not in ("forward", "backward"):
+            return False
+        direction = 1 if mode == "forward" else -1
         p = self.pose
-        c, s = math.cos(p.yaw), math.sin(p.yaw)
         lim = self.cfg.limits
-        reach = self.cfg.robot_radius_m + 0.12 + lim.max_speed_mps**2 / (2.0 * lim.max_accel_mps2)
-        for nx, ny in self._neighbour_xy(now_s):
-            dx, dy = nx - p.x, ny - p.y
-            ahead, side = dx * c + dy * s, -dx * s + dy * c
-            if (
-                0.0 < ahead < reach + self.cfg.robot_radius_m + 0.1
-                and abs(side) < 2.0 * self.cfg.robot_radius_m + 0.1
-            ):
-                return True
-        pts = _corridor_points(
+        stop_m = lim.max_speed_mps**2 / (2.0 * lim.max_accel_mps2)
+        wps = self.follower.remaining_waypoints
+        to_wp = p.distance_to(*wps[0]) if wps else 0.0
+        length = self.cfg.robot_radius_m + min(stop_m + 0.1, to_wp + 0.05)
+        if robot_in_corridor(
             p,
-            self.cfg.robot_radius_m + 0.03,
+            direction,
+            self._neighbour_xy(now_s),
+            length + self.cfg.robot_radius_m,
+            2.0 * self.cfg.robot_radius_m + 0.1,
+        ):
+            return True
+        pts = corridor_points(p, direction, self.cfg.robot_radius_m, self.cfg.robot_radius_m - 0.05, length)
+        band = self.cfg.planning
+        state = check_corridor(self.map, self.swept, pts, band.band_lo_m, band.band_hi_m)
+        if state is Corridor.UNKNOWN and direction == 1 and self._may_peek(now_s):
+            self._peek(now_s)
+            return True
+        return state is Corridor.BLOCKED
+
+    def _may_peek(self, now_s: float) -> bool:
+        """Back up to look only if not done just now, here, and if the way back is known to be free."""
+        p = self.pose
+        if self._last_peek is not None:
+            t, x, y = self._last_peek
+            if now_s - t < self.cfg.peek_interval_s or math.hypot(p.x - x, p.y - y) < 0.15:
+                return False
+        band = self.cfg.planning
+        back = corridor_points(
+            p,
+            -1,
             self.cfg.robot_radius_m,
-            reach,
-            self.cfg.planning.band_lo_m,
-            self.cfg.planning.band_hi_m,
+            self.cfg.robot_radius_m - 0.05,
+            self.cfg.robot_radius_m + self.cfg.peek_back_m,
         )
-        return bool(np.any(self.map.states_at(pts) == OCCUPIED))
+        return check_corridor(self.map, self.swept, back, band.band_lo_m, band.band_hi_m) is Corridor.CLEAR
+
+    def _peek(self, now_s: float) -> None:
+        """Reverse a little so the corridor ahead comes into the sensor's range, then plan again."""
+        p = self.pose
+        self._last_peek = (now_s, p.x, p.y)
+        d = self.cfg.peek_back_m
+        self.follower.set_path([(p.x - d * math.cos(p.yaw), p.y - d * math.sin(p.yaw))], reverse=True)
+        self._set_phase(Phase.BACKOUT)
+
+    def _watch_stall(self, now_s: float, cmd: tuple[float, float]) -> None:
+        """Detect pushing without moving (an unseen obstacle): back off and drop the goal."""
+        p = self.pose
+        if abs(cmd[0]) < 0.1:
+            self._stall_ref = None
+            return
+        if self._stall_ref is None or math.hypot(p.x - self._stall_ref[1], p.y - self._stall_ref[2]) > 0.03:
+            self._stall_ref = (now_s, p.x, p.y)
+            return
+        if now_s - self._stall_ref[0] >= self.cfg.stall_s:
+            self.stalls += 1
+            self._stall_ref = None
+            if self.active is not None:
+                self._give_up(self.active, now_s)
+                self.active = None
+            sign = -1.0 if cmd[0] > 0 else 1.0
+            self.follower.set_path(
+                [(p.x + sign * 0.2 * math.cos(p.yaw), p.y + sign * 0.2 * math.sin(p.yaw))], reverse=cmd[0] > 0
+            )
+            self._set_phase(Phase.BACKOUT)
 
     def _watch_stuck(self, now_s: float, blocked: bool) -> None:
         if not blocked:
@@ -390,18 +454,3 @@ class RobotSystem:
     def _neighbour_xy(self, now_s: float) -> list[tuple[float, float]]:
         limit = self.cfg.neighbour_timeout_s
         return [n.xy for n in self.neighbours.values() if now_s - n.stamp_s <= limit]
-
-
-def _corridor_points(
-    p: Pose2D, half_width_m: float, start_m: float, reach_m: float, z_lo: float, z_hi: float
-) -> np.ndarray:
-    """Return sample points (N, 3) covering the corridor ahead of pose ``p`` within the height band."""
-    step = 0.05
-    fwd = np.arange(start_m, reach_m + 1e-9, step)
-    side = np.arange(-half_width_m, half_width_m + 1e-9, step)
-    zs = np.arange(z_lo + 0.025, z_hi, step)
-    F, S, Z = np.meshgrid(fwd, side, zs, indexing="ij")
-    c, s = math.cos(p.yaw), math.sin(p.yaw)
-    x = p.x + F * c - S * s
-    y = p.y + F * s + S * c
-    return np.stack([x.ravel(), y.ravel(), Z.ravel()], axis=1)

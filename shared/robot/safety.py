@@ -1,0 +1,111 @@
+"""The control module's look-ahead: what lies in the corridor the robot is about to drive through.
+
+The depth sensor sees nothing closer than its minimum range (0.45 m on a Kinect), so the corridor just ahead
+of the robot is never visible at the moment it is entered. Driving into it is safe only if the map already
+knows it as free (seen earlier from further away) or the robot's own body has been there. Unknown cells ahead
+make the robot back up to look; occupied cells or another robot stop it.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+
+import numpy as np
+
+from shared.geometry import Pose2D
+from shared.mapping import FREE, OCCUPIED
+from shared.mapping.voxel_map import VoxelMap
+
+
+class Corridor(enum.Enum):
+    """What the corridor ahead holds."""
+
+    CLEAR = "clear"
+    UNKNOWN = "unknown"
+    BLOCKED = "blocked"
+
+
+class SweptArea:
+    """The floor cells the robot's footprint has covered: free by construction, even if never seen."""
+
+    def __init__(self, cell_m: float, radius_m: float) -> None:
+        self.cell_m = cell_m
+        self.radius_m = radius_m
+        self.cells: set[tuple[int, int]] = set()
+        self._last: tuple[float, float] | None = None
+        r = int(math.floor(radius_m / cell_m))
+        self._disc = [
+            (i, j)
+            for i in range(-r, r + 1)
+            for j in range(-r, r + 1)
+            if (i * i + j * j) * cell_m**2 <= radius_m**2
+        ]
+
+    def add(self, x: float, y: float) -> None:
+        """Mark the footprint at (x, y) as covered (skipped when the robot moved less than half a cell)."""
+        if self._last is not None and math.hypot(x - self._last[0], y - self._last[1]) < self.cell_m / 2:
+            return
+        self._last = (x, y)
+        cx, cy = int(math.floor(x / self.cell_m)), int(math.floor(y / self.cell_m))
+        self.cells.update((cx + i, cy + j) for i, j in self._disc)
+
+    def contains(self, xy: np.ndarray) -> np.ndarray:
+        """Return a bool mask of which (N, 2) points fall in covered cells."""
+        idx = np.floor(np.asarray(xy) / self.cell_m).astype(np.int64)
+        return np.array([(int(a), int(b)) in self.cells for a, b in idx], dtype=bool)
+
+
+def corridor_points(
+    pose: Pose2D, direction: int, half_width_m: float, start_m: float, length_m: float, step_m: float = 0.05
+) -> np.ndarray:
+    """Return (N, 2) sample points covering the corridor ahead (direction +1) or behind (-1) of ``pose``."""
+    fwd = np.arange(start_m, max(start_m, length_m) + 1e-9, step_m)
+    side = np.linspace(-half_width_m, half_width_m, max(2, int(round(2 * half_width_m / step_m)) + 1))
+    F, S = np.meshgrid(fwd * direction, side, indexing="ij")
+    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+    return np.stack([(pose.x + F * c - S * s).ravel(), (pose.y + F * s + S * c).ravel()], axis=1)
+
+
+def column_states(
+    vmap: VoxelMap, xy: np.ndarray, z_lo_m: float, z_hi_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Return (occupied, known-free) bool masks of the map columns at ``xy`` within the height band."""
+    res = vmap.resolution_m
+    zs = np.arange(z_lo_m + res / 2, z_hi_m, res)
+    pts = np.concatenate([np.column_stack([xy, np.full(len(xy), z)]) for z in zs])
+    st = vmap.states_at(pts).reshape(len(zs), len(xy))
+    occupied = np.any(st == OCCUPIED, axis=0)
+    return occupied, ~occupied & np.any(st == FREE, axis=0)
+
+
+def check_corridor(
+    vmap: VoxelMap,
+    swept: SweptArea,
+    pts: np.ndarray,
+    z_lo_m: float,
+    z_hi_m: float,
+    unknown_tolerance: float = 0.1,
+) -> Corridor:
+    """Classify the corridor: BLOCKED if any column is occupied, UNKNOWN if more than ``unknown_tolerance``
+    of it is neither known free nor swept, else CLEAR."""
+    if len(pts) == 0:
+        return Corridor.CLEAR
+    occupied, free = column_states(vmap, pts, z_lo_m, z_hi_m)
+    if occupied.any():
+        return Corridor.BLOCKED
+    unknown = ~free & ~swept.contains(pts)
+    return Corridor.UNKNOWN if unknown.mean() > unknown_tolerance else Corridor.CLEAR
+
+
+def robot_in_corridor(
+    pose: Pose2D, direction: int, others: list[tuple[float, float]], length_m: float, clearance_m: float
+) -> bool:
+    """Return True when another robot's centre lies within ``clearance_m`` of the corridor ahead/behind."""
+    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+    for x, y in others:
+        dx, dy = x - pose.x, y - pose.y
+        ahead, side = (dx * c + dy * s) * direction, -dx * s + dy * c
+        if 0.0 < ahead < length_m + clearance_m and abs(side) < clearance_m:
+            return True
+    return False
