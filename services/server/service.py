@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import msgpack
 import numpy as np
 
 from services.common import ServiceShell
@@ -14,6 +15,7 @@ from shared.coordination.coordinator import make_coordinator
 from shared.geometry import Aabb, Pose2D
 from shared.merging import CloudFrame
 from shared.messages import BoundaryMsg, CloudMsg, GoalsMsg, ManualGoalMsg, StateMsg, UnreachableMsg
+from shared.robot.planning_module import PlanningSettings
 from shared.server.server_core import ServerConfig, ServerCore
 
 
@@ -47,6 +49,7 @@ class ServerService:
         self.shell.listen_liveliness(k.alive_robot("*"), "alive")
         self.shell.serve(k.server_status, lambda key, p: json.dumps(self.status()).encode())
         self.shell.serve(k.server_map_bt, lambda key, p: self.core.map.to_bt_bytes())
+        self.shell.serve(f"{k.prefix}/server/map2d", lambda key, p: self.map2d())
         self.shell.alive(k.alive_server)
         self._next_cycle_s = 0.0
         self.now_s = 0.0
@@ -137,6 +140,23 @@ class ServerService:
             "cycle_timing": c.timing_stats(),
             "rejected": self.shell.rejects.snapshot(),
         }
+
+    def map2d(self) -> bytes | None:
+        """Return the merged map's 2D occupancy over the boundary (root frame), msgpack; None without root."""
+        b = self.core.boundary()
+        if b is None:
+            return None
+        box, band = b.aabb_local(), PlanningSettings()  # the robots' obstacle band: the floor is not one
+        cells, origin = self.core.map.project_2d(band.band_lo_m, band.band_hi_m, box.lo[:2], box.hi[:2])
+        return msgpack.packb(
+            {
+                "v": 1,
+                "origin": [float(origin[0]), float(origin[1])],
+                "res": self.core.map.resolution_m,
+                "shape": list(cells.shape),
+                "cells": np.ascontiguousarray(cells, dtype=np.int8).tobytes(),
+            }
+        )
 
     def close(self) -> None:
         """Withdraw from the bus."""
