@@ -23,10 +23,10 @@ from shared.messages import (
     UnreachableMsg,
 )
 from shared.robot.robot_system import RobotConfig, RobotSystem
-from shared.strategies import make_strategy
+from shared.strategies import make_strategy, strategy_class
 
 
-def build_robot_system(settings: RobotSettings, join: JoinReply) -> RobotSystem:
+def build_robot_system(settings: RobotSettings, join: JoinReply, world=None) -> RobotSystem:
     """Return the robot's logic for the start pose and area the sim granted it."""
     cfg = RobotConfig(
         name=settings.name,
@@ -38,7 +38,9 @@ def build_robot_system(settings: RobotSettings, join: JoinReply) -> RobotSystem:
         replan_period_s=settings.replan_period_s,
         server_timeout_s=settings.server_timeout_s,
     )
-    return RobotSystem(cfg, make_strategy(settings.strategy), seed=settings.seed)
+    knows_world = getattr(strategy_class(settings.strategy), "needs_world", False)  # oracle: world, own start
+    extra = {"world": world, "initial_pose_world": tuple(join.initial_pose)} if knows_world else {}
+    return RobotSystem(cfg, make_strategy(settings.strategy, **extra), seed=settings.seed)
 
 
 class RobotService:

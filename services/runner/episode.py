@@ -87,7 +87,7 @@ def build_episode(cfg: EpisodeConfig) -> Episode:
         reply = sim.join(rs.name)
         if not reply.ok:
             raise ValueError(f"robot {rs.name} cannot join: {reply.reason}")
-        robots.append(RobotService(rs, net.endpoint(rs.name), build_robot_system(rs, reply)))
+        robots.append(RobotService(rs, net.endpoint(rs.name), build_robot_system(rs, reply, cfg.world)))
     server = None
     if cfg.robots > 1 and strat.coordinator is not None:
         ev = cfg.world.evaluation
@@ -157,13 +157,21 @@ def _sample(ep: Episode, now: float) -> None:
 
 
 def _summary(ep: Episode, reason: str, wall_s: float) -> dict:
-    m = ep.evaluator.metrics()
-    sim_s = ep.sim.time_s
+    c = ep.cfg
+    return summary_from_metrics(
+        c.world.name, c.robots, c.strategy, c.seed, reason, ep.sim.time_s, wall_s, ep.evaluator.metrics()
+    )
+
+
+def summary_from_metrics(
+    world: str, robots: int, strategy: str, seed: int, reason: str, sim_s: float, wall_s: float, m: dict
+) -> dict:
+    """Return the run summary (the ``octofleet run`` and ``up`` contract) from evaluator metrics."""
     return {
-        "world": ep.cfg.world.name,
-        "robots": ep.cfg.robots,
-        "strategy": ep.cfg.strategy,
-        "seed": ep.cfg.seed,
+        "world": world,
+        "robots": robots,
+        "strategy": strategy,
+        "seed": seed,
         "done_reason": reason,
         "time_to_explore_s": round(sim_s, 4),
         "explored_percent": m["explored_percent"],

@@ -20,6 +20,7 @@ STRATEGY_MODULES = [
     "shared.strategies.random_walk",
     "shared.strategies.explore_lite",
     "shared.strategies.burgard",
+    "shared.strategies.oracle",
 ]
 
 _REGISTRY: dict[str, type[ExplorationStrategy]] = {}
