@@ -16,7 +16,9 @@ every robot flies the whole tour alone, so use it with one robot.
 
 from __future__ import annotations
 
+import hashlib
 import math
+import os
 
 import numpy as np
 from scipy import ndimage
@@ -27,6 +29,8 @@ from shared.geometry import Pose2D
 from shared.mapping.voxel_map import VoxelMap
 from shared.sensor import SensorSpec, ray_directions
 from shared.strategies.base import ExplorationContext, ExplorationStrategy, register
+
+TOUR_VERSION = 1
 
 
 def greedy_set_cover(sets: list[np.ndarray], universe: int, min_gain: int) -> list[int]:
@@ -193,10 +197,30 @@ class Oracle(ExplorationStrategy):
         order = two_opt(nearest_neighbour_tour(dist, 0), dist)
         return xy[[nodes[k] for k in order[1:]]]
 
+    def cached_tour(self) -> np.ndarray:
+        """Return the tour from the on-disk cache beside the truth cache; plan and store it if absent."""
+        from sim.truth import cache_dir
+
+        params = (self.spacing_m, self.headings, self.clearance_m, self.min_gain_voxels, self.start_xy)
+        key = hashlib.sha256(
+            repr(
+                (TOUR_VERSION, self.world.__class__(**{**self.world.__dict__, "source": ""}), params)
+            ).encode()
+        )
+        path = cache_dir().parent / "oracle" / f"{self.world.name}-{key.hexdigest()[:20]}.npy"
+        if path.exists():
+            return np.load(path)
+        tour = self.plan_tour()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp.npy")
+        np.save(tmp, tour)
+        tmp.replace(path)
+        return tour
+
     def tour_local(self) -> np.ndarray:
         """Return the remaining tour (K, 3) in the robot's own frame, planning it on first use."""
         if self.tour_world is None:
-            self.tour_world = self.plan_tour()
+            self.tour_world = self.cached_tour()
         rest = self.tour_world[self.next_index :]
         if len(rest) == 0:
             return np.zeros((0, 3))
