@@ -1,0 +1,1 @@
+"""``octofleet bench``: micro-benchmarks (sim, robot, server, bus) and the experiment suite."""

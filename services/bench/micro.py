@@ -1,0 +1,85 @@
+"""The micro-benchmarks behind ``octofleet bench sim|robot|server|bus``; each returns its figures."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from shared.world import World
+
+
+def bench_sim_rtf(world: World, robot_counts: tuple[int, ...] = (1, 3)) -> list[dict]:
+    """Return sim.bench's real-time factor for each robot count (sensors at 5 Hz)."""
+    from sim.bench import bench_sim
+
+    return [bench_sim(world, n) for n in robot_counts]
+
+
+def bench_robot() -> dict[str, float]:
+    """Return the robot floors' medians in ms: frame integration, Algorithm 1, A* 200² and 800²."""
+    from shared.mapping.bench import bench_integrate
+    from shared.planning.bench import bench_astar, bench_cluster_goals
+
+    out = {"integrate_80x60_5cm_ms": bench_integrate()["median_ms"]}
+    out.update(bench_cluster_goals())
+    out.update(bench_astar())
+    return out
+
+
+def bench_server(
+    world: World, robot_counts: tuple[int, ...] = (1, 2, 3, 8), sim_s: float = 40.0, warmup_cycles: int = 3
+) -> list[dict]:
+    """Return median and p95 ServerCore cycle ms per robot count, fed wandering robots' real frames."""
+    from services.bench.recorded_frames import wander_frames
+    from services.server.service import build_server_core
+    from services.server.settings import ServerSettings
+
+    out = []
+    for n in robot_counts:
+        ev = world.evaluation
+        core = build_server_core(ServerSettings(area_min=ev.lo, area_max=ev.hi, input_workers=0))
+        next_cycle_s, cycles_ms = 1.0, []
+        for now, starts, poses, frames in wander_frames(world, n, sim_s):
+            for name, own in poses.items():
+                core.on_state(name, starts[name], own, now, "server")
+            for f in frames:
+                core.on_cloud(f)
+            if now + 1e-9 >= next_cycle_s:
+                next_cycle_s = now + 1.0
+                core.cycle(now)
+                t = core.timings[-1]
+                cycles_ms.append(t.merge_ms + t.evaluate_ms + t.assign_ms)
+        ms = np.array(cycles_ms[warmup_cycles:])
+        out.append(
+            {
+                "robots": n,
+                "cycles": len(ms),
+                "median_ms": float(np.median(ms)),
+                "p95_ms": float(np.percentile(ms, 95)),
+            }
+        )
+    return out
+
+
+def bench_bus(world: World, n: int = 300) -> dict:
+    """Return goal-message round-trip latency over Zenoh between two processes, and cloud bandwidth."""
+    from services.bench.recorded_frames import wander_frames
+    from shared.bus.bench import bench_round_trip_processes
+    from shared.messages import CloudMsg, GoalsMsg
+
+    goals = GoalsMsg(1, 0.0, {f"r{i}": (1.0, 2.0, 0.25) for i in range(1, 4)})
+    goal_bytes = len(goals.encode())
+    rtt = bench_round_trip_processes(n, goal_bytes)
+    sizes = []
+    for _now, _starts, _poses, frames in wander_frames(world, 1, 10.0):
+        f = frames[0]
+        msg = CloudMsg(
+            f.robot, f.seq, f.stamp_s, tuple(float(v) for v in f.origin), f.hits, f.ends, f.pose.as_tuple()
+        )
+        sizes.append(len(msg.encode()))
+    return {
+        "goal_bytes": goal_bytes,
+        "goal_rtt_p50_ms": rtt.p50_ms,
+        "goal_rtt_p99_ms": rtt.p99_ms,
+        "cloud_bytes_mean": float(np.mean(sizes)),
+        "cloud_kib_per_s_at_5hz": float(np.mean(sizes)) * 5.0 / 1024.0,
+    }

@@ -1,0 +1,229 @@
+"""The suite's outputs: report.md (tables, the thesis's numbers beside ours, claim checks, figures),
+CSVs (every run; every table cell) and the explored-%-over-time PNGs."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+from services.bench.aggregate import (
+    FLEET_MEASURES,
+    ROBOT_MEASURES,
+    Cell,
+    group_runs,
+    oracle_time,
+    robot_level,
+    system_cells,
+)
+from services.bench.plots import fastest, highest_ep, plot_runs
+from services.bench.thesis_numbers import TABLE_5_1, TABLE_5_2, TABLE_5_3
+
+RUN_FIELDS = [
+    "table",
+    "world",
+    "strategy",
+    "robots",
+    "seed",
+    "done_reason",
+    "explored_percent",
+    "time_to_explore_s",
+    "path_length_total_m",
+    "path_length_mean_m",
+    "path_length_sd_m",
+    "lateral_stress_total",
+    "tangential_stress_total",
+    "collisions_total",
+    "wall_s",
+    "cpu_s",
+]
+TITLES = {
+    "5.1": "Table 5.1: single robot, thesis-single",
+    "5.2": "Table 5.2: multi-robot, fleet level, thesis-multi",
+    "5.3": "Table 5.3: multi-robot, robot level (fleet totals / robots), thesis-multi",
+}
+NOTES = """\
+## How to read this
+
+- `explore-lite` re-implements explore_lite (hrnr/m-explore) with its ROS 1 `explore.launch` parameters
+  (planner_frequency 0.33, potential_scale 3.0, gain_scale 1.0, min_frontier_size 0.75, progress_timeout
+  30.0). It drives through the same planner and controller as `oens`, so only goal selection differs
+  (the thesis ran explore_lite with the ROS navigation stack).
+- `burgard` is the `oens` robot with Burgard et al.'s (2005) greedy utility-minus-cost assignment on the
+  server; `oens-independent` is N `oens` robots with no server.
+- `oracle` knows the world: a greedy set cover of viewpoints toured with 2-opt over true grid distances.
+  It is the reference for "how close to the limit", not a competitor; "ratio to oracle" is a system's mean
+  time over the one-robot oracle's mean time on the same world.
+- Every cell is mean ± sample SD over the seeded runs (seeds 1..K). Table 5.3's values are fleet totals
+  divided by the number of robots, as in the thesis.
+- Absolute times are not comparable with the thesis's: it ran ROS and Gazebo with the navigation stack on
+  its own hardware, with its own robot limits, controller, sensor rate and compute latency, while these runs
+  step a PyBullet simulator in lockstep with the robots' logic, so computation costs no sim time. Within one
+  simulator both sides of a comparison share the world, robot, sensor, planner and controller, so the
+  ratios between systems (the thesis's claims are ratios) are comparable.
+"""
+
+
+def write_runs_csv(summaries: list[dict], path: Path) -> None:
+    """Write one row per run."""
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=RUN_FIELDS + list(robot_level(summaries[0])), extrasaction="ignore")
+        w.writeheader()
+        for s in summaries:
+            w.writerow({**s, **robot_level(s)})
+
+
+def _label(key: tuple[str, str, int, str]) -> str:
+    return f"{key[3]} ({key[2]} robot{'s' if key[2] > 1 else ''})"
+
+
+def _table_md(systems: dict, measures: list[tuple[str, str]], oracle_s: float | None) -> list[str]:
+    """Return the markdown rows of one table: a column per system, a row per measure."""
+    cells = {k: system_cells(v) for k, v in systems.items()}
+    lines = ["| Measure | " + " | ".join(_label(k) for k in systems) + " |"]
+    lines.append("|---" * (len(systems) + 1) + "|")
+    for key, label in measures:
+        lines.append(f"| {label} | " + " | ".join(str(cells[k][key]) for k in systems) + " |")
+    if oracle_s:
+        ratios = [f"{cells[k]['time_to_explore_s'].mean / oracle_s:.2f}" for k in systems]
+        lines.append("| Time / oracle time | " + " | ".join(ratios) + " |")
+    ended = [_count(cells[k]["ended_by_itself"]) for k in systems]
+    lines.append("| Runs that ended by themselves | " + " | ".join(ended) + " |")
+    lines.append("| Wall s per run | " + " | ".join(f"{cells[k]['wall_s'].mean:.0f}" for k in systems) + " |")
+    return lines
+
+
+def _count(c: Cell) -> str:
+    """Return "hits/runs" of a 0/1 cell."""
+    return f"{c.mean * c.n:.0f}/{c.n}"
+
+
+def _thesis_md(numbers: dict, measures: list[tuple[str, str]]) -> list[str]:
+    """Return the thesis's own table for the systems it has."""
+    keys = list(numbers)
+    lines = ["| Measure (thesis) | " + " | ".join(_label(("", "", n, s)) for s, n in keys) + " |"]
+    lines.append("|---" * (len(keys) + 1) + "|")
+    for key, label in measures:
+        if key in numbers[keys[0]]:
+            vals = [f"{numbers[k][key][0]:.2f} ± {numbers[k][key][1]:.2f}" for k in keys]
+            lines.append(f"| {label} | " + " | ".join(vals) + " |")
+    return lines
+
+
+def _mean(systems: dict, strategy: str, robots: int, key: str) -> Cell | None:
+    for (_t, _w, n, s), runs in systems.items():
+        if s == strategy and n == robots:
+            return system_cells(runs)[key]
+    return None
+
+
+def _verdict(ok: bool) -> str:
+    return "reproduced" if ok else "**not reproduced**"
+
+
+def claims_5_1(systems: dict) -> list[str]:
+    """Return the check of "a single robot is 38 % faster than explore_lite" at equal or better EP."""
+    t_o, t_e = (
+        _mean(systems, "oens", 1, "time_to_explore_s"),
+        _mean(systems, "explore-lite", 1, "time_to_explore_s"),
+    )
+    ep_o, ep_e = (
+        _mean(systems, "oens", 1, "explored_percent"),
+        _mean(systems, "explore-lite", 1, "explored_percent"),
+    )
+    if None in (t_o, t_e, ep_o, ep_e):
+        return []
+    ratio = t_o.mean / t_e.mean
+    ok = ratio <= 0.62 and ep_o.mean >= ep_e.mean
+    return [
+        "- Claim: oens time ≤ 0.62 × explore-lite time at equal or better EP "
+        f"(thesis: {855.02 / 1377.39:.2f}). "
+        f"Measured: {ratio:.2f}, EP {ep_o.mean:.2f} % vs {ep_e.mean:.2f} %: {_verdict(ok)}."
+    ]
+
+
+def claims_5_2(systems: dict) -> list[str]:
+    """Return the checks of time(2) ≤ 0.60 × time(1) and time(3) < time(2), and EP ≥ 97 %."""
+    t = {n: _mean(systems, "oens", n, "time_to_explore_s") for n in (1, 2, 3)}
+    if None in t.values():
+        return []
+    r2, r3 = t[2].mean / t[1].mean, t[3].mean / t[1].mean
+    eps = {n: _mean(systems, "oens", n, "explored_percent").mean for n in (1, 2, 3)}
+    return [
+        f"- Claim: time(2) ≤ 0.60 × time(1) (thesis: {672.62 / 1294.84:.2f}). Measured: {r2:.2f}: "
+        f"{_verdict(r2 <= 0.60)}.",
+        f"- Claim: three robots 38 % faster than one (thesis: {807.66 / 1294.84:.2f}); the server issue asks "
+        f"time(3) < time(2). Measured: time(3)/time(1) = {r3:.2f}, "
+        f"time(3)/time(2) = {t[3].mean / t[2].mean:.2f}: "
+        f"{_verdict(t[3].mean < t[2].mean)}.",
+        "- Explored ≥ 97 %: "
+        + ", ".join(f"{n} robot(s) {eps[n]:.2f} %" for n in (1, 2, 3))
+        + f": {_verdict(min(eps.values()) >= 97.0)}.",
+    ]
+
+
+def _figures(table: str, systems: dict, out_dir: Path) -> list[str]:
+    """Draw the fastest and highest-EP figures of one table; return their markdown links."""
+    lines = []
+    for kind, pick in (("fastest", fastest), ("highest_ep", highest_ep)):
+        picked = []
+        for key, runs in systems.items():
+            r = pick(runs)
+            path = out_dir / r["run_dir"] / "timeline.csv"
+            picked.append((f"{_label(key)} seed {r['seed']}", r, path))
+        name = f"fig_{table.replace('.', '_')}_{kind}.png"
+        plot_runs(picked, f"{TITLES.get(table, table)}: {kind.replace('_', ' ')} run", out_dir / name)
+        lines.append(f"![{kind}]({name})")
+    return lines
+
+
+def write_cells_csv(groups: dict, path: Path) -> None:
+    """Write one row per (system, measure) with mean, SD and n."""
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["table", "world", "strategy", "robots", "measure", "mean", "sd", "n"])
+        for (table, world, robots, strategy), runs in groups.items():
+            for measure, c in system_cells(runs).items():
+                w.writerow([table, world, strategy, robots, measure, _num(c.mean), _num(c.sd), c.n])
+
+
+def _num(v: float) -> str:
+    return "" if math.isnan(v) else f"{v:.4f}"
+
+
+def write_report(summaries: list[dict], out_dir: Path, command: str, wall_s: float, workers: int) -> Path:
+    """Write report.md, runs.csv, cells.csv and the figures into ``out_dir``; return report.md's path."""
+    groups = group_runs(summaries)
+    write_runs_csv(summaries, out_dir / "runs.csv")
+    write_cells_csv(groups, out_dir / "cells.csv")
+    runs_k = max(len(v) for v in groups.values())
+    lines = [
+        "# OctoFleet benchmark report",
+        "",
+        f"Command: `{command}`",
+        "",
+        f"{len(summaries)} runs ({runs_k} seeds per system) on {workers} worker process(es), "
+        f"{wall_s / 60:.1f} min wall in all.",
+        "",
+        NOTES,
+    ]
+    for table in dict.fromkeys(k[0] for k in groups):
+        systems = {k: v for k, v in groups.items() if k[0] == table}
+        world = next(iter(systems))[1]
+        lines += _table_section(table, systems, oracle_time(groups, world), out_dir)
+    path = out_dir / "report.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _table_section(table: str, systems: dict, oracle_s: float | None, out_dir: Path) -> list[str]:
+    """Return the markdown of one table (and of Table 5.3 after Table 5.2), figures included."""
+    lines = [f"## {TITLES.get(table, f'Comparison on {table}')}", ""]
+    lines += _table_md(systems, FLEET_MEASURES, oracle_s) + [""]
+    if table == "5.1":
+        lines += _thesis_md(TABLE_5_1, FLEET_MEASURES) + [""] + claims_5_1(systems) + [""]
+    if table == "5.2":
+        lines += _thesis_md(TABLE_5_2, FLEET_MEASURES) + [""] + claims_5_2(systems) + [""]
+        lines += [f"## {TITLES['5.3']}", ""] + _table_md(systems, ROBOT_MEASURES, None) + [""]
+        lines += _thesis_md(TABLE_5_3, ROBOT_MEASURES) + [""]
+    return lines + _figures(table, systems, out_dir) + [""]

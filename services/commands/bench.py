@@ -1,0 +1,181 @@
+"""``octofleet bench``: micro-benchmarks (``sim``, ``robot``, ``server``, ``bus``) and the experiment
+suite (``--suite thesis|all`` or ``--world --robots --strategies``)."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+import time
+from pathlib import Path
+
+from services.cli import CliError
+from shared.strategies import available_strategies
+from shared.world import WorldError, load_world, shipped_world_names
+
+MICRO = ("sim", "robot", "server", "bus")
+SUITES = ("thesis", "all")
+NOT_SUITE_WORLDS = {"thesis-single", "thesis-multi", "example-format"}
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``bench`` command."""
+    p = sub.add_parser("bench", help="micro-benchmarks, or the experiment suite (Tables 5.1-5.3)")
+    p.add_argument("target", nargs="?", choices=MICRO, help="a micro-benchmark to run")
+    p.add_argument("--suite", choices=SUITES, help="thesis: Tables 5.1-5.3; all: plus the other worlds")
+    p.add_argument("--world", help="run one comparison on this world (with --robots and --strategies)")
+    p.add_argument("--robots", default="1", help="comma-separated robot counts for --world (default 1)")
+    p.add_argument("--strategies", default="oens", help="comma-separated strategies for --world")
+    p.add_argument("--runs", type=int, default=5, help="seeded runs per system (default 5)")
+    p.add_argument("--out", type=Path, help="output folder for report.md, CSVs, PNGs and runs")
+    p.add_argument("--workers", type=int, default=2, help="parallel worker processes (default 2)")
+    p.add_argument("--max-sim-s", type=float, default=1800.0, help="sim-time limit per run (default 1800)")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    p.set_defaults(func=bench_command)
+
+
+def bench_command(args: argparse.Namespace) -> int:
+    """Dispatch to a micro-benchmark or to the suite."""
+    suite_asked = args.suite is not None or args.world is not None
+    if args.target and suite_asked:
+        raise CliError(f"'bench {args.target}' takes no --suite/--world")
+    if not args.target and not suite_asked:
+        raise CliError("say what to bench: sim, robot, server, bus, --suite thesis|all, or --world")
+    if args.target:
+        return MICRO_COMMANDS[args.target]()
+    return run_suite(args)
+
+
+def bench_sim() -> int:
+    """Print the simulator's real-time factor with 1 and 3 robots on thesis-multi."""
+    from services.bench.micro import bench_sim_rtf
+
+    for r in bench_sim_rtf(load_world("thesis-multi")):
+        print(
+            f"sim thesis-multi {r['robots']} robot(s): RTF {r['rtf']:.1f} ({r['sim_s']:.0f} sim s)",
+            flush=True,
+        )
+    return 0
+
+
+def bench_robot() -> int:
+    """Print the robot floors' medians."""
+    from services.bench.micro import bench_robot as measure
+
+    for name, ms in measure().items():
+        print(f"robot {name}: {ms:.2f} ms (median)", flush=True)
+    return 0
+
+
+def bench_server() -> int:
+    """Print ServerCore's median and p95 cycle time for 1, 2, 3 and 8 robots."""
+    from services.bench.micro import bench_server as measure
+
+    for r in measure(load_world("thesis-multi")):
+        print(
+            f"server thesis-multi 5 cm, {r['robots']} robot(s): median {r['median_ms']:.1f} ms, "
+            f"p95 {r['p95_ms']:.1f} ms over {r['cycles']} cycles",
+            flush=True,
+        )
+    return 0
+
+
+def bench_bus() -> int:
+    """Print goal latency over Zenoh between two processes, and a robot's cloud bandwidth."""
+    from services.bench.micro import bench_bus as measure
+
+    r = measure(load_world("thesis-multi"))
+    print(
+        f"bus goals ({r['goal_bytes']} B) server→robot over Zenoh, two processes, round trip: "
+        f"p50 {r['goal_rtt_p50_ms']:.3f} ms, p99 {r['goal_rtt_p99_ms']:.3f} ms (one way is below)",
+        flush=True,
+    )
+    print(
+        f"bus clouds: {r['cloud_bytes_mean'] / 1024:.1f} KiB per frame, "
+        f"{r['cloud_kib_per_s_at_5hz']:.0f} KiB/s per robot at 5 Hz",
+        flush=True,
+    )
+    return 0
+
+
+MICRO_COMMANDS = {"sim": bench_sim, "robot": bench_robot, "server": bench_server, "bus": bench_bus}
+
+
+def run_suite(args: argparse.Namespace) -> int:
+    """Validate the suite arguments, run every job in parallel and write the report."""
+    from services.bench.report import write_report
+    from services.bench.suite import jobs_for, run_jobs, write_manifest
+
+    systems = _systems(args)
+    if args.runs < 1:
+        raise CliError(f"--runs must be at least 1, got {args.runs}")
+    if args.workers < 1:
+        raise CliError(f"--workers must be at least 1, got {args.workers}")
+    if not args.max_sim_s > 0:
+        raise CliError(f"--max-sim-s must be positive, got {args.max_sim_s}")
+    if args.out is None:
+        raise CliError("the suite needs --out DIR")
+    jobs = jobs_for(systems, args.runs, args.max_sim_s)
+    command = shlex.join(["octofleet", *sys.argv[1:]]) if sys.argv[1:2] == ["bench"] else _command(args)
+    t0 = time.perf_counter()
+    summaries = run_jobs(jobs, args.out, args.workers, progress=not args.no_progress)
+    wall_s = time.perf_counter() - t0
+    write_manifest(args.out, jobs, command, wall_s)
+    report = write_report(summaries, args.out, command, wall_s, args.workers)
+    print(f"{len(summaries)} runs in {wall_s / 60:.1f} min; report: {report}", flush=True)
+    return 0
+
+
+def _command(args: argparse.Namespace) -> str:
+    """Return the command line equivalent to ``args``."""
+    parts = ["octofleet", "bench"]
+    if args.suite:
+        parts += ["--suite", args.suite]
+    else:
+        parts += ["--world", args.world, "--robots", args.robots, "--strategies", args.strategies]
+    parts += ["--runs", str(args.runs), "--out", str(args.out), "--workers", str(args.workers)]
+    if args.max_sim_s != 1800.0:
+        parts += ["--max-sim-s", f"{args.max_sim_s:g}"]
+    return shlex.join(parts)
+
+
+def _systems(args: argparse.Namespace) -> list:
+    """Return the systems the arguments ask for."""
+    from services.bench.suite import all_systems, comparison_systems, thesis_systems
+
+    if args.suite and args.world:
+        raise CliError("give either --suite or --world, not both")
+    if args.suite == "thesis":
+        return thesis_systems()
+    if args.suite == "all":
+        others = [w for w in shipped_world_names() if w not in NOT_SUITE_WORLDS]
+        return all_systems(others, {w: len(_world(w).starts) for w in [*others, "thesis-multi"]})
+    world = _world(args.world)
+    robots = _robot_counts(args.robots, len(world.starts))
+    return comparison_systems(args.world, robots, _strategies(args.strategies), world.name)
+
+
+def _world(name: str):
+    try:
+        return load_world(name)
+    except WorldError as exc:
+        raise CliError(str(exc)) from None
+
+
+def _robot_counts(text: str, starts: int) -> list[int]:
+    try:
+        counts = [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise CliError(f"--robots must be comma-separated integers, got {text!r}") from None
+    if not counts or min(counts) < 1 or max(counts) > starts:
+        raise CliError(f"--robots must be between 1 and the world's {starts} starts, got {text!r}")
+    return counts
+
+
+def _strategies(text: str) -> list[str]:
+    names = [v.strip() for v in text.split(",") if v.strip()]
+    known = available_strategies()
+    bad = [n for n in names if n not in known]
+    if not names or bad:
+        raise CliError(f"unknown strategy {', '.join(bad) or text!r}; known: {', '.join(known)}")
+    return names
