@@ -1,0 +1,40 @@
+"""``octofleet server``: the coordination server process."""
+
+from __future__ import annotations
+
+import argparse
+
+from services.process import (
+    add_bus_flags,
+    add_settings_flags,
+    bus_settings,
+    check_fleet,
+    check_world,
+    load_settings,
+    setup_logging,
+)
+from services.server.settings import ServerSettings
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``server`` command."""
+    p = sub.add_parser("server", help="the coordination server: merged map, goals, boundary")
+    add_bus_flags(p)
+    add_settings_flags(p, ServerSettings)
+    p.add_argument("--world", default=None,
+                   help="a world name or path: its evaluation box is the area unless --area-min/max are set")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Validate the flags and run the server process."""
+    from services.server.main import ServerProcessConfig, main
+
+    settings = load_settings(ServerSettings, args)
+    check_fleet(settings.fleet)
+    if args.world is not None and not {"area_min", "area_max"} & settings.model_fields_set:
+        ev = check_world(args.world).evaluation
+        settings = load_settings(ServerSettings, args, area_min=ev.lo, area_max=ev.hi)
+    config = ServerProcessConfig(settings, bus_settings(args))
+    setup_logging()
+    return main(config)

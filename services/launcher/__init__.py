@@ -1,0 +1,1 @@
+"""The fleet launcher (``octofleet up``)."""
