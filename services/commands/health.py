@@ -4,9 +4,11 @@
 from __future__ import annotations
 
 import argparse
+import socket
 import threading
 
 from services.cli import CliError
+from services.commands.robot import hostname_robot_name
 from services.process import add_bus_flags, bus_settings, check_fleet
 from shared.bus.keys import Keys, is_valid_name
 
@@ -20,6 +22,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--fleet", default="default", help="fleet name (default 'default')")
     p.add_argument("--service", required=True, choices=SERVICES, help="which service to look for")
     p.add_argument("--name", default=None, help="the robot's name (with --service robot; default any)")
+    p.add_argument("--name-from-hostname", action="store_true",
+                   help="the robot is named after this host (as with octofleet robot --name-from-hostname)")
     p.add_argument("--timeout-s", type=float, default=3.0, help="how long to wait (default 3 s)")
     p.set_defaults(func=run)
 
@@ -29,7 +33,8 @@ def run(args: argparse.Namespace) -> int:
     from shared.bus.zenoh_bus import ZenohBus
 
     keys = Keys(check_fleet(args.fleet))
-    key = liveliness_key(keys, args.service, args.name)
+    name = hostname_robot_name(socket.gethostname()) if args.name_from_hostname else args.name
+    key = liveliness_key(keys, args.service, name)
     if not args.timeout_s > 0:
         raise CliError(f"--timeout-s must be positive, got {args.timeout_s}")
     seen = threading.Event()
