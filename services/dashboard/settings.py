@@ -22,10 +22,10 @@ class DashboardSettings(ServiceSettings):
     port: int = Field(8000, ge=0, le=65535)
     connect: tuple[str, ...] = ()
     token: SecretStr | None = None  # None (or empty): writes are refused
-    push_hz: float = Field(4.0, ge=2.0, le=20.0)
+    push_hz: float = Field(3.0, ge=2.0, le=20.0)
     trail_len: int = Field(300, ge=1, le=10_000)
     query_timeout_s: float = Field(1.0, gt=0, le=30)
-    status_period_s: float = Field(1.0, gt=0, le=60)
+    status_period_s: float = Field(2.0, gt=0, le=60)
 
     @classmethod
     def load(
