@@ -7,11 +7,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from shared.mapping import OCCUPIED
 from shared.mapping.voxel_map import VoxelMap
 from shared.planning.astar import astar
 from shared.planning.grid import OccupancyGrid2D, blocked_mask, clearance_cost, nearest_free_cell
 from shared.planning.path_simplify import cells_to_waypoints, shortcut_path, simplify_path
 from shared.robot.boundary import Boundary
+from shared.robot.obstacle_memory import ObstacleMemory
 
 
 @dataclass(frozen=True)
@@ -52,9 +54,14 @@ class PlanningModule:
         self.settings = settings
 
     def grid(
-        self, vmap: VoxelMap, boundary: Boundary, extra_xy: list[tuple[float, float]]
+        self,
+        vmap: VoxelMap,
+        boundary: Boundary,
+        extra_xy: list[tuple[float, float]],
+        memory: ObstacleMemory | None = None,
     ) -> OccupancyGrid2D:
-        """Project the map within the boundary (grown by a margin, and holding ``extra_xy``) to 2D."""
+        """Project the map within the boundary (grown by a margin, and holding ``extra_xy``) to 2D, with the
+        remembered obstacles marked occupied."""
         area = boundary.aabb_local()
         m = self.settings.planning_margin_m
         lo = [area.lo[0] - m, area.lo[1] - m]
@@ -62,12 +69,11 @@ class PlanningModule:
         for x, y in extra_xy:
             lo = [min(lo[0], x - m), min(lo[1], y - m)]
             hi = [max(hi[0], x + m), max(hi[1], y + m)]
-        cells, origin = vmap.project_2d(
-            self.settings.band_lo_m, self.settings.band_hi_m, tuple(lo), tuple(hi)
-        )
-        return OccupancyGrid2D(
-            cells=cells, origin_xy=np.asarray(origin, dtype=float), resolution_m=vmap.resolution_m
-        )
+        s = self.settings
+        cells, origin = vmap.project_2d(s.band_lo_m, s.band_hi_m, tuple(lo), tuple(hi))
+        if memory is not None:
+            cells[memory.block(origin, cells.shape)] = OCCUPIED
+        return OccupancyGrid2D(cells, np.asarray(origin, dtype=float), vmap.resolution_m)
 
     def blocked(self, grid: OccupancyGrid2D, neighbours: list[tuple[float, float]]) -> np.ndarray:
         """Return the inflated blocked mask, with other robots' discs added."""
@@ -84,9 +90,10 @@ class PlanningModule:
         start_xy: tuple[float, float],
         goal_xy: tuple[float, float],
         neighbours: list[tuple[float, float]] = (),
+        memory: ObstacleMemory | None = None,
     ) -> PlanResult:
         """Plan from ``start_xy`` to the free cell nearest ``goal_xy`` (Algorithm 5, lines 5-15)."""
-        grid = self.grid(vmap, boundary, [start_xy, goal_xy])
+        grid = self.grid(vmap, boundary, [start_xy, goal_xy], memory)
         static = self.blocked(grid, [])
         return self._plan_on(grid, static, start_xy, goal_xy, list(neighbours))
 

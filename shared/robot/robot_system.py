@@ -23,6 +23,7 @@ from shared.mapping.voxel_map import VoxelMap
 from shared.merging import CloudFrame, split_robot_hits
 from shared.robot.boundary import Boundary
 from shared.robot.client_module import ClientModule
+from shared.robot.obstacle_memory import ObstacleMemory
 from shared.robot.planning_module import PlanningModule, PlanningSettings, PlanResult
 from shared.robot.safety import Corridor, SweptArea, check_corridor, corridor_points, robot_in_corridor
 from shared.sensor import SensorSpec, ranges_to_points
@@ -112,6 +113,7 @@ class RobotSystem:
         self.unreachable_reports: list[np.ndarray] = []
         self.finished_goals = 0
         self.swept = SweptArea(cfg.map_resolution_m, cfg.robot_radius_m)
+        self.memory = ObstacleMemory(cfg.map_resolution_m, cfg.planning.band_lo_m, cfg.planning.band_hi_m)
         self._last_peek: tuple[float, float, float] | None = None  # (time, x, y)
         self._stall_ref: tuple[float, float, float] | None = None  # (time, x, y) when pushing began
         self.stalls = 0
@@ -145,6 +147,7 @@ class RobotSystem:
         if len(free_ends):
             ends = np.concatenate([ends, free_ends])
         self.map.insert_scan(origin, hits, ends)
+        self.memory.add_hits(hits)
         self.frames_integrated += 1
         self._seq += 1
         return CloudFrame(
@@ -334,6 +337,7 @@ class RobotSystem:
             (p.x, p.y),
             (self.active.goal[0], self.active.goal[1]),
             self._neighbour_xy(now_s),
+            self.memory,
         )
         if result.escape is not None:
             self._back_out(result.escape)
@@ -378,7 +382,7 @@ class RobotSystem:
             return True
         pts = corridor_points(p, direction, self.cfg.robot_radius_m, self.cfg.robot_radius_m - 0.05, length)
         band = self.cfg.planning
-        state = check_corridor(self.map, self.swept, pts, band.band_lo_m, band.band_hi_m)
+        state = check_corridor(self.map, self.swept, self.memory, pts, band.band_lo_m, band.band_hi_m)
         if state is Corridor.UNKNOWN and direction == 1 and self._may_peek(now_s):
             self._peek(now_s)
             return True
@@ -399,7 +403,10 @@ class RobotSystem:
             self.cfg.robot_radius_m - 0.05,
             self.cfg.robot_radius_m + self.cfg.peek_back_m,
         )
-        return check_corridor(self.map, self.swept, back, band.band_lo_m, band.band_hi_m) is Corridor.CLEAR
+        return (
+            check_corridor(self.map, self.swept, self.memory, back, band.band_lo_m, band.band_hi_m)
+            is Corridor.CLEAR
+        )
 
     def _peek(self, now_s: float) -> None:
         """Reverse a little so the corridor ahead comes into the sensor's range, then plan again."""

@@ -16,6 +16,7 @@ import numpy as np
 from shared.geometry import Pose2D
 from shared.mapping import FREE, OCCUPIED
 from shared.mapping.voxel_map import VoxelMap
+from shared.robot.obstacle_memory import ObstacleMemory
 
 
 class Corridor(enum.Enum):
@@ -68,31 +69,35 @@ def corridor_points(
 
 
 def column_states(
-    vmap: VoxelMap, xy: np.ndarray, z_lo_m: float, z_hi_m: float
+    vmap: VoxelMap, xy: np.ndarray, z_lo_m: float, z_hi_m: float, known_fraction: float = 0.75
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Return (occupied, known-free) bool masks of the map columns at ``xy`` within the height band."""
+    """Return (occupied, known-free) bool masks of the map columns at ``xy`` within the height band.
+
+    A column counts as known free only when most of its band is seen free: a box seen from above has free
+    voxels over its top, and its unseen sides must not pass for free floor."""
     res = vmap.resolution_m
     zs = np.arange(z_lo_m + res / 2, z_hi_m, res)
     pts = np.concatenate([np.column_stack([xy, np.full(len(xy), z)]) for z in zs])
     st = vmap.states_at(pts).reshape(len(zs), len(xy))
     occupied = np.any(st == OCCUPIED, axis=0)
-    return occupied, ~occupied & np.any(st == FREE, axis=0)
+    return occupied, ~occupied & (np.mean(st == FREE, axis=0) >= known_fraction)
 
 
 def check_corridor(
     vmap: VoxelMap,
     swept: SweptArea,
+    memory: ObstacleMemory,
     pts: np.ndarray,
     z_lo_m: float,
     z_hi_m: float,
-    unknown_tolerance: float = 0.1,
+    unknown_tolerance: float = 0.0,
 ) -> Corridor:
-    """Classify the corridor: BLOCKED if any column is occupied, UNKNOWN if more than ``unknown_tolerance``
-    of it is neither known free nor swept, else CLEAR."""
+    """Classify the corridor: BLOCKED if any column is occupied (now or remembered), UNKNOWN if more than
+    ``unknown_tolerance`` of it is neither known free nor swept, else CLEAR."""
     if len(pts) == 0:
         return Corridor.CLEAR
     occupied, free = column_states(vmap, pts, z_lo_m, z_hi_m)
-    if occupied.any():
+    if occupied.any() or memory.obstacle_at(pts).any():
         return Corridor.BLOCKED
     unknown = ~free & ~swept.contains(pts)
     return Corridor.UNKNOWN if unknown.mean() > unknown_tolerance else Corridor.CLEAR
