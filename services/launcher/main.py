@@ -236,19 +236,18 @@ def main(cfg: UpConfig) -> int:
     wall0 = time.perf_counter()
     port = free_tcp_port()
     hub = fleet_endpoint(port)
-    endpoint_file = write_endpoint(cfg, hub)
-    say(f"octofleet up: fleet {cfg.fleet!r} on {hub} (also in {endpoint_file}); join with: "
-        f"octofleet robot --name r{cfg.robots + 1} --fleet {cfg.fleet} --connect {hub}")
+    endpoint_file = cfg.runs_dir / cfg.fleet / "endpoint"
+    endpoint_file.unlink(missing_ok=True)
     state = FleetState()
-    reason = None
+    reason = metrics = None
     try:
         if launch(cfg, state, hub, port, stop):
-            if any(c.name == "dashboard" for c in state.children):
-                say(f"dashboard: http://127.0.0.1:{cfg.dashboard_port}/")
+            announce(cfg, state, hub)
             with ZenohBus(ZenohBusSettings(connect=(hub,), lease_s=cfg.lease_s)) as bus:
                 reason = monitor(cfg, state, bus, stop)
                 metrics = final_metrics(state, bus, Keys(cfg.fleet)) if reason else None
     finally:
+        endpoint_file.unlink(missing_ok=True)
         stop_children(state.children, cfg.stop_timeout_s)
     if state.failure:
         say(f"octofleet up: error: {state.failure}", sys.stderr)
@@ -261,3 +260,12 @@ def main(cfg: UpConfig) -> int:
                                    float(metrics["sim_s"]), time.perf_counter() - wall0, metrics)
     say(json.dumps(summary, sort_keys=False))
     return 0
+
+
+def announce(cfg: UpConfig, state: FleetState, hub: str) -> None:
+    """Write the endpoint file and print how to join the fleet and where the dashboard is."""
+    path = write_endpoint(cfg, hub)
+    say(f"octofleet up: fleet {cfg.fleet!r} on {hub} (also in {path}); join with: "
+        f"octofleet robot --name r{cfg.robots + 1} --fleet {cfg.fleet} --connect {hub}")
+    if any(c.name == "dashboard" for c in state.children):
+        say(f"dashboard: http://127.0.0.1:{cfg.dashboard_port}/")
