@@ -8,7 +8,9 @@ import importlib
 import sys
 
 # Command modules, in help order. Each module's register() adds its subparser(s).
-COMMANDS = ["world", "run", "bench", "up", "sim", "server", "robot", "evaluator", "health", "serve", "dashboard"]
+COMMANDS = [
+    "world", "run", "bench", "up", "sim", "server", "robot", "evaluator", "health", "serve", "dashboard",
+]
 
 EXIT_BAD_INPUT = 2
 

@@ -269,3 +269,23 @@ def test_robots_started_before_the_server(tmp_path: Path) -> None:
         for p in procs.values():
             _kill_group(p)
     assert not _fleet_pids(fleet)
+
+
+def test_dead_server_stops_up_with_an_error(tmp_path: Path) -> None:
+    """``octofleet health`` sees the server; once it is SIGKILLed, up names it and exits nonzero."""
+    fleet, runs = _fleet(), tmp_path / "runs"
+    up = _start(["up", "--world", "thesis-single", "--robots", "1", "--no-dashboard", "--rtf", RTF,
+                 "--fleet", fleet, "--runs-dir", str(runs)], tmp_path / "up")
+    try:
+        endpoint = _endpoint(runs, fleet, up)
+        health = [*OCTOFLEET, "health", "--fleet", fleet, "--connect", endpoint, "--timeout-s", "20"]
+        assert subprocess.run([*health, "--service", "server"], timeout=60).returncode == 0
+        pid = next(p for p, a in _fleet_pids(fleet).items() if "octofleet server " in a)
+        os.kill(pid, signal.SIGKILL)
+        assert up.wait(60) == 1
+        cut = [*health[:-1], "2"]
+        assert subprocess.run([*cut, "--service", "server"], timeout=60).returncode == 1
+    finally:
+        _kill_group(up)
+    assert "the server process died unexpectedly" in (tmp_path / "up.err").read_text()
+    assert not _fleet_pids(fleet)
