@@ -1,0 +1,242 @@
+"""Safety look-ahead: swept floor, corridor geometry, corridor classification, robots in the way."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from shared.geometry import Pose2D
+from shared.mapping.voxel_map import VoxelMap
+from shared.robot.obstacle_memory import ObstacleMemory
+from shared.robot.safety import (
+    Corridor,
+    SweptArea,
+    check_corridor,
+    column_states,
+    corridor_points,
+    robot_in_corridor,
+)
+
+RES = 0.05
+BAND = (0.08, 0.55)
+
+
+def _centres(lo: float, hi: float) -> np.ndarray:
+    """Return voxel-centre coordinates between lo and hi (so rays never run along voxel borders)."""
+    i0, i1 = math.floor(lo / RES + 1e-9), math.ceil(hi / RES - 1e-9)
+    return (np.arange(i0, i1) + 0.5) * RES
+
+
+def free_box(vmap: VoxelMap, x0: float, x1: float, y0: float, y1: float, z0=0.0, z1=0.6) -> None:
+    """Make the voxels of a box known free with horizontal max-range rays along +x."""
+    for y in _centres(y0, y1):
+        for z in _centres(z0, z1):
+            vmap.insert_scan(np.array([x0, y, z]), np.zeros((0, 3)), np.array([[x1, y, z]]))
+
+
+def wall_x(vmap: VoxelMap, x: float, y0: float, y1: float, from_x: float, z0=0.0, z1=0.6) -> None:
+    """Insert horizontal rays from ``from_x`` that hit a wall at ``x`` (twice: well above the threshold)."""
+    for _ in range(2):
+        for y in _centres(y0, y1):
+            for z in _centres(z0, z1):
+                vmap.insert_scan(np.array([from_x, y, z]), np.array([[x, y, z]]), np.zeros((0, 3)))
+
+
+def _memory() -> ObstacleMemory:
+    return ObstacleMemory(RES, *BAND)
+
+
+def _swept() -> SweptArea:
+    return SweptArea(RES, 0.18)
+
+
+# ---- SweptArea -------------------------------------------------------------------------------------
+
+
+def test_swept_area_covers_the_footprint_disc():
+    s = SweptArea(RES, 0.18)
+    s.add(1.0, 1.0)
+    assert s.contains(np.array([[1.0, 1.0], [1.15, 1.0], [1.0, 0.85]])).all()
+    assert not s.contains(np.array([[1.25, 1.0], [1.0, 1.25], [1.17, 1.17]])).any()
+
+
+def test_swept_area_skips_moves_under_half_a_cell():
+    s = SweptArea(RES, 0.1)
+    s.add(0.0, 0.0)
+    s.add(0.02, 0.0)  # < 2.5 cm: skipped, the footprint is not moved
+    before = s.block(np.array([-0.5, -0.5]), (20, 20)).sum()
+    s.add(0.3, 0.0)
+    after = s.block(np.array([-0.5, -0.5]), (20, 20))
+    assert after.sum() > before
+    assert s.contains(np.array([[0.3, 0.0]]))[0]
+
+
+def test_swept_block_agrees_with_contains():
+    s = SweptArea(RES, 0.18)
+    s.add(-0.7, 0.4)
+    origin = np.array([-30, -10]) * RES
+    b = s.block(origin, (40, 40))
+    ii, jj = np.nonzero(b)
+    centres = origin + (np.stack([ii, jj], axis=1) + 0.5) * RES
+    assert len(centres) > 20
+    assert s.contains(centres).all()
+    assert b.sum() == s.grid._counts.astype(bool).sum()
+
+
+# ---- corridor geometry ---------------------------------------------------------------------------
+
+
+def test_corridor_points_ahead_of_a_pose_facing_plus_y():
+    p = Pose2D(1.0, 2.0, math.pi / 2)
+    pts = corridor_points(p, 1, half_width_m=0.2, start_m=0.1, length_m=0.5, step_m=0.05)
+    assert pts[:, 0].min() == pytest.approx(0.8)
+    assert pts[:, 0].max() == pytest.approx(1.2)
+    assert pts[:, 1].min() == pytest.approx(2.1)
+    assert pts[:, 1].max() == pytest.approx(2.5)
+    # 9 rows forward (0.1 .. 0.5) by 9 samples across (-0.2 .. 0.2).
+    assert len(pts) == 9 * 9
+
+
+def test_corridor_points_behind_mirror_the_ones_ahead():
+    p = Pose2D(0.5, -0.5, 0.3)
+    ahead = corridor_points(p, 1, 0.18, 0.13, 0.6)
+    behind = corridor_points(p, -1, 0.18, 0.13, 0.6)
+    c, s = math.cos(p.yaw), math.sin(p.yaw)
+    along_ahead = (ahead[:, 0] - p.x) * c + (ahead[:, 1] - p.y) * s
+    along_behind = (behind[:, 0] - p.x) * c + (behind[:, 1] - p.y) * s
+    assert along_ahead.min() == pytest.approx(0.13)
+    assert along_ahead.max() == pytest.approx(0.6, abs=0.051)
+    np.testing.assert_allclose(np.sort(along_behind), np.sort(-along_ahead))
+    side = -(ahead[:, 0] - p.x) * s + (ahead[:, 1] - p.y) * c
+    assert np.abs(side).max() == pytest.approx(0.18)
+
+
+def test_corridor_shorter_than_its_start_is_one_row():
+    pts = corridor_points(Pose2D(), 1, 0.1, 0.3, 0.1)
+    assert np.allclose(pts[:, 0], 0.3)
+
+
+# ---- corridor classification ---------------------------------------------------------------------
+
+
+def test_empty_map_corridor_is_unknown():
+    pts = corridor_points(Pose2D(), 1, 0.18, 0.13, 0.6)
+    assert check_corridor(VoxelMap(RES), _swept(), _memory(), pts, *BAND) is Corridor.UNKNOWN
+
+
+def test_no_points_is_clear():
+    assert check_corridor(VoxelMap(RES), _swept(), _memory(), np.zeros((0, 2)), *BAND) is Corridor.CLEAR
+
+
+def test_corridor_seen_free_is_clear():
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 2.0, -0.5, 0.5)
+    pts = corridor_points(Pose2D(), 1, 0.18, 0.13, 0.8)
+    assert check_corridor(vmap, _swept(), _memory(), pts, *BAND) is Corridor.CLEAR
+
+
+def test_wall_in_the_corridor_blocks_it():
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 2.0, -0.5, 0.5)
+    wall_x(vmap, 0.6, -0.5, 0.5, from_x=-0.5)
+    pts = corridor_points(Pose2D(), 1, 0.18, 0.13, 0.8)
+    assert check_corridor(vmap, _swept(), _memory(), pts, *BAND) is Corridor.BLOCKED
+    # The same wall behind the robot does not block driving forward ... but it blocks reversing.
+    p = Pose2D(1.2, 0.0, 0.0)
+    assert check_corridor(vmap, _swept(), _memory(), corridor_points(p, 1, 0.18, 0.13, 0.5), *BAND) in (
+        Corridor.CLEAR,
+        Corridor.UNKNOWN,
+    )
+    assert (
+        check_corridor(vmap, _swept(), _memory(), corridor_points(p, -1, 0.18, 0.13, 0.8), *BAND)
+        is Corridor.BLOCKED
+    )
+
+
+def test_a_wall_beside_the_corridor_does_not_block_it():
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 2.0, -0.5, 0.5)
+    for y in _centres(0.4, 0.5):  # a strip along y = 0.45, outside the 0.18 m half-width
+        for z in _centres(0.1, 0.5):
+            for _ in range(2):
+                vmap.insert_scan(np.array([-0.5, y, z]), np.array([[1.0, y, z]]), np.zeros((0, 3)))
+    pts = corridor_points(Pose2D(), 1, 0.18, 0.13, 0.8)
+    assert check_corridor(vmap, _swept(), _memory(), pts, *BAND) is Corridor.CLEAR
+
+
+def test_remembered_obstacle_blocks_even_where_the_map_is_free():
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 2.0, -0.5, 0.5)
+    mem = _memory()
+    for _ in range(mem.min_hits):
+        mem.add_hits(np.array([[0.52, 0.02, 0.3]]))
+    pts = corridor_points(Pose2D(), 1, 0.18, 0.13, 0.8)
+    assert check_corridor(vmap, _swept(), mem, pts, *BAND) is Corridor.BLOCKED
+
+
+def test_swept_floor_counts_as_free_when_unseen():
+    swept = _swept()
+    for x in np.arange(0.0, 1.2, 0.05):
+        swept.add(float(x), 0.0)
+    pts = corridor_points(Pose2D(), 1, 0.15, 0.13, 0.8)
+    assert check_corridor(VoxelMap(RES), swept, _memory(), pts, *BAND) is Corridor.CLEAR
+
+
+def test_unknown_tolerance_allows_a_small_unknown_share():
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 0.7, -0.5, 0.5)  # the last ~0.1 m of the corridor stays unknown
+    pts = corridor_points(Pose2D(), 1, 0.18, 0.13, 0.8)
+    assert check_corridor(vmap, _swept(), _memory(), pts, *BAND) is Corridor.UNKNOWN
+    assert check_corridor(vmap, _swept(), _memory(), pts, *BAND, unknown_tolerance=0.3) is Corridor.CLEAR
+
+
+def test_a_box_seen_only_from_above_is_not_known_free():
+    """Rays from above stop at the top of a 0.3 m box: only the band above it is seen free."""
+    vmap = VoxelMap(RES)
+    for x in _centres(0.4, 0.9):
+        for y in _centres(-0.25, 0.25):
+            # Looking down from 1.2 m: the ray clears the voxels above the box's top at 0.3 m.
+            vmap.insert_scan(np.array([x, y, 1.2]), np.zeros((0, 3)), np.array([[x, y, 0.31]]))
+    xy = np.array([[0.62, 0.02], [0.72, -0.08]])
+    occupied, known_free = column_states(vmap, xy, *BAND)
+    assert not occupied.any()
+    assert not known_free.any()
+    # With a lax threshold the same columns would pass for free floor: the threshold is what protects.
+    _, lax = column_states(vmap, xy, *BAND, known_fraction=0.4)
+    assert lax.all()
+    pts = corridor_points(Pose2D(0.3, 0.0, 0.0), 1, 0.15, 0.2, 0.5)
+    assert check_corridor(vmap, _swept(), _memory(), pts, *BAND) is Corridor.UNKNOWN
+
+
+def test_column_states_occupied_and_known_free():
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 1.5, -0.5, 0.5)
+    wall_x(vmap, 1.02, -0.1, 0.1, from_x=-0.5)
+    occupied, free = column_states(vmap, np.array([[0.0, 0.0], [1.02, 0.02], [5.0, 5.0]]), *BAND)
+    assert occupied.tolist() == [False, True, False]
+    assert free.tolist() == [True, False, False]
+
+
+# ---- other robots --------------------------------------------------------------------------------
+
+
+def test_robot_in_corridor_ahead_and_behind():
+    p = Pose2D(0.0, 0.0, 0.0)
+    assert robot_in_corridor(p, 1, [(0.8, 0.1)], length_m=1.0, clearance_m=0.46)
+    assert not robot_in_corridor(p, -1, [(0.8, 0.1)], length_m=1.0, clearance_m=0.46)
+    assert robot_in_corridor(p, -1, [(-0.8, 0.1)], length_m=1.0, clearance_m=0.46)
+
+
+def test_robot_beside_or_beyond_the_corridor_is_not_in_it():
+    p = Pose2D(0.0, 0.0, 0.0)
+    assert not robot_in_corridor(p, 1, [(0.5, 0.6)], length_m=1.0, clearance_m=0.46)  # to the side
+    assert not robot_in_corridor(p, 1, [(1.6, 0.0)], length_m=1.0, clearance_m=0.46)  # too far
+    assert not robot_in_corridor(p, 1, [], length_m=1.0, clearance_m=0.46)
+
+
+def test_robot_in_corridor_follows_the_heading():
+    p = Pose2D(1.0, 1.0, math.pi / 2)
+    assert robot_in_corridor(p, 1, [(1.1, 1.7)], length_m=1.0, clearance_m=0.46)
+    assert not robot_in_corridor(p, 1, [(1.7, 1.1)], length_m=1.0, clearance_m=0.46)
