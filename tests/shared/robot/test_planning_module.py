@@ -1,0 +1,256 @@
+"""PlanningModule on hand-made VoxelMaps: projection, inflation, A*, goal snapping, escape, neighbours."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from shared.geometry import Aabb
+from shared.mapping import OCCUPIED
+from shared.mapping.voxel_map import VoxelMap
+from shared.robot.boundary import Boundary
+from shared.robot.obstacle_memory import ObstacleMemory
+from shared.robot.planning_module import PlanningModule, PlanningSettings, mark_discs
+
+RES = 0.05
+SETTINGS = PlanningSettings()
+ROOM = Boundary(Aabb((0.0, -1.5, 0.0), (4.0, 1.5, 0.5)))
+
+
+def _centres(lo: float, hi: float) -> np.ndarray:
+    i0, i1 = math.floor(lo / RES + 1e-9), math.ceil(hi / RES - 1e-9)
+    return (np.arange(i0, i1) + 0.5) * RES
+
+
+def free_box(vmap: VoxelMap, x0: float, x1: float, y0: float, y1: float, z0=0.0, z1=0.6) -> None:
+    """Make a box known free with horizontal max-range rays along +x (one scan per row)."""
+    for y in _centres(y0, y1):
+        for z in _centres(z0, z1):
+            vmap.insert_scan(np.array([x0, y, z]), np.zeros((0, 3)), np.array([[x1, y, z]]))
+
+
+def wall_x(vmap: VoxelMap, x: float, y0: float, y1: float, from_x: float, z0=0.0, z1=0.6) -> None:
+    """Hit a thin wall at ``x`` for y in [y0, y1) with horizontal rays from ``from_x`` (twice)."""
+    for _ in range(2):
+        for y in _centres(y0, y1):
+            for z in _centres(z0, z1):
+                vmap.insert_scan(np.array([from_x, y, z]), np.array([[x, y, z]]), np.zeros((0, 3)))
+
+
+def wall_y(vmap: VoxelMap, y: float, x0: float, x1: float, from_y: float, z0=0.0, z1=0.6) -> None:
+    """Hit a thin wall at ``y`` for x in [x0, x1) with rays along y from ``from_y`` (twice)."""
+    for _ in range(2):
+        for x in _centres(x0, x1):
+            for z in _centres(z0, z1):
+                vmap.insert_scan(np.array([x, from_y, z]), np.array([[x, y, z]]), np.zeros((0, 3)))
+
+
+def room_with_wall() -> VoxelMap:
+    """A known-free 4 x 3 m room with a 1.6 m wall across its middle at x = 2 (a gap at each end)."""
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 4.5, -1.5, 1.5)
+    wall_x(vmap, 2.02, -0.8, 0.8, from_x=0.0)
+    return vmap
+
+
+def occupied_xy(vmap: VoxelMap) -> np.ndarray:
+    """Return the centres of occupied columns in the planning band."""
+    cells, origin = vmap.project_2d(SETTINGS.band_lo_m, SETTINGS.band_hi_m, (-1.0, -2.0), (5.0, 2.0))
+    ii, jj = np.nonzero(cells == OCCUPIED)
+    return origin + (np.stack([ii, jj], axis=1) + 0.5) * RES
+
+
+def path_samples(start, waypoints, step: float = 0.01) -> np.ndarray:
+    """Return points along the polyline start -> waypoints."""
+    pts = [np.asarray(start, dtype=float)] + [np.asarray(w, dtype=float) for w in waypoints]
+    out = []
+    for a, b in zip(pts[:-1], pts[1:], strict=True):
+        n = max(2, int(np.linalg.norm(b - a) / step) + 1)
+        out.append(a + np.linspace(0.0, 1.0, n)[:, None] * (b - a))
+    return np.concatenate(out)
+
+
+def min_clearance(samples: np.ndarray, obstacles: np.ndarray) -> float:
+    d = np.hypot(samples[:, None, 0] - obstacles[None, :, 0], samples[:, None, 1] - obstacles[None, :, 1])
+    return float(d.min())
+
+
+def test_the_map_projects_the_wall_as_occupied_columns():
+    obs = occupied_xy(room_with_wall())
+    assert len(obs) == 32  # 1.6 m of wall, one 5 cm column thick
+    assert np.allclose(obs[:, 0], 2.025)
+
+
+def test_path_goes_around_the_wall_with_clearance():
+    vmap = room_with_wall()
+    start, goal = (1.0, 0.0), (3.0, 0.0)
+    r = PlanningModule().plan(vmap, ROOM, start, goal)
+    assert r.waypoints is not None, r.reason
+    assert r.target == pytest.approx(goal, abs=RES)
+    assert r.waypoints[-1] == pytest.approx(r.target)
+    samples = path_samples(start, r.waypoints)
+    clearance = min_clearance(samples, occupied_xy(vmap))
+    assert clearance >= SETTINGS.robot_radius_m
+    assert clearance >= SETTINGS.robot_radius_m + SETTINGS.inflation_margin_m - RES
+    # It had to detour past an end of the wall.
+    assert np.abs(samples[:, 1]).max() > 0.8 + SETTINGS.robot_radius_m
+    # Straight runs are pruned: a handful of waypoints, not one per cell.
+    assert len(r.waypoints) <= 6
+
+
+def test_path_in_open_space_is_a_straight_line():
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 4.5, -1.5, 1.5)
+    r = PlanningModule().plan(vmap, ROOM, (0.5, 0.0), (3.5, 0.5))
+    assert r.waypoints is not None and len(r.waypoints) == 1
+    assert r.waypoints[0] == pytest.approx((3.5, 0.5), abs=RES)
+    assert not r.blocked_by_robots
+
+
+def test_goal_inside_an_obstacle_snaps_to_a_free_cell():
+    vmap = room_with_wall()
+    pm = PlanningModule()
+    goal = (2.02, 0.0)  # on the wall
+    r = pm.plan(vmap, ROOM, (1.0, 0.0), goal)
+    assert r.waypoints is not None, r.reason
+    assert r.target != pytest.approx(goal, abs=RES)
+    assert math.dist(r.target, goal) <= SETTINGS.goal_snap_radius_m
+    grid = pm.grid(vmap, ROOM, [(1.0, 0.0), goal])
+    blocked = pm.blocked(grid, [])
+    assert not blocked[grid.world_to_cell(*r.target)]
+    assert blocked[grid.world_to_cell(*goal)]
+
+
+def test_goal_far_inside_an_obstacle_is_reported():
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 4.5, -1.5, 1.5)
+    for _ in range(2):  # a 1.6 x 2 m block, its 0.3 m high top hit by rays from above
+        for x in _centres(2.0, 3.6):
+            for y in _centres(-1.0, 1.0):
+                vmap.insert_scan(np.array([x, y, 1.0]), np.array([[x, y, 0.3]]), np.zeros((0, 3)))
+    r = PlanningModule().plan(vmap, ROOM, (0.5, 0.0), (2.8, 0.0))
+    assert r.waypoints is None
+    assert r.reason == "goal in an obstacle"
+
+
+def test_start_blocked_returns_an_escape_point():
+    vmap = room_with_wall()
+    pm = PlanningModule()
+    start = (1.85, 0.0)  # 0.17 m from the wall: inside the inflated zone
+    r = pm.plan(vmap, ROOM, start, (0.5, 0.0))
+    assert r.waypoints is None
+    assert r.reason == "start blocked"
+    assert r.escape is not None
+    grid = pm.grid(vmap, ROOM, [start, (0.5, 0.0)])
+    blocked = pm.blocked(grid, [])
+    assert blocked[grid.world_to_cell(*start)]
+    assert not blocked[grid.world_to_cell(*r.escape)]
+    assert math.dist(r.escape, start) <= SETTINGS.escape_radius_m
+    assert r.escape[0] < start[0]  # away from the wall
+
+
+def test_start_boxed_in_has_no_escape():
+    vmap = VoxelMap(RES)  # all unknown, and unknown is blocked
+    pm = PlanningModule(PlanningSettings(unknown_is_free=False))
+    r = pm.plan(vmap, ROOM, (1.0, 0.0), (3.0, 0.0))
+    assert r.waypoints is None and r.escape is None
+    assert r.reason.startswith("start blocked")
+
+
+def test_unknown_cells_free_or_blocked_by_setting():
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 1.5, -1.5, 1.5)  # known free up to x = 1.5, unknown beyond
+    start, goal = (0.5, 0.0), (3.5, 0.0)
+    free = PlanningModule(PlanningSettings(unknown_is_free=True)).plan(vmap, ROOM, start, goal)
+    assert free.waypoints is not None
+    assert free.target == pytest.approx(goal, abs=RES)
+    blocked = PlanningModule(PlanningSettings(unknown_is_free=False)).plan(vmap, ROOM, start, goal)
+    assert blocked.waypoints is None
+    assert blocked.reason in ("goal in an obstacle", "no path")
+    # A goal within the known part is still reachable with unknown blocked.
+    near = PlanningModule(PlanningSettings(unknown_is_free=False)).plan(vmap, ROOM, start, (1.0, 0.5))
+    assert near.waypoints is not None
+
+
+def test_remembered_obstacle_is_planned_around():
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 4.5, -1.5, 1.5)
+    mem = ObstacleMemory(RES, SETTINGS.band_lo_m, SETTINGS.band_hi_m, min_hits=1)
+    mem.add_hits(np.array([[2.0 + 0.01, y, 0.3] for y in _centres(-0.8, 0.8)]))
+    start = (1.0, 0.0)
+    straight = PlanningModule().plan(vmap, ROOM, start, (3.0, 0.0))
+    assert len(straight.waypoints) == 1
+    r = PlanningModule().plan(vmap, ROOM, start, (3.0, 0.0), memory=mem)
+    assert r.waypoints is not None and len(r.waypoints) >= 2
+    assert np.abs(path_samples(start, r.waypoints)[:, 1]).max() > 0.8
+
+
+def test_no_path_when_the_goal_is_walled_off():
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 4.5, -1.5, 1.5)
+    wall_x(vmap, 2.02, -2.0, 2.0, from_x=0.0)  # wall right across the room and beyond its margin
+    r = PlanningModule().plan(vmap, ROOM, (1.0, 0.0), (3.0, 0.0))
+    assert r.waypoints is None
+    assert r.reason == "no path"
+
+
+def corridor_map() -> VoxelMap:
+    """A 0.8 m wide corridor along x (walls at y = +-0.4), in the open room otherwise free."""
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 4.5, -1.5, 1.5)
+    wall_y(vmap, 0.42, -0.5, 4.5, from_y=0.0)
+    wall_y(vmap, -0.42, -0.5, 4.5, from_y=0.0)
+    return vmap
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="bug: _plan_on shortcuts the robot-aware A* path against the static mask only "
+    "(shortcut_path(static, ...)), so the detour around a neighbour's disc is straightened back through it",
+)
+def test_a_neighbour_in_open_space_forces_a_detour():
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 4.5, -1.5, 1.5)
+    start, goal, other = (0.5, 0.0), (3.5, 0.0), (2.0, 0.0)
+    r = PlanningModule().plan(vmap, ROOM, start, goal, neighbours=[other])
+    assert r.waypoints is not None
+    assert not r.blocked_by_robots
+    samples = path_samples(start, r.waypoints)
+    gap = float(np.hypot(samples[:, 0] - other[0], samples[:, 1] - other[1]).min())
+    assert gap >= SETTINGS.neighbour_radius_m + SETTINGS.robot_radius_m - RES
+
+
+def test_a_path_blocked_only_by_a_robot_is_still_returned_and_flagged():
+    vmap = corridor_map()
+    pm = PlanningModule(PlanningSettings(inflation_margin_m=0.05))
+    start, goal = (0.3, 0.0), (3.7, 0.0)
+    alone = pm.plan(vmap, ROOM, start, goal)
+    assert alone.waypoints is not None, alone.reason
+    assert not alone.blocked_by_robots
+    r = pm.plan(vmap, ROOM, start, goal, neighbours=[(2.0, 0.0)])
+    assert r.waypoints is not None
+    assert r.blocked_by_robots
+    assert r.target == pytest.approx(alone.target)
+
+
+def test_mark_discs_marks_cells_within_the_radius_only():
+    pm = PlanningModule()
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 4.5, -1.5, 1.5)
+    grid = pm.grid(vmap, ROOM, [])
+    mask = np.zeros(grid.shape, dtype=bool)
+    mark_discs(mask, grid, [(2.0, 0.0), (100.0, 100.0)], 0.3)
+    ii, jj = np.nonzero(mask)
+    centres = np.asarray(grid.origin_xy) + (np.stack([ii, jj], axis=1) + 0.5) * RES
+    d = np.hypot(centres[:, 0] - 2.0, centres[:, 1])
+    assert d.max() <= 0.3 + RES
+    assert mask.sum() == pytest.approx(math.pi * 0.3**2 / RES**2, rel=0.15)
+
+
+def test_settings_are_validated():
+    with pytest.raises(ValueError):
+        PlanningSettings(robot_radius_m=0.0)
+    with pytest.raises(ValueError):
+        PlanningSettings(band_lo_m=0.5, band_hi_m=0.4)
