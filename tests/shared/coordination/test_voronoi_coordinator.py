@@ -1,0 +1,90 @@
+"""VoronoiCoordinator: Algorithms 2 and 3 plus goal keeping, empty-cell filling and near goals last."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from shared.coordination.coordinator import make_coordinator
+from shared.coordination.voronoi_coordinator import VoronoiCoordinator
+
+
+def _g(*xy: tuple[float, float]) -> np.ndarray:
+    return np.array([[x, y, 0.25] for x, y in xy])
+
+
+def test_registered_by_name():
+    assert isinstance(make_coordinator("voronoi"), VoronoiCoordinator)
+
+
+def test_each_robot_gets_the_nearest_goal_of_its_own_cell():
+    c = VoronoiCoordinator(min_goal_distance_m=0.0)
+    goals = _g((1.0, 0.0), (3.0, 0.0), (9.0, 0.0), (6.5, 0.0))
+    out = c.assign(goals, {"a": (0.0, 0.0), "b": (10.0, 0.0)})
+    np.testing.assert_allclose(out["a"], goals[0])
+    np.testing.assert_allclose(out["b"], goals[2])
+
+
+def test_no_goals_or_no_robots():
+    c = VoronoiCoordinator()
+    assert c.assign(np.zeros((0, 3)), {"a": (0.0, 0.0)}) == {"a": None}
+    assert c.assign(_g((1.0, 1.0)), {}) == {}
+
+
+def test_a_robot_keeps_its_goal_while_it_is_still_a_candidate():
+    c = VoronoiCoordinator(min_goal_distance_m=0.0)
+    goals = _g((2.0, 0.0), (5.0, 0.0))
+    first = c.assign(goals, {"a": (0.0, 0.0)})
+    np.testing.assert_allclose(first["a"], goals[0])
+    # The robot has moved on; the other goal is now nearer, but its goal is still a candidate.
+    moved = c.assign(goals, {"a": (4.4, 0.0)})
+    np.testing.assert_allclose(moved["a"], goals[0])
+    # Once that goal is gone it takes the nearest one.
+    gone = c.assign(goals[1:], {"a": (4.4, 0.0)})
+    np.testing.assert_allclose(gone["a"], goals[1])
+
+
+def test_without_keep_goals_the_nearest_goal_wins_every_time():
+    c = VoronoiCoordinator(min_goal_distance_m=0.0, keep_goals=False)
+    goals = _g((2.0, 0.0), (5.0, 0.0))
+    c.assign(goals, {"a": (0.0, 0.0)})
+    np.testing.assert_allclose(c.assign(goals, {"a": (4.4, 0.0)})["a"], goals[1])
+
+
+def test_a_kept_goal_is_not_given_to_another_robot():
+    c = VoronoiCoordinator(min_goal_distance_m=0.0, fill_empty_cells=False)
+    goals = _g((2.0, 0.0), (8.0, 0.0))
+    c.assign(goals, {"a": (0.0, 0.0), "b": (10.0, 0.0)})
+    # Robot b now stands right next to a's goal: by Voronoi it is in b's cell, but a keeps it.
+    out = c.assign(goals, {"a": (0.0, 0.0), "b": (2.5, 0.0)})
+    np.testing.assert_allclose(out["a"], goals[0])
+    np.testing.assert_allclose(out["b"], goals[1])
+
+
+def test_an_empty_cell_is_filled_with_the_nearest_unassigned_goal():
+    goals = _g((1.5, 0.0), (2.0, 0.0), (2.5, 0.0))  # all in a's cell
+    robots = {"a": (0.0, 0.0), "b": (10.0, 0.0)}
+    out = VoronoiCoordinator(min_goal_distance_m=0.0).assign(goals, robots)
+    np.testing.assert_allclose(out["a"], goals[0])
+    np.testing.assert_allclose(out["b"], goals[2])
+    idle = VoronoiCoordinator(min_goal_distance_m=0.0, fill_empty_cells=False).assign(goals, robots)
+    assert idle["b"] is None
+
+
+def test_filling_never_duplicates_a_goal():
+    goals = _g((1.0, 0.0))
+    out = VoronoiCoordinator(min_goal_distance_m=0.0).assign(goals, {"a": (0.0, 0.0), "b": (9.0, 0.0)})
+    np.testing.assert_allclose(out["a"], goals[0])
+    assert out["b"] is None
+
+
+def test_goals_closer_than_min_goal_distance_rank_last():
+    c = VoronoiCoordinator(min_goal_distance_m=0.8)
+    goals = _g((0.3, 0.0), (2.0, 0.0))
+    np.testing.assert_allclose(c.assign(goals, {"a": (0.0, 0.0)})["a"], goals[1])
+    # Only a near goal left: it is still given.
+    only_near = _g((0.3, 0.0))
+    out = VoronoiCoordinator(0.8).assign(only_near, {"a": (0.0, 0.0)})
+    np.testing.assert_allclose(out["a"], only_near[0])
+    # And among near goals the nearest wins.
+    near = _g((0.6, 0.0), (0.2, 0.0))
+    np.testing.assert_allclose(VoronoiCoordinator(0.8).assign(near, {"a": (0.0, 0.0)})["a"], near[1])
