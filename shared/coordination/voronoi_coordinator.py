@@ -1,9 +1,11 @@
 """The thesis's coordinator (§4.2.4): Voronoi partition of the goals (Algorithm 2), then each robot's
 nearest goal in its own cell (Algorithm 3).
 
-Two additions, both switchable: goals closer to a robot than ``min_goal_distance_m`` rank last (the depth
-sensor cannot see the floor that close, so such a goal is better seen from further away), and a robot whose
-cell is empty takes the nearest goal that no other robot was given, instead of idling.
+Three additions, all switchable: a robot keeps its goal while that goal is still a candidate (without this
+the nearest goal changes as the robot moves, and it never arrives); goals closer to a robot than
+``min_goal_distance_m`` rank last when a new goal is chosen (the depth sensor cannot see the floor that
+close, so such a goal is better seen from further away); and a robot whose cell is empty takes the nearest
+goal that no other robot was given, instead of idling.
 """
 
 from __future__ import annotations
@@ -20,9 +22,13 @@ class VoronoiCoordinator(Coordinator):
 
     name = "voronoi"
 
-    def __init__(self, min_goal_distance_m: float = 0.8, fill_empty_cells: bool = True) -> None:
+    def __init__(
+        self, min_goal_distance_m: float = 0.8, fill_empty_cells: bool = True, keep_goals: bool = True
+    ) -> None:
         self.min_goal_distance_m = min_goal_distance_m
         self.fill_empty_cells = fill_empty_cells
+        self.keep_goals = keep_goals
+        self.current: dict[str, np.ndarray] = {}
 
     def assign(
         self, goals: np.ndarray, robots: dict[str, tuple[float, float]]
@@ -32,9 +38,11 @@ class VoronoiCoordinator(Coordinator):
         if len(goals) == 0 or not robots:
             return out
         cells = assign_goals_to_robots(goals, robots)
-        taken: set[int] = set()
+        taken = self._kept(goals, robots, out)
         for name in sorted(robots):
-            idx = self._nearest(goals, cells[name], robots[name])
+            if out[name] is not None:
+                continue
+            idx = self._nearest(goals, np.setdiff1d(cells[name], list(taken)), robots[name])
             if idx is not None:
                 out[name] = goals[idx]
                 taken.add(idx)
@@ -45,7 +53,23 @@ class VoronoiCoordinator(Coordinator):
                     idx = self._nearest(goals, free, robots[name])
                     out[name] = goals[idx]
                     free = free[free != idx]
+        self.current = {n: g for n, g in out.items() if g is not None}
         return out
+
+    def _kept(self, goals: np.ndarray, robots: dict, out: dict) -> set[int]:
+        """Give each robot back its previous goal where that is still a candidate; return their indices."""
+        taken: set[int] = set()
+        if not self.keep_goals:
+            return taken
+        for name in sorted(robots):
+            prev = self.current.get(name)
+            if prev is None:
+                continue
+            match = np.flatnonzero(np.all(np.abs(goals - prev) < 1e-6, axis=1))
+            if len(match) and int(match[0]) not in taken:
+                out[name] = goals[int(match[0])]
+                taken.add(int(match[0]))
+        return taken
 
     def _nearest(self, goals: np.ndarray, indices: np.ndarray, xy: tuple[float, float]) -> int | None:
         """Return the index (from ``indices``) of the nearest observable goal, or None."""

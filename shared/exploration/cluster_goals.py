@@ -22,12 +22,14 @@ def cluster_goals(
     resolution_m: float,
     cluster_size_m: tuple[float, float, float],
     unknown_fraction: float,
+    require: np.ndarray | None = None,
 ) -> np.ndarray:
     """Return (K, 3) centres in metres of the clusters whose UNKNOWN fraction >= unknown_fraction, x-major.
 
     ``states`` is an int8 (nx, ny, nz) voxel block whose voxel [0, 0, 0] has its lower corner at
     ``origin_m``. Partial clusters at the far edges count only the voxels that exist, and their centre is
-    the centre of those voxels.
+    the centre of those voxels. With ``require`` (a bool mask shaped like ``states``), a cluster must also
+    hold at least one True voxel of it.
     """
     states = np.asarray(states)
     if states.ndim != 3:
@@ -42,6 +44,10 @@ def cluster_goals(
     unknown = np.count_nonzero(blocks == UNKNOWN, axis=(1, 3, 5))
     valid = np.count_nonzero(blocks != _SENTINEL, axis=(1, 3, 5))
     hit = unknown >= unknown_fraction * valid - 1e-9
+    if require is not None:
+        req = np.zeros(padded.shape, dtype=bool)
+        req[: states.shape[0], : states.shape[1], : states.shape[2]] = require
+        hit &= req.reshape(blocks.shape).any(axis=(1, 3, 5))
     idx = np.argwhere(hit)
     lo = idx * c
     hi = np.minimum(lo + c, np.array(states.shape))

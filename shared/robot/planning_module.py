@@ -7,13 +7,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from shared.mapping import OCCUPIED
+from shared.mapping import FREE, OCCUPIED
 from shared.mapping.voxel_map import VoxelMap
 from shared.planning.astar import astar
 from shared.planning.grid import OccupancyGrid2D, blocked_mask, clearance_cost, nearest_free_cell
 from shared.planning.path_simplify import cells_to_waypoints, shortcut_path, simplify_path
 from shared.robot.boundary import Boundary
 from shared.robot.obstacle_memory import ObstacleMemory
+from shared.robot.safety import SweptArea
 
 
 @dataclass(frozen=True)
@@ -21,7 +22,7 @@ class PlanningSettings:
     """Grid projection and A* settings; lengths in metres."""
 
     robot_radius_m: float = 0.18
-    inflation_margin_m: float = 0.07
+    inflation_margin_m: float = 0.1
     band_lo_m: float = 0.08  # above floor noise: the floor itself is not an obstacle
     band_hi_m: float = 0.55  # robot height 0.45 m plus headroom
     unknown_is_free: bool = True
@@ -59,6 +60,7 @@ class PlanningModule:
         boundary: Boundary,
         extra_xy: list[tuple[float, float]],
         memory: ObstacleMemory | None = None,
+        swept: SweptArea | None = None,
     ) -> OccupancyGrid2D:
         """Project the map within the boundary (grown by a margin, and holding ``extra_xy``) to 2D, with the
         remembered obstacles marked occupied."""
@@ -73,6 +75,8 @@ class PlanningModule:
         cells, origin = vmap.project_2d(s.band_lo_m, s.band_hi_m, tuple(lo), tuple(hi))
         if memory is not None:
             cells[memory.block(origin, cells.shape)] = OCCUPIED
+        if swept is not None:
+            cells[swept.block(origin, cells.shape)] = FREE  # the robot's body has been there
         return OccupancyGrid2D(cells, np.asarray(origin, dtype=float), vmap.resolution_m)
 
     def blocked(self, grid: OccupancyGrid2D, neighbours: list[tuple[float, float]]) -> np.ndarray:
@@ -91,9 +95,10 @@ class PlanningModule:
         goal_xy: tuple[float, float],
         neighbours: list[tuple[float, float]] = (),
         memory: ObstacleMemory | None = None,
+        swept: SweptArea | None = None,
     ) -> PlanResult:
         """Plan from ``start_xy`` to the free cell nearest ``goal_xy`` (Algorithm 5, lines 5-15)."""
-        grid = self.grid(vmap, boundary, [start_xy, goal_xy], memory)
+        grid = self.grid(vmap, boundary, [start_xy, goal_xy], memory, swept)
         static = self.blocked(grid, [])
         return self._plan_on(grid, static, start_xy, goal_xy, list(neighbours))
 

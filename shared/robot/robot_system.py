@@ -32,6 +32,10 @@ from shared.strategies.base import ExplorationContext, ExplorationStrategy
 FULL_TURN_RAD = 2.0 * math.pi
 
 
+class RobotBoxedIn(Exception):
+    """The robot's own cell is blocked and no free cell is near: replanning cannot help right now."""
+
+
 class Phase(enum.Enum):
     """What the robot is doing."""
 
@@ -67,6 +71,8 @@ class RobotConfig:
     robot_height_m: float = 0.45
     boundary_margin_m: float = 0.5
     peek_back_m: float = 0.3
+    heading_tolerance_rad: float = 0.2
+    min_escape_m: float = 0.15
     peek_interval_s: float = 6.0
     stall_s: float = 1.5
 
@@ -98,7 +104,7 @@ class RobotSystem:
         self.fusion = PoseFusion()
         self.map = VoxelMap(resolution_m=cfg.map_resolution_m)
         self.planner = PlanningModule(cfg.planning)
-        self.follower = WaypointFollower(cfg.limits)
+        self.follower = WaypointFollower(cfg.limits, heading_tolerance_rad=cfg.heading_tolerance_rad)
         self.unreachable = GoalSet(cfg.unreachable_tolerance_m)
         self.client = ClientModule(cfg.name, cfg.initial_pose_fleet, cfg.server_timeout_s)
         self.boundary = Boundary(cfg.area_fleet, cfg.initial_pose_fleet.inverse())
@@ -117,6 +123,7 @@ class RobotSystem:
         self._last_peek: tuple[float, float, float] | None = None  # (time, x, y)
         self._stall_ref: tuple[float, float, float] | None = None  # (time, x, y) when pushing began
         self.stalls = 0
+        self.boxed_in = 0
 
     # --- inputs -------------------------------------------------------------------------------------
 
@@ -215,7 +222,7 @@ class RobotSystem:
         elif self.phase is Phase.FOLLOW and self.follower.done:
             self._arrived(now_s)
         elif now_s - self._last_plan_s >= self.cfg.replan_period_s or self.phase is Phase.SELECT:
-            self._plan_step(now_s)
+            self._plan_step_safely(now_s)
         blocked = self._look_ahead(now_s)
         self._watch_stuck(now_s, blocked)
         cmd = self.follower.update(self.pose, dt_s, blocked_ahead=blocked)
@@ -235,7 +242,7 @@ class RobotSystem:
         if self.phase is Phase.SCAN and self.active is not None:
             self._finish_goal()
         self._set_phase(Phase.SELECT)
-        self._plan_step(now_s)
+        self._plan_step_safely(now_s)
 
     def _arrived(self, now_s: float) -> None:
         if self.active is not None and (self.active.source == "server" or self.strategy.scan_on_arrival):
@@ -243,7 +250,7 @@ class RobotSystem:
             return
         self._finish_goal()
         self._set_phase(Phase.SELECT)
-        self._plan_step(now_s)
+        self._plan_step_safely(now_s)
 
     def _finish_goal(self) -> None:
         a, self.active = self.active, None
@@ -256,6 +263,14 @@ class RobotSystem:
             self._give_up_external(a.goal)  # reached and scanned: the server must not resend it
 
     # --- planning (Algorithm 5) ----------------------------------------------------------------------
+
+    def _plan_step_safely(self, now_s: float) -> None:
+        """Run a planning step; when the robot is boxed in, turn a full scan to refresh its map instead."""
+        try:
+            self._plan_step(now_s)
+        except RobotBoxedIn:
+            self.boxed_in += 1
+            self._begin_scan()
 
     def _plan_step(self, now_s: float) -> None:
         self._last_plan_s = now_s
@@ -329,7 +344,10 @@ class RobotSystem:
             self._set_phase(Phase.SELECT)
 
     def _plan_to_active(self, now_s: float) -> bool:
-        """Plan a path to the active goal and hand it to the follower; False when there is no path."""
+        """Plan a path to the active goal and hand it to the follower; False when there is no path.
+
+        Raises RobotBoxedIn when the robot's own cell is blocked with no free cell nearby: that is no
+        fault of the goal, which must not be marked unreachable."""
         p = self.pose
         result: PlanResult = self.planner.plan(
             self.map,
@@ -338,10 +356,13 @@ class RobotSystem:
             (self.active.goal[0], self.active.goal[1]),
             self._neighbour_xy(now_s),
             self.memory,
+            self.swept,
         )
         if result.escape is not None:
             self._back_out(result.escape)
             return True
+        if result.reason.startswith("start blocked"):
+            raise RobotBoxedIn(result.reason)
         if result.waypoints is None:
             return False
         self.active.target = result.target
@@ -350,9 +371,15 @@ class RobotSystem:
         return True
 
     def _back_out(self, escape_xy: tuple[float, float]) -> None:
-        """Algorithm 5 line 9: the robot's own cell is blocked, so move to the nearest free cell first."""
+        """Algorithm 5 line 9: the robot's own cell is blocked, so move to the nearest free cell first
+        (at least ``min_escape_m`` away, so the move clears the blocked cell)."""
         p = self.pose
-        bearing = math.atan2(escape_xy[1] - p.y, escape_xy[0] - p.x) - p.yaw
+        dx, dy = escape_xy[0] - p.x, escape_xy[1] - p.y
+        d = math.hypot(dx, dy)
+        if d < self.cfg.min_escape_m:
+            scale = self.cfg.min_escape_m / max(d, 1e-6)
+            escape_xy = (p.x + dx * scale, p.y + dy * scale)
+        bearing = math.atan2(dy, dx) - p.yaw
         behind = math.cos(bearing) < 0.0
         self.follower.set_path([escape_xy], reverse=behind)
         self._set_phase(Phase.BACKOUT)
@@ -380,13 +407,25 @@ class RobotSystem:
             2.0 * self.cfg.robot_radius_m + 0.1,
         ):
             return True
-        pts = corridor_points(p, direction, self.cfg.robot_radius_m, self.cfg.robot_radius_m - 0.05, length)
+        pts = self._swept_corridor(p, direction, length, wps[0] if wps else None)
         band = self.cfg.planning
         state = check_corridor(self.map, self.swept, self.memory, pts, band.band_lo_m, band.band_hi_m)
         if state is Corridor.UNKNOWN and direction == 1 and self._may_peek(now_s):
             self._peek(now_s)
             return True
         return state is Corridor.BLOCKED
+
+    def _swept_corridor(self, p: Pose2D, direction: int, length: float, waypoint) -> np.ndarray:
+        """Return sample points of the corridor along the heading and, while the robot still turns toward
+        it, along the bearing to the next waypoint (the arc it drives lies between the two)."""
+        half = self.cfg.robot_radius_m + 0.02
+        start = self.cfg.robot_radius_m - 0.05
+        pts = corridor_points(p, direction, half, start, length)
+        if waypoint is None:
+            return pts
+        bearing = math.atan2(waypoint[1] - p.y, waypoint[0] - p.x) + (0.0 if direction == 1 else math.pi)
+        towards = Pose2D(p.x, p.y, bearing)
+        return np.concatenate([pts, corridor_points(towards, 1, half, start, length)])
 
     def _may_peek(self, now_s: float) -> bool:
         """Back up to look only if not done just now, here, and if the way back is known to be free."""

@@ -16,6 +16,7 @@ import numpy as np
 from shared.geometry import Pose2D
 from shared.mapping import FREE, OCCUPIED
 from shared.mapping.voxel_map import VoxelMap
+from shared.planning.count_grid import CountGrid
 from shared.robot.obstacle_memory import ObstacleMemory
 
 
@@ -31,30 +32,27 @@ class SweptArea:
     """The floor cells the robot's footprint has covered: free by construction, even if never seen."""
 
     def __init__(self, cell_m: float, radius_m: float) -> None:
+        self.grid = CountGrid(cell_m)
         self.cell_m = cell_m
-        self.radius_m = radius_m
-        self.cells: set[tuple[int, int]] = set()
         self._last: tuple[float, float] | None = None
         r = int(math.floor(radius_m / cell_m))
-        self._disc = [
-            (i, j)
-            for i in range(-r, r + 1)
-            for j in range(-r, r + 1)
-            if (i * i + j * j) * cell_m**2 <= radius_m**2
-        ]
+        ij = np.array([(i, j) for i in range(-r, r + 1) for j in range(-r, r + 1)])
+        self._disc = ij[(ij**2).sum(axis=1) * cell_m**2 <= radius_m**2]
 
     def add(self, x: float, y: float) -> None:
         """Mark the footprint at (x, y) as covered (skipped when the robot moved less than half a cell)."""
         if self._last is not None and math.hypot(x - self._last[0], y - self._last[1]) < self.cell_m / 2:
             return
         self._last = (x, y)
-        cx, cy = int(math.floor(x / self.cell_m)), int(math.floor(y / self.cell_m))
-        self.cells.update((cx + i, cy + j) for i, j in self._disc)
+        self.grid.increment(self.grid.cells_of(np.array([[x, y]]))[0] + self._disc)
 
     def contains(self, xy: np.ndarray) -> np.ndarray:
         """Return a bool mask of which (N, 2) points fall in covered cells."""
-        idx = np.floor(np.asarray(xy) / self.cell_m).astype(np.int64)
-        return np.array([(int(a), int(b)) in self.cells for a, b in idx], dtype=bool)
+        return self.grid.counts_at(xy) > 0
+
+    def block(self, origin_xy: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+        """Return the covered-cell mask of a grid of ``shape`` with cell [0,0] at ``origin_xy``."""
+        return self.grid.block(origin_xy, shape) > 0
 
 
 def corridor_points(

@@ -10,12 +10,26 @@ from __future__ import annotations
 import numpy as np
 
 from shared.exploration.cluster_goals import cluster_goals
-from shared.mapping import FREE
+from shared.mapping import FREE, OCCUPIED, UNKNOWN
 from shared.strategies.base import ExplorationContext, ExplorationStrategy, register
 
+# Occupied voxels whose centre is this high above the floor mark an obstacle column (below: floor returns).
+OBSTACLE_COLUMN_MIN_Z_M = 0.1
 
-def unexplored_clusters(ctx: ExplorationContext, cluster_size_m, unknown_fraction: float) -> np.ndarray:
-    """Return Algorithm 1's candidate goals inside the (possibly rotated) boundary, minus unreachable ones."""
+
+def unexplored_clusters(
+    ctx: ExplorationContext,
+    cluster_size_m,
+    unknown_fraction: float,
+    skip_obstacle_columns: bool = True,
+    frontier_only: bool = True,
+) -> np.ndarray:
+    """Return Algorithm 1's candidate goals inside the (possibly rotated) boundary, minus unreachable ones.
+
+    Two filters keep robots away from clusters no pose can explore: with ``skip_obstacle_columns``, unknown
+    voxels in a column holding an obstacle surface count as known (an obstacle's inside); with
+    ``frontier_only``, a cluster must hold an unknown voxel next to a known-free one (unknown space walled
+    off by obstacles, or not yet reached, waits until the known free space reaches it)."""
     area = ctx.boundary.aabb_local()
     states, origin = ctx.map.states_box(area.lo, area.hi)
     if states.size == 0:
@@ -23,10 +37,37 @@ def unexplored_clusters(ctx: ExplorationContext, cluster_size_m, unknown_fractio
     inside = ctx.boundary.column_mask(origin, ctx.map.resolution_m, states.shape[:2])
     # Voxels outside the real area count as known, so they never make a cluster look unexplored.
     states = np.where(inside[:, :, None], states, np.int8(FREE))
-    goals = cluster_goals(states, origin, ctx.map.resolution_m, cluster_size_m, unknown_fraction)
+    frontier = frontier_voxels(states) if frontier_only else None
+    if skip_obstacle_columns:
+        states = _known_inside_obstacles(states, origin, ctx.map.resolution_m)
+    goals = cluster_goals(states, origin, ctx.map.resolution_m, cluster_size_m, unknown_fraction, frontier)
     if len(goals):
         goals = goals[ctx.boundary.contains_xy(goals)]
     return ctx.unreachable.filter(goals)
+
+
+def frontier_voxels(states: np.ndarray) -> np.ndarray:
+    """Return the bool mask of UNKNOWN voxels with a FREE 6-neighbour (3D frontier voxels)."""
+    free = states == FREE
+    near_free = np.zeros_like(free)
+    for axis in range(3):
+        n = free.shape[axis]
+        if n < 2:
+            continue
+        lo = [slice(None)] * 3
+        hi = [slice(None)] * 3
+        lo[axis], hi[axis] = slice(0, n - 1), slice(1, n)
+        near_free[tuple(lo)] |= free[tuple(hi)]
+        near_free[tuple(hi)] |= free[tuple(lo)]
+    return near_free & (states == UNKNOWN)
+
+
+def _known_inside_obstacles(states: np.ndarray, origin: np.ndarray, resolution_m: float) -> np.ndarray:
+    """Return states with the unknown voxels of obstacle columns set to FREE (counted as known)."""
+    z = origin[2] + (np.arange(states.shape[2]) + 0.5) * resolution_m
+    obstacle_col = np.any(states[:, :, z >= OBSTACLE_COLUMN_MIN_Z_M] == OCCUPIED, axis=2)
+    hidden = obstacle_col[:, :, None] & (states == UNKNOWN)
+    return np.where(hidden, np.int8(FREE), states)
 
 
 def order_nearest_observable(goals: np.ndarray, x: float, y: float, min_goal_distance_m: float) -> np.ndarray:
