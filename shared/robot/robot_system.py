@@ -32,7 +32,7 @@ from shared.strategies.base import ExplorationContext, ExplorationStrategy
 FULL_TURN_RAD = 2.0 * math.pi
 
 
-class RobotBoxedIn(Exception):
+class RobotBoxedInError(Exception):
     """The robot's own cell is blocked and no free cell is near: replanning cannot help right now."""
 
 
@@ -65,7 +65,7 @@ class RobotConfig:
     unreachable_tolerance_m: float = 0.15
     max_goal_tries: int = 6
     stuck_replan_s: float = 2.0
-    stuck_abandon_s: float = 15.0
+    stuck_abandon_s: float = 8.0
     neighbour_timeout_s: float = 2.0
     robot_radius_m: float = 0.18
     robot_height_m: float = 0.45
@@ -123,6 +123,7 @@ class RobotSystem:
         self._last_peek: tuple[float, float, float] | None = None  # (time, x, y)
         self._stall_ref: tuple[float, float, float] | None = None  # (time, x, y) when pushing began
         self.stalls = 0
+        self.peeks = 0
         self.boxed_in = 0
 
     # --- inputs -------------------------------------------------------------------------------------
@@ -268,7 +269,7 @@ class RobotSystem:
         """Run a planning step; when the robot is boxed in, turn a full scan to refresh its map instead."""
         try:
             self._plan_step(now_s)
-        except RobotBoxedIn:
+        except RobotBoxedInError:
             self.boxed_in += 1
             self._begin_scan()
 
@@ -346,7 +347,7 @@ class RobotSystem:
     def _plan_to_active(self, now_s: float) -> bool:
         """Plan a path to the active goal and hand it to the follower; False when there is no path.
 
-        Raises RobotBoxedIn when the robot's own cell is blocked with no free cell nearby: that is no
+        Raises RobotBoxedInError when the robot's own cell is blocked with no free cell nearby: that is no
         fault of the goal, which must not be marked unreachable."""
         p = self.pose
         result: PlanResult = self.planner.plan(
@@ -362,7 +363,7 @@ class RobotSystem:
             self._back_out(result.escape)
             return True
         if result.reason.startswith("start blocked"):
-            raise RobotBoxedIn(result.reason)
+            raise RobotBoxedInError(result.reason)
         if result.waypoints is None:
             return False
         self.active.target = result.target
@@ -410,9 +411,12 @@ class RobotSystem:
         pts = self._swept_corridor(p, direction, length, wps[0] if wps else None)
         band = self.cfg.planning
         state = check_corridor(self.map, self.swept, self.memory, pts, band.band_lo_m, band.band_hi_m)
-        if state is Corridor.UNKNOWN and direction == 1 and self._may_peek(now_s):
-            self._peek(now_s)
-            return True
+        if state is Corridor.UNKNOWN and direction == 1:
+            if not self._may_peek(now_s):
+                return True  # looked from here just now: wait; the stuck watch replans or gives up
+            if self._peek(now_s):
+                return True
+            return False  # no known-free way to step back to (e.g. at the start): go on
         return state is Corridor.BLOCKED
 
     def _swept_corridor(self, p: Pose2D, direction: int, length: float, waypoint) -> np.ndarray:
@@ -428,32 +432,43 @@ class RobotSystem:
         return np.concatenate([pts, corridor_points(towards, 1, half, start, length)])
 
     def _may_peek(self, now_s: float) -> bool:
-        """Back up to look only if not done just now, here, and if the way back is known to be free."""
+        """Step back to look only if that was not done just now, here."""
+        if self._last_peek is None:
+            return True
+        t, x, y = self._last_peek
         p = self.pose
-        if self._last_peek is not None:
-            t, x, y = self._last_peek
-            if now_s - t < self.cfg.peek_interval_s or math.hypot(p.x - x, p.y - y) < 0.15:
-                return False
+        return now_s - t >= self.cfg.peek_interval_s and math.hypot(p.x - x, p.y - y) >= 0.15
+
+    def _peek(self, now_s: float) -> bool:
+        """Move ``peek_back_m`` to where the corridor ahead comes into the sensor's range: straight back if
+        that way is known free, else forward along the clearest known-free heading. False if neither is."""
+        p = self.pose
+        d = self.cfg.peek_back_m
+        if self._corridor_clear(p, -1, d):
+            self._last_peek = (now_s, p.x, p.y)
+            self.peeks += 1
+            self.follower.set_path([(p.x - d * math.cos(p.yaw), p.y - d * math.sin(p.yaw))], reverse=True)
+            self._set_phase(Phase.BACKOUT)
+            return True
+        for turn in (math.pi, 0.75 * math.pi, -0.75 * math.pi, 0.5 * math.pi, -0.5 * math.pi):
+            heading = Pose2D(p.x, p.y, p.yaw + turn)
+            if self._corridor_clear(heading, 1, d):
+                self._last_peek = (now_s, p.x, p.y)
+                self.peeks += 1
+                self.follower.set_path([(p.x + d * math.cos(heading.yaw), p.y + d * math.sin(heading.yaw))])
+                self._set_phase(Phase.BACKOUT)
+                return True
+        return False
+
+    def _corridor_clear(self, p: Pose2D, direction: int, length_m: float) -> bool:
+        """Return True when the straight corridor of ``length_m`` ahead (or behind) is known free."""
+        r = self.cfg.robot_radius_m
+        pts = corridor_points(p, direction, r + 0.02, r - 0.05, r + length_m)
         band = self.cfg.planning
-        back = corridor_points(
-            p,
-            -1,
-            self.cfg.robot_radius_m,
-            self.cfg.robot_radius_m - 0.05,
-            self.cfg.robot_radius_m + self.cfg.peek_back_m,
-        )
         return (
-            check_corridor(self.map, self.swept, self.memory, back, band.band_lo_m, band.band_hi_m)
+            check_corridor(self.map, self.swept, self.memory, pts, band.band_lo_m, band.band_hi_m)
             is Corridor.CLEAR
         )
-
-    def _peek(self, now_s: float) -> None:
-        """Reverse a little so the corridor ahead comes into the sensor's range, then plan again."""
-        p = self.pose
-        self._last_peek = (now_s, p.x, p.y)
-        d = self.cfg.peek_back_m
-        self.follower.set_path([(p.x - d * math.cos(p.yaw), p.y - d * math.sin(p.yaw))], reverse=True)
-        self._set_phase(Phase.BACKOUT)
 
     def _watch_stall(self, now_s: float, cmd: tuple[float, float]) -> None:
         """Detect pushing without moving (an unseen obstacle): back off and drop the goal."""
