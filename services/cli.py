@@ -48,4 +48,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # Run as ``python -m services.cli``: delegate to the imported module so that commands raising
+    # ``services.cli.CliError`` are caught by the same class.
+    from services.cli import main as imported_main
+
+    sys.exit(imported_main())

@@ -115,17 +115,17 @@ class PlanningModule:
         if goal is None:
             return PlanResult(None, reason="goal in an obstacle")
         extra = clearance_cost(grid, static, s.clearance_decay_m)
-        cells, by_robots = None, False
+        cells, by_robots, mask = None, False, static
         if neighbours:
             dynamic = mark_discs(static.copy(), grid, neighbours, s.neighbour_radius_m + s.robot_radius_m)
             dynamic[start] = False
-            cells = astar(dynamic, start, goal, extra)
+            cells, mask = astar(dynamic, start, goal, extra), dynamic
         if cells is None:
-            cells = astar(static, start, goal, extra)
+            cells, mask = astar(static, start, goal, extra), static
             by_robots = cells is not None and bool(neighbours)
         if cells is None:
             return PlanResult(None, reason="no path")
-        cells = shortcut_path(static, simplify_path(cells))
+        cells = shortcut_path(mask, simplify_path(cells))  # shortcuts must respect what A* avoided
         waypoints = cells_to_waypoints(grid, cells)
         return PlanResult(
             waypoints[1:] or [grid.cell_to_world(*goal)],

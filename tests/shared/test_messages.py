@@ -25,6 +25,7 @@ from shared.messages import (
     JoinRequest,
     ManualGoalMsg,
     MessageError,
+    MetricsMsg,
     OdomMsg,
     RejectCounter,
     RobotTruth,
@@ -67,8 +68,9 @@ SAMPLES = [
     ManualGoalMsg("r1", None),
     TruthMsg(9.0, {"r1": RobotTruth(1, 2, 0.1, 0.5, 0.0, 0.1, 0), "r2": (0, 0, 0, 0, 0, 0, 3)}),
     JoinRequest("r9"),
-    JoinReply("r9", True, 2, (1.0, 0.0, 1.57), ""),
-    JoinReply("r9", False, -1, (0.0, 0.0, 0.0), "fleet full"),
+    JoinReply("r9", True, 2, (1.0, 0.0, 1.57), (-5.0, -5.0, 0.0), (5.0, 5.0, 0.5), ""),
+    JoinReply("r9", False, -1, (0.0, 0.0, 0.0), reason="fleet full"),
+    MetricsMsg(12.5, '{"explored_percent": 42.0}'),
 ]
 
 

@@ -193,11 +193,6 @@ def test_run_bad_input_exits_2(case, args, message, cache_dir, world_file, tmp_p
     assert r.stdout.strip() == "" or not r.stdout.strip().splitlines()[-1].startswith("{")
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="bug: under `python -m services.cli` the module runs as __main__, so main() catches "
-    "__main__.CliError while commands raise services.cli.CliError: bad input exits 1 with a traceback",
-)
 def test_python_dash_m_services_cli_bad_input_exits_2(cache_dir):
     r = _octofleet(
         ["run", "--world", "no-such-world-anywhere"],

@@ -205,11 +205,6 @@ def corridor_map() -> VoxelMap:
     return vmap
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="bug: _plan_on shortcuts the robot-aware A* path against the static mask only "
-    "(shortcut_path(static, ...)), so the detour around a neighbour's disc is straightened back through it",
-)
 def test_a_neighbour_in_open_space_forces_a_detour():
     vmap = VoxelMap(RES)
     free_box(vmap, -0.5, 4.5, -1.5, 1.5)
