@@ -43,6 +43,9 @@ def build_robot_system(settings: RobotSettings, join: JoinReply, world=None) -> 
     return RobotSystem(cfg, make_strategy(settings.strategy, **extra), seed=settings.seed)
 
 
+_OWN_SIM_KEYS = {"odom": "sim_odom", "slam": "sim_slam", "depth": "sim_depth"}  # kind -> Keys method
+
+
 class RobotService:
     """Feeds sim and server messages into the robot's logic and publishes its commands and data."""
 
@@ -102,6 +105,8 @@ class RobotService:
 
     def _handle(self, kind: str, msg) -> None:
         s = self.system
+        if kind in _OWN_SIM_KEYS and not self._own_sim_msg(kind, msg):
+            return
         if kind == "odom":
             s.on_odometry(Pose2D(msg.x, msg.y, msg.yaw))
         elif kind == "slam":
@@ -118,6 +123,19 @@ class RobotService:
                 s.forget_neighbour(key.rsplit("/", 1)[-1])
         elif kind == "boundary":
             s.set_area(Aabb(tuple(msg.min), tuple(msg.max)), Pose2D(*msg.frame_pose))
+
+    def _own_sim_msg(self, kind: str, msg) -> bool:
+        """Count and drop a sim message naming another robot, or a depth frame not of this robot's sensor
+        (it decodes, but would fail inside the robot's step)."""
+        name, spec = self.settings.name, self.system.cfg.sensor
+        key = getattr(self.keys, _OWN_SIM_KEYS[kind])(name)
+        if msg.robot != name:
+            self.shell.rejects.record(key, "unknown robot", f"{msg.robot!r} on {name}'s key")
+            return False
+        if kind == "depth" and msg.ranges_m.shape != (spec.height_px, spec.width_px):
+            self.shell.rejects.record(key, "depth: size does not match the sensor", str(msg.ranges_m.shape))
+            return False
+        return True
 
     def _on_depth(self, msg: DepthMsg) -> None:
         frame = self.system.on_depth(msg.stamp_s, msg.ranges_m)

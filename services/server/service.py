@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 
 import msgpack
 import numpy as np
@@ -17,6 +18,8 @@ from shared.merging import CloudFrame
 from shared.messages import BoundaryMsg, CloudMsg, GoalsMsg, ManualGoalMsg, StateMsg, UnreachableMsg
 from shared.robot.planning_module import PlanningSettings
 from shared.server.server_core import ServerConfig, ServerCore
+
+MAX_BOUNDARY_VOXELS = 16_000_000  # an operator boundary spanning more is rejected (63 x 63 x 0.5 m at 5 cm)
 
 
 def build_server_core(settings: ServerSettings) -> ServerCore:
@@ -102,6 +105,9 @@ class ServerService:
             if not core.on_unreachable(msg.robot, np.asarray(msg.goal, dtype=float)):
                 self.shell.rejects.record(self.keys.robot_unreachable(msg.robot), "unknown robot")
         elif kind == "boundary":
+            if self._boundary_voxels(msg) > MAX_BOUNDARY_VOXELS:  # valid, but its grids would not fit
+                self.shell.rejects.record(self.keys.ops_boundary, "boundary: too large")
+                return
             core.on_boundary(Aabb(tuple(msg.min), tuple(msg.max)))
         elif kind == "manual":
             goal = None if msg.goal is None else np.asarray(msg.goal, dtype=float)
@@ -111,6 +117,11 @@ class ServerService:
             key, alive = msg
             if not alive:
                 core.remove_robot(key.rsplit("/", 1)[-1])
+
+    def _boundary_voxels(self, msg: BoundaryMsg) -> float:
+        """Return how many map voxels the boundary box spans."""
+        return math.prod((hi - lo) / self.settings.map_resolution_m for lo, hi in zip(msg.min, msg.max,
+                                                                                       strict=True))
 
     def _drop_silent_robots(self, now_s: float) -> None:
         for name, rec in list(self.core.robots.items()):

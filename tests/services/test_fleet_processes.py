@@ -1,33 +1,37 @@
-"""The fleet as real OS processes on loopback Zenoh: ``octofleet up``, a robot joining mid-run, a robot
-killed with SIGKILL, and robots started before the server. Every wait has a timeout; every process group
-is killed in a finally."""
+"""The fleet as real OS processes on loopback Zenoh: ``octofleet up``, a robot joining mid-run, and robots
+started before the server (a robot killed mid-run: tests/faults/test_dropout.py). Every wait has a timeout;
+every process group is killed in a finally. The helpers live in fleet_helpers.py."""
 
 from __future__ import annotations
 
-import contextlib
-import json
 import os
 import signal
 import subprocess
-import sys
-import threading
 import time
-import uuid
-from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pytest
 
 from services.runner.episode import summary_from_metrics
 from shared.bus.keys import Keys
-from shared.bus.zenoh_bus import ZenohBus, ZenohBusSettings, fleet_endpoint, free_tcp_port
-from shared.messages import GoalsMsg
+from shared.bus.zenoh_bus import fleet_endpoint, free_tcp_port
+
+from .fleet_helpers import OCTOFLEET, RTF, GoalWatch
+from .fleet_helpers import alive_event as _alive
+from .fleet_helpers import bus_to as _bus
+from .fleet_helpers import endpoint as _endpoint
+from .fleet_helpers import fleet_pids as _fleet_pids
+from .fleet_helpers import kill_group as _kill_group
+from .fleet_helpers import metrics as _metrics
+from .fleet_helpers import new_fleet as _fleet
+from .fleet_helpers import service_name as _service_name
+from .fleet_helpers import shm_names as _shm
+from .fleet_helpers import start as _start
+from .fleet_helpers import summary as _summary
+from .fleet_helpers import wait_for as _wait_for
 
 pytestmark = pytest.mark.slow
 
-OCTOFLEET = [str(Path(sys.executable).with_name("octofleet"))]
-RTF = "4"
-SHM = Path("/dev/shm")
 # Python multiprocessing semaphores of unrelated jobs on a shared machine; no fleet process uses them.
 FOREIGN_SHM_PREFIX = "sem.mp-"
 SUMMARY_KEYS = list(
@@ -40,112 +44,6 @@ SUMMARY_KEYS = list(
         )},
     )
 )
-
-
-def _fleet() -> str:
-    return "t" + uuid.uuid4().hex[:10]
-
-
-def _start(args: list[str], log: Path) -> subprocess.Popen:
-    """Start ``octofleet <args>`` in its own process group, stdout and stderr to ``log`` files."""
-    out = log.with_suffix(".out").open("w")
-    err = log.with_suffix(".err").open("w")
-    return subprocess.Popen([*OCTOFLEET, *args], stdout=out, stderr=err, stdin=subprocess.DEVNULL,
-                            start_new_session=True)
-
-
-def _kill_group(proc: subprocess.Popen) -> None:
-    """SIGKILL the process group of ``proc`` (children included) and reap it."""
-    with contextlib.suppress(ProcessLookupError):
-        os.killpg(proc.pid, signal.SIGKILL)
-    with contextlib.suppress(subprocess.TimeoutExpired):
-        proc.wait(10)
-
-
-def _fleet_pids(fleet: str) -> dict[int, str]:
-    """Return pid -> command line of every running process of ``fleet`` (found by its flags via ps)."""
-    out = subprocess.run(["ps", "-ww", "-eo", "pid=,stat=,args="], capture_output=True, text=True, check=True)
-    pids = {}
-    for line in out.stdout.splitlines():
-        pid, stat, args = line.strip().split(None, 2)
-        if f"--fleet {fleet}" in args and "octofleet" in args and not stat.startswith("Z"):
-            pids[int(pid)] = args
-    return pids
-
-
-def _service_name(args: str) -> str:
-    """Return the service a command line runs: ``sim``, ``up``, ``robot --name r1``..."""
-    words = args.split("octofleet ", 1)[1].split()
-    return f"robot --name {words[words.index('--name') + 1]}" if words[0] == "robot" else words[0]
-
-
-def _shm() -> set[str]:
-    return {p.name for p in SHM.iterdir()} if SHM.is_dir() else set()
-
-
-def _wait_for(what: str, check: Callable[[], object], timeout_s: float, period_s: float = 0.2):
-    """Return check()'s first truthy value; fail after ``timeout_s``."""
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = check()
-        if value:
-            return value
-        time.sleep(period_s)
-    pytest.fail(f"timed out after {timeout_s} s waiting for {what}")
-
-
-def _summary(stdout: Path) -> dict:
-    lines = stdout.read_text().strip().splitlines()
-    assert lines, "up printed nothing on stdout"
-    return json.loads(lines[-1])
-
-
-def _endpoint(runs: Path, fleet: str, proc: subprocess.Popen) -> str:
-    path = runs / fleet / "endpoint"
-    _wait_for("the endpoint file", lambda: path.exists() or proc.poll() is not None, 30)
-    return path.read_text().strip()
-
-
-@contextlib.contextmanager
-def _bus(endpoint: str) -> Iterator[ZenohBus]:
-    with ZenohBus(ZenohBusSettings(connect=(endpoint,))) as bus:
-        yield bus
-
-
-class GoalWatch:
-    """Records every GoalsMsg on ``server/goals`` with its wall arrival time."""
-
-    def __init__(self, bus: ZenohBus, fleet: str) -> None:
-        self.msgs: list[tuple[float, GoalsMsg]] = []
-        self.lock = threading.Lock()
-        bus.subscribe(Keys(fleet).server_goals, self._on)
-
-    def _on(self, sample) -> None:
-        with self.lock:
-            self.msgs.append((time.monotonic(), GoalsMsg.decode(sample.payload)))
-
-    def first_with_goal(self, robot: str, after: float = 0.0) -> float | None:
-        """Return the wall time of the first message after ``after`` giving ``robot`` a goal."""
-        with self.lock:
-            hits = [t for t, m in self.msgs if t >= after and m.goals.get(robot) is not None]
-        return hits[0] if hits else None
-
-    def first_after(self, after: float, pred: Callable[[GoalsMsg], bool]) -> GoalsMsg | None:
-        """Return the first message after ``after`` for which ``pred`` holds."""
-        with self.lock:
-            return next((m for t, m in self.msgs if t >= after and pred(m)), None)
-
-
-def _metrics(bus: ZenohBus, fleet: str) -> dict | None:
-    for s in bus.get(Keys(fleet).evaluator_status, timeout_s=2.0):
-        return json.loads(s.payload)
-    return None
-
-
-def _alive(bus: ZenohBus, key: str) -> threading.Event:
-    ev = threading.Event()
-    bus.subscribe_liveliness(key, lambda k, alive: alive and ev.set())
-    return ev
 
 
 def test_up_thesis_multi_three_robots(tmp_path: Path) -> None:
@@ -202,36 +100,6 @@ def test_fourth_robot_joins_and_gets_a_goal(tmp_path: Path) -> None:
         for p in (r4, up):
             if p is not None:
                 _kill_group(p)
-    assert not _fleet_pids(fleet)
-
-
-def test_killed_robot_loses_its_goals_and_the_fleet_finishes(tmp_path: Path) -> None:
-    """SIGKILL one robot: the server drops it (liveliness), the others get its region, the run completes."""
-    fleet, runs = _fleet(), tmp_path / "runs"
-    up = _start(["up", "--world", "thesis-single", "--robots", "3", "--no-dashboard", "--exit-when-done",
-                 "--rtf", RTF, "--fleet", fleet, "--runs-dir", str(runs), "--max-sim-s", "600"],
-                tmp_path / "up")
-    try:
-        endpoint = _endpoint(runs, fleet, up)
-        with _bus(endpoint) as bus:
-            goals = GoalWatch(bus, fleet)
-            _wait_for("goals for r3", lambda: goals.first_with_goal("r3"), 120)
-            pid = next(p for p, a in _fleet_pids(fleet).items() if "robot --name r3 " in a)
-            os.kill(pid, signal.SIGKILL)
-            t_kill = time.monotonic()
-            dropped = _wait_for(
-                "goals without r3", lambda: goals.first_after(t_kill, lambda m: "r3" not in m.goals), 15, 0.05
-            )
-            assert {"r1", "r2"} <= set(dropped.goals)
-        up.wait(600)
-    finally:
-        _kill_group(up)
-    err = (tmp_path / "up.err").read_text()
-    assert up.returncode == 0, err[-3000:]
-    assert "r3 exited with code -9" in err
-    summary = _summary(tmp_path / "up.out")
-    assert summary["done_reason"] == "no_goals", summary
-    assert summary["explored_percent"] >= 95.0, summary
     assert not _fleet_pids(fleet)
 
 
