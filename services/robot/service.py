@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections import deque
+
 import numpy as np
 
 from services.common import ServiceShell
@@ -43,6 +45,13 @@ def build_robot_system(settings: RobotSettings, join: JoinReply, world=None) -> 
     return RobotSystem(cfg, make_strategy(settings.strategy, **extra), seed=settings.seed)
 
 
+# Resync: while the server's goals are absent (it died, or a partition cut this robot off) the robot keeps
+# the cloud frames it publishes, plus those of a window before (a restarted server's snapshot may be that
+# old), and publishes them again once goals resume, so the merged map gets no hole. Bounded: ~2 min at 5 Hz.
+# (Before the first goals nothing is re-sent: that is a server starting after the robots.)
+RESYNC_WINDOW_S = 10.0
+RESYNC_MAX_FRAMES = 600
+
 _OWN_SIM_KEYS = {"odom": "sim_odom", "slam": "sim_slam", "depth": "sim_depth"}  # kind -> Keys method
 
 
@@ -66,12 +75,17 @@ class RobotService:
         self._next_control_s = 0.0
         self._next_state_s = 0.0
         self.now_s = 0.0
+        self._sent: deque[tuple[float, bytes]] = deque(maxlen=RESYNC_MAX_FRAMES)  # (stamp, CloudMsg payload)
+        self._server_was_alive = False
+        self._last_goals_s: float | None = None  # the server's last goals while it was alive
+        self.resynced_frames = 0
 
     def step(self, now_s: float) -> None:
         """Handle what arrived, and run one control period when it is due (sim time ``now_s``)."""
         self.now_s = now_s
         for kind, msg in self.shell.drain():
             self._handle(kind, msg)
+        self._resync(now_s)
         if now_s + 1e-9 >= self._next_control_s:
             dt = 1.0 / self.settings.control_hz
             self._next_control_s = now_s + dt
@@ -148,7 +162,25 @@ class RobotService:
             ends=frame.ends,
             pose=frame.pose.as_tuple(),
         )
-        self.shell.put(self.keys.robot_cloud(self.settings.name), cloud)
+        payload = cloud.encode()
+        self._sent.append((frame.stamp_s, payload))
+        self.shell.bus.put(self.keys.robot_cloud(self.settings.name), payload)
+
+    def _resync(self, now_s: float) -> None:
+        """Re-publish the frames kept while the server was silent once its goals resume; trim the rest."""
+        client = self.system.client
+        alive = client.server_alive(now_s)
+        if alive and not self._server_was_alive and self._last_goals_s is not None:  # back after a loss
+            key = self.keys.robot_cloud(self.settings.name)
+            for stamp, payload in list(self._sent):
+                if stamp >= self._last_goals_s - RESYNC_WINDOW_S:
+                    self.shell.bus.put(key, payload)
+                    self.resynced_frames += 1
+        self._server_was_alive = alive
+        if alive:
+            self._last_goals_s = client.last_goals_s
+            while self._sent and self._sent[0][0] < now_s - RESYNC_WINDOW_S:
+                self._sent.popleft()
 
     def _publish_unreachable(self, now_s: float) -> None:
         for goal in self.system.take_unreachable_reports():

@@ -10,6 +10,7 @@ import numpy as np
 
 from services.common import ServiceShell
 from services.server.settings import ServerSettings
+from services.server.snapshot import Snapshotter
 from shared.bus.base import Bus
 from shared.bus.keys import Keys
 from shared.coordination.coordinator import make_coordinator
@@ -42,6 +43,7 @@ class ServerService:
     def __init__(self, settings: ServerSettings, bus: Bus, core: ServerCore) -> None:
         self.settings = settings
         self.core = core
+        self.snapshots = Snapshotter(core, settings.snapshot_path) if settings.snapshot_path else None
         self.keys = k = Keys(settings.fleet)
         self.shell = ServiceShell(bus, "server", settings.input_workers)
         self.shell.listen(k.robot_state("*"), StateMsg, "state")
@@ -62,6 +64,8 @@ class ServerService:
     def step(self, now_s: float) -> None:
         """Handle inputs; run a cycle and publish the goals when one is due."""
         self.now_s = now_s
+        if self.snapshots is not None:
+            self.snapshots.step(now_s)
         for kind, msg in self.shell.drain():
             self._handle(kind, msg)
         self._drop_silent_robots(now_s)
@@ -150,6 +154,8 @@ class ServerService:
             "done": bool(self.last_goals.done) if self.last_goals else False,
             "cycle_timing": c.timing_stats(),
             "rejected": self.shell.rejects.snapshot(),
+            "known_voxels": c.map.count_known(),
+            "snapshot": None if self.snapshots is None else self.snapshots.status(),
         }
 
     def map2d(self) -> bytes | None:
@@ -170,5 +176,7 @@ class ServerService:
         )
 
     def close(self) -> None:
-        """Withdraw from the bus."""
+        """Withdraw from the bus (and write a last snapshot, when snapshots are on)."""
         self.shell.close()
+        if self.snapshots is not None:
+            self.snapshots.save_now(self.now_s)
