@@ -23,11 +23,16 @@ class VoronoiCoordinator(Coordinator):
     name = "voronoi"
 
     def __init__(
-        self, min_goal_distance_m: float = 0.8, fill_empty_cells: bool = True, keep_goals: bool = True
+        self,
+        min_goal_distance_m: float = 0.8,
+        fill_empty_cells: bool = True,
+        keep_goals: bool = True,
+        exclusive_m: float = 1.5,
     ) -> None:
         self.min_goal_distance_m = min_goal_distance_m
         self.fill_empty_cells = fill_empty_cells
         self.keep_goals = keep_goals
+        self.exclusive_m = exclusive_m
         self.current: dict[str, np.ndarray] = {}
 
     def assign(
@@ -49,8 +54,10 @@ class VoronoiCoordinator(Coordinator):
         if self.fill_empty_cells:
             free = np.array([i for i in range(len(goals)) if i not in taken], dtype=int)
             for name in sorted(robots):
-                if out[name] is None and len(free):
-                    idx = self._nearest(goals, free, robots[name])
+                chosen = [g for g in out.values() if g is not None]
+                pool = self._away_from(goals, free, chosen)
+                if out[name] is None and len(pool):
+                    idx = self._nearest(goals, pool, robots[name])
                     out[name] = goals[idx]
                     free = free[free != idx]
         self.current = {n: g for n, g in out.items() if g is not None}
@@ -70,6 +77,17 @@ class VoronoiCoordinator(Coordinator):
                 out[name] = goals[int(match[0])]
                 taken.add(int(match[0]))
         return taken
+
+    def _away_from(self, goals: np.ndarray, indices: np.ndarray, chosen: list[np.ndarray]) -> np.ndarray:
+        """Return the indices whose goals lie further than ``exclusive_m`` from every chosen goal: a robot
+        filling in must not drive to where another robot is already going."""
+        if not chosen or len(indices) == 0:
+            return indices
+        c = np.asarray(chosen)
+        d = np.hypot(goals[indices, None, 0] - c[None, :, 0], goals[indices, None, 1] - c[None, :, 1]).min(
+            axis=1
+        )
+        return indices[d > self.exclusive_m]
 
     def _nearest(self, goals: np.ndarray, indices: np.ndarray, xy: tuple[float, float]) -> int | None:
         """Return the index (from ``indices``) of the nearest observable goal, or None."""

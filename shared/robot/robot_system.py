@@ -71,7 +71,7 @@ class RobotConfig:
     robot_height_m: float = 0.45
     boundary_margin_m: float = 0.5
     peek_back_m: float = 0.3
-    heading_tolerance_rad: float = 0.2
+    heading_tolerance_rad: float = 0.35
     min_escape_m: float = 0.15
     peek_interval_s: float = 6.0
     stall_s: float = 1.5

@@ -16,6 +16,7 @@ import numpy as np
 
 from shared.coordination.coordinator import Coordinator
 from shared.exploration.goal_set import GoalSet
+from shared.exploration.stale_goals import StaleGoalFilter
 from shared.geometry import Aabb, Pose2D
 from shared.mapping.voxel_map import VoxelMap
 from shared.merging import CloudFrame, relative_transform, split_robot_hits
@@ -38,6 +39,8 @@ class ServerConfig:
     robot_height_m: float = 0.45
     max_frames_per_cycle: int = 400
     robot_timeout_s: float = 10.0
+    stale_near_m: float = 1.5
+    stale_after_s: float = 20.0
 
 
 @dataclass
@@ -91,6 +94,7 @@ class ServerCore:
         self.root_initial_fleet: Pose2D | None = None
         self.map = VoxelMap(resolution_m=cfg.map_resolution_m)
         self.unreachable = GoalSet(cfg.unreachable_tolerance_m)
+        self.stale = StaleGoalFilter(cfg.stale_near_m, cfg.stale_after_s)
         self.area_root: Aabb | None = None  # operator boundary, root frame; None: the configured area
         self.manual_root: dict[str, np.ndarray] = {}
         self.pending: deque[CloudFrame] = deque()
@@ -210,6 +214,9 @@ class ServerCore:
         """Return Algorithm 1's goals on the merged map, minus the unreachable set (root frame)."""
         ctx = ExplorationContext(self.map, Pose2D(), bound, self.unreachable, now_s, np.random.default_rng(0))
         goals = unexplored_clusters(ctx, self.cfg.cluster_size_m, self.cfg.unknown_fraction)
+        robots_xy = [(r.pose_root.x, r.pose_root.y) for r in self.robots.values()]
+        if self.stale.update(goals, robots_xy, now_s, self.unreachable):
+            goals = self.unreachable.filter(goals)
         self.last_candidates = len(goals)
         return goals
 

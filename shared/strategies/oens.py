@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from shared.exploration.cluster_goals import cluster_goals
+from shared.exploration.stale_goals import StaleGoalFilter
 from shared.mapping import FREE, OCCUPIED, UNKNOWN
 from shared.strategies.base import ExplorationContext, ExplorationStrategy, register
 
@@ -102,18 +103,18 @@ class Oens(ExplorationStrategy):
         self.cluster_size_m = tuple(cluster_size_m)
         self.unknown_fraction = unknown_fraction
         self.min_goal_distance_m = min_goal_distance_m
-        self._last: np.ndarray = np.zeros((0, 3))
+        self.stale = StaleGoalFilter()
 
     def candidates(self, ctx: ExplorationContext) -> np.ndarray:
         """Return Algorithm 1's candidates, nearest observable first."""
         goals = unexplored_clusters(ctx, self.cluster_size_m, self.unknown_fraction)
-        self._last = goals
+        if self.stale.update(goals, [(ctx.pose.x, ctx.pose.y)], ctx.now_s, ctx.unreachable):
+            goals = ctx.unreachable.filter(goals)
         return order_nearest_observable(goals, ctx.pose.x, ctx.pose.y, self.min_goal_distance_m)
 
     def still_useful(self, goal: np.ndarray, ctx: ExplorationContext) -> bool:
         """Keep the goal while its cluster is still a candidate."""
         goals = unexplored_clusters(ctx, self.cluster_size_m, self.unknown_fraction)
-        self._last = goals
         if len(goals) == 0:
             return False
         return bool(
