@@ -27,7 +27,7 @@ class VoronoiCoordinator(Coordinator):
         min_goal_distance_m: float = 0.8,
         fill_empty_cells: bool = True,
         keep_goals: bool = True,
-        exclusive_m: float = 1.5,
+        exclusive_m: float = 1.0,
     ) -> None:
         self.min_goal_distance_m = min_goal_distance_m
         self.fill_empty_cells = fill_empty_cells
@@ -47,7 +47,9 @@ class VoronoiCoordinator(Coordinator):
         for name in sorted(robots):
             if out[name] is not None:
                 continue
-            idx = self._nearest(goals, np.setdiff1d(cells[name], list(taken)), robots[name])
+            chosen = [g for g in out.values() if g is not None]
+            pool = self._away_from(goals, np.setdiff1d(cells[name], list(taken)), chosen)
+            idx = self._nearest(goals, pool, robots[name])
             if idx is not None:
                 out[name] = goals[idx]
                 taken.add(idx)

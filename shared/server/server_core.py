@@ -40,7 +40,7 @@ class ServerConfig:
     max_frames_per_cycle: int = 400
     robot_timeout_s: float = 10.0
     stale_near_m: float = 1.5
-    stale_after_s: float = 20.0
+    stale_after_s: float = 12.0
 
 
 @dataclass
