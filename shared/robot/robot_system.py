@@ -414,9 +414,8 @@ class RobotSystem:
         if state is Corridor.UNKNOWN and direction == 1:
             if not self._may_peek(now_s):
                 return True  # looked from here just now: wait; the stuck watch replans or gives up
-            if self._peek(now_s):
-                return True
-            return False  # no known-free way to step back to (e.g. at the start): go on
+            # Step back to look; with no known-free way back (e.g. at the start) there is nothing to wait for.
+            return self._peek(now_s)
         return state is Corridor.BLOCKED
 
     def _swept_corridor(self, p: Pose2D, direction: int, length: float, waypoint) -> np.ndarray:
