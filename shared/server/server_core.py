@@ -41,6 +41,7 @@ class ServerConfig:
     robot_timeout_s: float = 10.0
     stale_near_m: float = 1.5
     stale_after_s: float = 12.0
+    min_frames_before_done: int = 25  # 5 s of depth frames at 5 Hz: past the first full scan
 
 
 @dataclass
@@ -238,7 +239,7 @@ class ServerCore:
                 self.robots[n].T_root_robot.inverse().transform_points(np.asarray(g, dtype=float)[None, :])[0]
             )
             out[n] = (float(local[0]), float(local[1]), float(local[2]))
-        done = len(goals) == 0 and not self.manual_root and self.cycles > 0
+        done = len(goals) == 0 and not self.manual_root and self._every_robot_mapped()
         return GoalsOut(out, sorted(n for n in self.manual_root if n in self.robots), done, len(goals))
 
     # --- helpers --------------------------------------------------------------------------------------
@@ -247,6 +248,11 @@ class ServerCore:
         if self.root_initial_fleet is None:
             return Pose2D()
         return relative_transform(self.root_initial_fleet, initial_pose_fleet)
+
+    def _every_robot_mapped(self) -> bool:
+        """Return True once the fleet has merged enough frames that an empty goal list means "explored", not
+        "nothing known yet" (an empty map has no frontier, hence no candidate)."""
+        return sum(r.frames_merged for r in self.robots.values()) >= self.cfg.min_frames_before_done
 
     def _manual_reached(self, name: str, goal_own: np.ndarray) -> bool:
         g = self.manual_root.get(name)

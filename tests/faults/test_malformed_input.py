@@ -310,7 +310,7 @@ def test_a_bad_clock_is_counted_and_the_clock_goes_on() -> None:
         bus.close()
 
 
-def test_every_reject_is_logged_once_and_shows_in_the_status_routes(world: World) -> None:
+def test_every_reject_is_logged_once_and_shows_in_the_status_routes(world: World, figures) -> None:
     """After all of the above: one log line per (service, key kind, reason); the counts in server/status
     and the dashboard's /api/status are the services' own; the fleet still explores."""
     counts: Counter[tuple[str, str]] = Counter()
@@ -331,6 +331,8 @@ def test_every_reject_is_logged_once_and_shows_in_the_status_routes(world: World
     seq, explored = world.fleet.ep.server.seq, world.fleet.ep.evaluator.explored_pct
     world.fleet.step_for(10.0)
     assert world.fleet.ep.server.seq > seq and world.fleet.ep.evaluator.explored_pct > explored
+    figures(rejected={n: s.rejects.total for n, s in world.subs.items()},
+            log_lines=sum(world.logs.pairs.values()), reasons=len(counts))
 
 
 # --- over Zenoh, against real processes --------------------------------------------------------------

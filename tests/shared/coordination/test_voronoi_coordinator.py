@@ -63,11 +63,21 @@ def test_a_kept_goal_is_not_given_to_another_robot():
 def test_an_empty_cell_is_filled_with_the_nearest_unassigned_goal():
     goals = _g((1.5, 0.0), (2.0, 0.0), (2.5, 0.0))  # all in a's cell
     robots = {"a": (0.0, 0.0), "b": (10.0, 0.0)}
-    out = VoronoiCoordinator(min_goal_distance_m=0.0).assign(goals, robots)
+    out = VoronoiCoordinator(min_goal_distance_m=0.0, exclusive_m=0.0).assign(goals, robots)
     np.testing.assert_allclose(out["a"], goals[0])
     np.testing.assert_allclose(out["b"], goals[2])
     idle = VoronoiCoordinator(min_goal_distance_m=0.0, fill_empty_cells=False).assign(goals, robots)
     assert idle["b"] is None
+
+
+def test_filling_skips_goals_next_to_another_robots_goal():
+    goals = _g((1.5, 0.0), (2.0, 0.0), (4.0, 0.0))  # all in a's cell; the second is 0.5 m from a's goal
+    robots = {"a": (0.0, 0.0), "b": (10.0, 0.0)}
+    out = VoronoiCoordinator(min_goal_distance_m=0.0, exclusive_m=1.0).assign(goals, robots)
+    np.testing.assert_allclose(out["a"], goals[0])
+    np.testing.assert_allclose(out["b"], goals[2])
+    crowded = VoronoiCoordinator(min_goal_distance_m=0.0, exclusive_m=1.0).assign(goals[:2], robots)
+    assert crowded["b"] is None
 
 
 def test_filling_never_duplicates_a_goal():

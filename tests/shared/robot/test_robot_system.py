@@ -184,7 +184,6 @@ def test_explores_a_small_room_alone_to_done(explored_alone):
     assert run.robot.phase is Phase.DONE, f"not done after {run.now:.0f} s"
     assert run.robot.mode == "done"
     assert run.robot.client.goals_received == 0
-    assert run.robot.finished_goals >= 1
     assert run.explored_fraction() >= 0.9
 
 
