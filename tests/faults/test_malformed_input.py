@@ -313,6 +313,8 @@ def test_a_bad_clock_is_counted_and_the_clock_goes_on() -> None:
 def test_every_reject_is_logged_once_and_shows_in_the_status_routes(world: World, figures) -> None:
     """After all of the above: one log line per (service, key kind, reason); the counts in server/status
     and the dashboard's /api/status are the services' own; the fleet still explores."""
+    for key in KEYS:  # so that this test stands alone too (run after the others it adds to their counts)
+        world.put(key, world.valid[key][:-1])
     counts: Counter[tuple[str, str]] = Counter()
     for sub in world.subs.values():
         for kind, reasons in sub.rejects.snapshot().items():
@@ -321,9 +323,9 @@ def test_every_reject_is_logged_once_and_shows_in_the_status_routes(world: World
     assert counts and world.logs.pairs == counts
     [reply] = world.fleet.bus.get(K.server_status)
     assert json.loads(reply.payload)["rejected"] == world.subs["server"].rejects.snapshot()
+    world.fleet.step_for(2.0)  # the evaluator publishes its metrics (with its counts) again
     with TestClient(create_app(DashboardSettings(fleet=FLEET), world.view)) as client:
         body = client.get("/api/status").json()
-    world.fleet.step_for(2.0)  # the evaluator publishes its metrics (with its counts) again
     assert body["rejected"]["server"] == world.subs["server"].rejects.snapshot()
     assert body["rejected"]["dashboard"] == world.subs["dashboard"].rejects.snapshot()
     assert body["rejected"]["evaluator"] is not None and sum(
@@ -348,10 +350,10 @@ GARBAGE: list[tuple[Callable[[Keys], str], bytes]] = [
 
 
 @pytest.mark.slow
-def test_garbage_over_zenoh_is_counted_by_the_server_and_the_fleet_finishes(tmp_path: Path) -> None:
+def test_garbage_over_zenoh_is_counted_by_the_server_and_the_fleet_finishes(tmp_path: Path, figures) -> None:
     fleet, runs = new_fleet(), tmp_path / "runs"
     keys = Keys(fleet)
-    up = start_octofleet(["up", "--world", "thesis-single", "--robots", "2", "--no-dashboard",
+    up = start_octofleet(["up", "--world", "thesis-single", "--robots", "3", "--no-dashboard",
                           "--exit-when-done", "--rtf", RTF, "--fleet", fleet, "--runs-dir", str(runs),
                           "--max-sim-s", "600"], tmp_path / "up")
     try:
@@ -386,6 +388,6 @@ def test_garbage_over_zenoh_is_counted_by_the_server_and_the_fleet_finishes(tmp_
         kill_group(up)
     s = up_summary(tmp_path / "up.out")
     assert s["done_reason"] == "no_goals" and s["explored_percent"] >= 95.0, s
-    (tmp_path / "rejected.json").write_text(json.dumps(rejected))
     assert not fleet_pids(fleet)
+    figures(rejected=rejected, explored_final=s["explored_percent"], time_to_explore_s=s["sim_s"])
 

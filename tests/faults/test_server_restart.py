@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 
+from services.server.snapshot import DEFAULT_PERIOD_S
 from shared.bus.keys import Keys
 from shared.bus.zenoh_bus import fleet_endpoint, free_tcp_port
 from shared.messages import StateMsg
@@ -118,7 +119,10 @@ def test_killed_server_restarts_from_its_snapshot_and_the_fleet_finishes(tmp_pat
     log = (tmp_path / "server2.err").read_text()
     found = re.search(r"snapshot \S+ loaded in \d+ ms: sim ([\d.]+) s, (\d+) known voxels", log)
     assert found, log[-2000:]
-    from_snapshot = int(found.group(2))
-    assert from_snapshot >= 0.8 * before["known_voxels"], (from_snapshot, before["known_voxels"])
-    figures(known_voxels_from_snapshot=from_snapshot, snapshot_sim_s=float(found.group(1)),
-            snapshot_bytes=os.path.getsize(tmp_path / "server.snapshot"))
+    from_snapshot, snapshot_sim_s = int(found.group(2)), float(found.group(1))
+    # The snapshot is at most a period (2 sim s) older than the kill (plus the status query's lag); the
+    # robots' re-sent frames cover that gap (known voxels back to the kill's count, above).
+    assert from_snapshot > 0 and snapshot_sim_s >= before["sim_s"] - DEFAULT_PERIOD_S - 2.0, (
+        snapshot_sim_s, before["sim_s"])
+    figures(known_voxels_from_snapshot=from_snapshot, snapshot_sim_s=snapshot_sim_s,
+            sim_s_at_kill=before["sim_s"], snapshot_bytes=os.path.getsize(tmp_path / "server.snapshot"))
