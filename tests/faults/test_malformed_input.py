@@ -273,6 +273,17 @@ def test_a_message_from_an_unknown_robot_is_counted(world: World, case: str) -> 
     assert after - before == 2, sub.rejects.snapshot()
 
 
+@pytest.mark.xfail(strict=True, reason="gap: ServiceShell does not check that a payload's robot matches its "
+                   "key, so robot/r1/cloud may carry r2's frame (the ACL limits r1 to robot/r1/**, not this)")
+@pytest.mark.parametrize("name", ["server", "evaluator"])
+def test_a_cloud_naming_another_robot_than_its_key_is_counted(world: World, name: str) -> None:
+    msg = dataclasses.replace(CloudMsg.decode(world.valid[K.robot_cloud("r1")]), robot="r2")
+    sub = world.subs[name]
+    before = sub.rejects.total
+    world.put(K.robot_cloud("r1"), msg.encode())
+    assert sub.rejects.total == before + 1
+
+
 def test_a_wrong_size_depth_frame_and_a_huge_boundary_do_not_break_the_service(world: World) -> None:
     """Both decode (they are valid messages) but would fail or exhaust memory inside a step."""
     r1, server = world.subs["r1"], world.subs["server"]
