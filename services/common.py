@@ -10,6 +10,7 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 
 from shared.bus.base import Bus, Handle, Sample
+from shared.bus.keys import robot_name_from_key
 from shared.messages import RejectCounter, decode_or_count
 
 log = logging.getLogger("octofleet")
@@ -84,5 +85,12 @@ class ServiceShell:
 
     def _accept(self, kind: str, msg_cls: type, sample: Sample) -> None:
         msg = decode_or_count(msg_cls, sample, self.rejects)
-        if msg is not None:
-            self.inbox.append((kind, msg))
+        if msg is None:
+            return
+        keyed = robot_name_from_key(sample.key)
+        named = getattr(msg, "robot", None)
+        if keyed is not None and named is not None and keyed != named:
+            # A robot may speak only for itself: robot/r1/cloud must not carry r2's frame.
+            self.rejects.record(sample.key, "robot name does not match key", f"{named!r} on {sample.key}")
+            return
+        self.inbox.append((kind, msg))

@@ -266,15 +266,18 @@ def test_a_message_from_an_unknown_robot_is_counted(world: World, case: str) -> 
     key, name, make = UNKNOWN_ROBOT[case]
     msg = _as_ghost(make(world))
     sub = world.subs[name]
-    before = sub.rejects.snapshot().get(key_kind(key), {}).get("unknown robot", 0)
+    before = _robot_rejects(sub, key)
     world.put(key, msg.encode())
     world.put(key, msg.encode())
-    after = sub.rejects.snapshot().get(key_kind(key), {}).get("unknown robot", 0)
-    assert after - before == 2, sub.rejects.snapshot()
+    assert _robot_rejects(sub, key) - before == 2, sub.rejects.snapshot()
 
 
-@pytest.mark.xfail(strict=True, reason="gap: ServiceShell does not check that a payload's robot matches its "
-                   "key, so robot/r1/cloud may carry r2's frame (the ACL limits r1 to robot/r1/**, not this)")
+def _robot_rejects(sub, key: str) -> int:
+    """Rejections for naming the wrong robot: unknown to the service, or not the one the key is for."""
+    counts = sub.rejects.snapshot().get(key_kind(key), {})
+    return counts.get("unknown robot", 0) + counts.get("robot name does not match key", 0)
+
+
 @pytest.mark.parametrize("name", ["server", "evaluator"])
 def test_a_cloud_naming_another_robot_than_its_key_is_counted(world: World, name: str) -> None:
     msg = dataclasses.replace(CloudMsg.decode(world.valid[K.robot_cloud("r1")]), robot="r2")
