@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import signal
 import sys
 import threading
@@ -41,6 +42,9 @@ def add_bus_flags(p: argparse.ArgumentParser) -> None:
                    help=f"endpoint to listen on (repeatable; default {LOOPBACK_LISTEN}; 'none' for none)")
     g.add_argument("--mode", choices=("peer", "client"), default="peer", help="zenoh mode (default peer)")
     g.add_argument("--lease-s", type=float, default=10.0, help="zenoh link lease in seconds (default 10)")
+    g.add_argument("--zenoh-user", default=None,
+                   help="user for a router with usrpwd authentication; the password is read from the "
+                   "OCTOFLEET_ZENOH_PASSWORD environment variable")
 
 
 def bus_settings(args: argparse.Namespace) -> ZenohBusSettings:
@@ -48,8 +52,13 @@ def bus_settings(args: argparse.Namespace) -> ZenohBusSettings:
     listen = args.listen or ([] if args.mode == "client" else [LOOPBACK_LISTEN])
     listen = [e for e in listen if e != "none"]
     try:
+        user = getattr(args, "zenoh_user", None)
+        password = os.environ.get("OCTOFLEET_ZENOH_PASSWORD") if user else None
+        if user and not password:
+            raise CliError("--zenoh-user needs the password in OCTOFLEET_ZENOH_PASSWORD")
         return ZenohBusSettings(
-            mode=args.mode, listen=tuple(listen), connect=tuple(args.connect or ()), lease_s=args.lease_s
+            mode=args.mode, listen=tuple(listen), connect=tuple(args.connect or ()), lease_s=args.lease_s,
+            user=user, password=password,
         )
     except ValueError as exc:
         raise CliError(str(exc)) from None

@@ -63,8 +63,13 @@ class ZenohBusSettings:
     lease_s: float = 10.0
     shm: bool = False
     multicast_scouting: bool = False
+    # Credentials for a router with usrpwd authentication (deploy/zenoh-acl); None: no authentication.
+    user: str | None = None
+    password: str | None = None
 
     def __post_init__(self) -> None:
+        if (self.user is None) != (self.password is None):
+            raise ValueError("zenoh user and password go together")
         object.__setattr__(self, "listen", _endpoints(self.listen, "listen"))
         object.__setattr__(self, "connect", _endpoints(self.connect, "connect"))
         if self.mode not in _MODES:
@@ -93,6 +98,8 @@ class ZenohBusSettings:
             "transport/link/tx/lease": int(round(self.lease_s * 1000.0)),
             "transport/shared_memory/enabled": self.shm,
         }
+        if self.user is not None:
+            entries["transport/auth/usrpwd"] = {"user": self.user, "password": self.password}
         for key, value in entries.items():
             conf.insert_json5(key, json.dumps(value))
         return conf

@@ -157,3 +157,19 @@ def test_only_the_dashboard_publishes_manual_goals_and_boundaries(router, monito
                    boundary)
     assert out == {"open": True, K.ops_goal("r2"): True, K.server_goals: False}
     assert monitor.got(*boundary)
+
+
+def test_a_service_bus_logs_in_with_its_credentials(router, monitor) -> None:
+    """The services' own ZenohBus (settings user/password, flag --zenoh-user) passes the router's login."""
+    from shared.bus.zenoh_bus import ZenohBus, ZenohBusSettings
+
+    settings = ZenohBusSettings(mode="client", listen=(), connect=(router,), user="r1", password=USERS["r1"])
+    with ZenohBus(settings) as bus:
+        payload = _state("r1")
+        wait_for("r1's state through the secure router", lambda: _put_and_seen(bus, monitor, payload), 20)
+
+
+def _put_and_seen(bus, monitor: Monitor, payload: bytes) -> bool:
+    bus.put(K.robot_state("r1"), payload)
+    time.sleep(0.2)
+    return monitor.got(K.robot_state("r1"), payload)
