@@ -66,6 +66,10 @@ class ExploredTracker:
         w = frame.transformed(T)
         self.map.insert_scan(w.origin, w.hits, w.ends)
 
+    def queued(self, robot: str) -> int:
+        """Return how many frames of ``robot`` wait for its initial pose."""
+        return len(self.pending.get(robot, ()))
+
     def explored_voxels(self) -> int:
         """Return how many explorable voxels the merged map knows (free or occupied)."""
         known = self.map.known_mask(self.truth.lo_index, self.truth.mask.shape)

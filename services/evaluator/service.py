@@ -16,6 +16,9 @@ from shared.measures import fleet_fields
 from shared.merging import CloudFrame
 from shared.messages import CloudMsg, GoalsMsg, MetricsMsg, StateMsg, TruthMsg
 
+# Frames kept for a robot whose state (initial pose) has not arrived yet: 2 minutes at 5 Hz.
+MAX_QUEUED_FRAMES = 600
+
 
 class EvaluatorService:
     """Keeps the fleet's measures and explored percentage, and publishes them at ``metrics_hz``."""
@@ -83,17 +86,13 @@ class EvaluatorService:
         if kind == "truth":
             self.measures.add_truth(msg.stamp_s, {n: tuple(v) for n, v in msg.robots.items()})
         elif kind == "cloud":
-            self.tracker.add_frame(
-                CloudFrame(
-                    msg.robot,
-                    msg.seq,
-                    msg.stamp_s,
-                    np.asarray(msg.origin, dtype=float),
-                    msg.hits,
-                    msg.ends,
-                    Pose2D(*msg.pose),
-                )
-            )
+            unknown = msg.robot not in self.tracker.initial_poses
+            if unknown and self.tracker.queued(msg.robot) >= MAX_QUEUED_FRAMES:
+                self.shell.rejects.record(self.keys.robot_cloud(msg.robot), "unknown robot")
+                return
+            frame = CloudFrame(msg.robot, msg.seq, msg.stamp_s, np.asarray(msg.origin, dtype=float), msg.hits,
+                               msg.ends, Pose2D(*msg.pose))
+            self.tracker.add_frame(frame)
         elif kind == "state":
             self.tracker.set_initial_pose(msg.robot, Pose2D(*msg.initial_pose))
             self.modes[msg.robot] = msg.mode
