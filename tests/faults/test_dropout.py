@@ -40,8 +40,8 @@ def test_killed_robot_loses_its_goals_and_the_fleet_finishes(tmp_path: Path, fig
         with bus_to(hub) as bus:
             goals = GoalWatch(bus, fleet)
             wait_for("goals for r3", lambda: goals.first_with_goal("r3"), 120)
-            before = wait_for("the fleet a third done", lambda: (m := metrics(bus, fleet))
-                              and m["explored_percent"] >= 33.0 and m, 120, 0.5)
+            before = wait_for("the fleet a sixth done", lambda: (m := metrics(bus, fleet))
+                              and m["explored_percent"] >= 16.0 and m, 120, 0.2)
             os.kill(service_pid(fleet, "robot --name r3 "), signal.SIGKILL)
             t_kill = time.monotonic()
             dropped = wait_for(
@@ -49,9 +49,13 @@ def test_killed_robot_loses_its_goals_and_the_fleet_finishes(tmp_path: Path, fig
             )
             t_drop = time.monotonic()
             assert {"r1", "r2"} <= set(dropped.goals)
-            # Reassigned: the survivors keep getting goals after the drop (r3's region is theirs now).
-            wait_for("a goal for r1 or r2 after the drop", lambda: goals.first_after(
-                t_drop, lambda m: "r3" not in m.goals and any(m.goals.get(n) for n in ("r1", "r2"))), 30, 0.1)
+            # Reassigned: the survivors keep getting goals after the drop (r3's region is theirs now), unless
+            # the fleet is already done (the small world can be explored within seconds of the kill).
+            def survivors_served(m) -> bool:
+                return "r3" not in m.goals and (m.done or any(m.goals.get(n) for n in ("r1", "r2")))
+
+            wait_for("a goal for r1 or r2 after the drop, or done", lambda: goals.first_after(
+                t_drop, survivors_served), 30, 0.1)
         up.wait(600)
     except subprocess.TimeoutExpired:
         pytest.fail("up did not finish within 600 s")
