@@ -203,3 +203,26 @@ def check_world(name: str, robots: int | None = None) -> World:
     except (WorldError, ValueError) as exc:
         raise CliError(str(exc)) from None
     return world
+
+
+def step_locked(cls: type, *readers: str) -> type:
+    """Return a subclass of service ``cls`` whose ``step`` and the named reader methods (which queryables
+    call from Zenoh threads) never overlap, under one re-entrant lock ``self.lock``."""
+
+    def init(self, *args: Any, **kwargs: Any) -> None:
+        self.lock = threading.RLock()
+        cls.__init__(self, *args, **kwargs)
+
+    def under_lock(name: str) -> Callable:
+        base = getattr(cls, name)
+
+        def locked(self, *args: Any, **kwargs: Any) -> Any:
+            with self.lock:
+                return base(self, *args, **kwargs)
+
+        locked.__name__, locked.__doc__ = name, f"{base.__doc__} (Under the service lock.)"
+        return locked
+
+    methods = {"__init__": init, **{n: under_lock(n) for n in ("step", *readers)}}
+    return type(f"Locked{cls.__name__}", (cls,), methods)
+

@@ -4,12 +4,11 @@ the sim clock. ``evaluator/status`` answers with the metrics JSON (``fleet_done`
 from __future__ import annotations
 
 import logging
-import threading
 from dataclasses import dataclass
 
 from services.evaluator.service import EvaluatorService
 from services.evaluator.settings import EvaluatorSettings
-from services.process import SimClock, StopFlag, run_on_clock
+from services.process import SimClock, StopFlag, run_on_clock, step_locked
 from shared.bus.zenoh_bus import ZenohBus, ZenohBusSettings
 from shared.world import load_world
 from sim.pybullet_sim import SimSettings
@@ -26,22 +25,8 @@ class EvaluatorProcessConfig:
     bus: ZenohBusSettings
 
 
-class LockedEvaluatorService(EvaluatorService):
-    """EvaluatorService whose status queries (run on a Zenoh thread) never overlap a step."""
-
-    def __init__(self, *args, **kwargs) -> None:
-        self.lock = threading.RLock()
-        super().__init__(*args, **kwargs)
-
-    def step(self, now_s: float) -> None:
-        """Step under the lock."""
-        with self.lock:
-            super().step(now_s)
-
-    def metrics(self) -> dict:
-        """Return the metrics under the lock."""
-        with self.lock:
-            return super().metrics()
+# Queryables answer from Zenoh threads: metrics() must never overlap a step.
+LockedEvaluatorService = step_locked(EvaluatorService, "metrics")
 
 
 def truth_for(world_name: str):

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import logging
-import threading
 from dataclasses import dataclass
 
-from services.process import SimClock, StopFlag, run_on_clock
+from services.process import SimClock, StopFlag, run_on_clock, step_locked
 from services.server.service import ServerService, build_server_core
 from services.server.settings import ServerSettings
 from shared.bus.zenoh_bus import ZenohBus, ZenohBusSettings
@@ -22,22 +21,8 @@ class ServerProcessConfig:
     bus: ZenohBusSettings
 
 
-class LockedServerService(ServerService):
-    """ServerService whose status queries (run on a Zenoh thread) never overlap a step."""
-
-    def __init__(self, *args, **kwargs) -> None:
-        self.lock = threading.RLock()
-        super().__init__(*args, **kwargs)
-
-    def step(self, now_s: float) -> None:
-        """Step under the lock."""
-        with self.lock:
-            super().step(now_s)
-
-    def status(self) -> dict:
-        """Return the status under the lock."""
-        with self.lock:
-            return super().status()
+# Queryables answer from Zenoh threads: status() must never overlap a step.
+LockedServerService = step_locked(ServerService, "status")
 
 
 def main(config: ServerProcessConfig) -> int:
