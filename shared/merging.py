@@ -40,6 +40,16 @@ def relative_transform(initial_root: Pose2D, initial_robot: Pose2D) -> Pose2D:
     return initial_root.inverse().compose(initial_robot)
 
 
+def near_robots(
+    points: np.ndarray, robots_xy: list[tuple[float, float]], radius_m: float, height_m: float
+) -> np.ndarray:
+    """Return a bool mask of the (N, 3) points inside any robot's cylinder (radius, height)."""
+    near = np.zeros(len(points), dtype=bool)
+    for x, y in robots_xy:
+        near |= (np.hypot(points[:, 0] - x, points[:, 1] - y) <= radius_m) & (points[:, 2] <= height_m)
+    return near
+
+
 def split_robot_hits(
     origin: np.ndarray,
     hits: np.ndarray,
@@ -51,11 +61,7 @@ def split_robot_hits(
     """Split returns into (static hits, free-only ends). A return inside another robot's body cylinder is
     a dynamic obstacle: its ray still clears space, but stops ``pullback_m`` short of the body and marks
     nothing occupied, so passing robots never become walls in the map (thesis Fig. 5.14)."""
-    if not robots_xy or len(hits) == 0:
-        return hits, np.zeros((0, 3), dtype=hits.dtype)
-    on_robot = np.zeros(len(hits), dtype=bool)
-    for x, y in robots_xy:
-        on_robot |= (np.hypot(hits[:, 0] - x, hits[:, 1] - y) <= radius_m) & (hits[:, 2] <= height_m)
+    on_robot = near_robots(hits, robots_xy, radius_m, height_m)
     if not on_robot.any():
         return hits, np.zeros((0, 3), dtype=hits.dtype)
     dyn = hits[on_robot]

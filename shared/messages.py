@@ -524,6 +524,12 @@ class StateMsg(Message):
     mode: str = _f(_Str(MODES))
     goal: Vec3 | None = _f(_OPT_VEC3)
     last_cloud_seq: int = _f(_Int(min_value=-1))
+    waiting_on: str = _f(_Str(max_chars=32), default="")  # the robot that blocks this one's way, if any
+
+    def _validate(self) -> None:
+        """``waiting_on`` is empty or a robot name."""
+        if self.waiting_on and not is_valid_name(self.waiting_on):
+            raise MessageError("state.waiting_on: invalid robot name", repr(self.waiting_on)[:40])
 
 
 @dataclass(frozen=True, eq=False)

@@ -111,6 +111,7 @@ class RobotService:
             mode=s.mode,
             goal=goal,
             last_cloud_seq=s.frames_integrated,
+            waiting_on=s.waiting_on,
         )
 
     def close(self) -> None:
@@ -130,7 +131,9 @@ class RobotService:
         elif kind == "goals":
             s.on_goals(self.now_s, msg.goals, list(msg.manual), msg.done)
         elif kind == "peer" and msg.robot != self.settings.name:
-            s.on_neighbour(msg.robot, Pose2D(*msg.initial_pose), Pose2D(*msg.pose), self.now_s)
+            s.on_neighbour(
+                msg.robot, Pose2D(*msg.initial_pose), Pose2D(*msg.pose), self.now_s, msg.goal, msg.waiting_on
+            )
         elif kind == "peer_alive":
             key, alive = msg
             if not alive:

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from shared.mapping import FREE, OCCUPIED
+from shared.mapping import FREE, OCCUPIED, UNKNOWN
 from shared.mapping.voxel_map import VoxelMap
 from shared.planning.astar import astar
 from shared.planning.grid import OccupancyGrid2D, blocked_mask, clearance_cost, nearest_free_cell
@@ -30,7 +30,7 @@ class PlanningSettings:
     goal_snap_radius_m: float = 0.6
     escape_radius_m: float = 0.6
     planning_margin_m: float = 0.6
-    neighbour_radius_m: float = 0.25  # another robot's body plus its pose's staleness
+    neighbour_radius_m: float = 0.3  # body + pose staleness: centres 0.48 m apart clear the look-ahead
 
     def __post_init__(self) -> None:
         if self.robot_radius_m <= 0 or self.band_hi_m <= self.band_lo_m:
@@ -63,7 +63,7 @@ class PlanningModule:
         swept: SweptArea | None = None,
     ) -> OccupancyGrid2D:
         """Project the map within the boundary (grown by a margin, and holding ``extra_xy``) to 2D, with the
-        remembered obstacles marked occupied."""
+        remembered obstacles, and the unknown cells outside the boundary, marked occupied."""
         area = boundary.aabb_local()
         m = self.settings.planning_margin_m
         lo = [area.lo[0] - m, area.lo[1] - m]
@@ -73,6 +73,10 @@ class PlanningModule:
             hi = [max(hi[0], x + m), max(hi[1], y + m)]
         s = self.settings
         cells, origin = vmap.project_2d(s.band_lo_m, s.band_hi_m, tuple(lo), tuple(hi))
+        # Unknown is free only inside the boundary: outside it, an unseen stretch of the outer wall would
+        # otherwise open a shortcut around the building.
+        outside = ~boundary.column_mask(np.asarray(origin, dtype=float), vmap.resolution_m, cells.shape)
+        cells[outside & (cells == UNKNOWN)] = OCCUPIED
         if memory is not None:
             cells[memory.block(origin, cells.shape)] = OCCUPIED
         if swept is not None:

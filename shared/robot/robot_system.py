@@ -20,12 +20,13 @@ from shared.control.waypoint_follower import ControlLimits, WaypointFollower
 from shared.exploration.goal_set import GoalSet
 from shared.geometry import Aabb, Pose2D
 from shared.mapping.voxel_map import VoxelMap
-from shared.merging import CloudFrame, split_robot_hits
+from shared.merging import CloudFrame, near_robots, split_robot_hits
 from shared.robot.boundary import Boundary
 from shared.robot.client_module import ClientModule
 from shared.robot.obstacle_memory import ObstacleMemory
 from shared.robot.planning_module import PlanningModule, PlanningSettings, PlanResult
-from shared.robot.safety import Corridor, SweptArea, check_corridor, corridor_points, robot_in_corridor
+from shared.robot.right_of_way import RightOfWaySettings, must_yield, polyline_points, yield_spot
+from shared.robot.safety import Corridor, SweptArea, check_corridor, corridor_points, first_robot_in_corridor
 from shared.sensor import SensorSpec, ranges_to_points
 from shared.strategies.base import ExplorationContext, ExplorationStrategy
 
@@ -46,6 +47,7 @@ class Phase(enum.Enum):
     BACKOUT = "backout"
     WAIT = "wait"
     DONE = "done"
+    YIELD = "yield"
 
 
 @dataclass(frozen=True)
@@ -66,6 +68,8 @@ class RobotConfig:
     max_goal_tries: int = 6
     stuck_replan_s: float = 2.0
     stuck_abandon_s: float = 8.0
+    robot_wait_abandon_s: float = 30.0  # blocked by another robot: wait longer, it will move or yield
+    right_of_way: RightOfWaySettings = RightOfWaySettings()
     neighbour_timeout_s: float = 2.0
     robot_radius_m: float = 0.18
     robot_height_m: float = 0.45
@@ -88,10 +92,22 @@ class ActiveGoal:
 
 @dataclass
 class Neighbour:
-    """Another robot's last reported position, in this robot's frame."""
+    """Another robot's last report, in this robot's frame."""
 
     xy: tuple[float, float]
     stamp_s: float
+    yaw: float = 0.0
+    goal_xy: tuple[float, float] | None = None
+    waiting_on: str = ""
+    waiting_since_s: float | None = None  # when it began to wait on this robot
+
+
+@dataclass
+class Yielding:
+    """This robot makes way for ``other`` since ``since_s``."""
+
+    other: str
+    since_s: float
 
 
 class RobotSystem:
@@ -125,6 +141,9 @@ class RobotSystem:
         self.stalls = 0
         self.peeks = 0
         self.boxed_in = 0
+        self.waiting_on = ""  # the robot that stops this one's look-ahead right now
+        self._yield: Yielding | None = None
+        self.yields = 0
 
     # --- inputs -------------------------------------------------------------------------------------
 
@@ -145,17 +164,15 @@ class RobotSystem:
         """Integrate one depth frame at the fused pose and return it as a cloud frame for the server."""
         p = self.pose
         origin, hits, ends = ranges_to_points(self.cfg.sensor, ranges_m, p.x, p.y, p.yaw)
-        hits, free_ends = split_robot_hits(
-            origin,
-            hits,
-            self._neighbour_xy(stamp_s),
-            self.cfg.robot_radius_m + 0.12,
-            self.cfg.robot_height_m + 0.1,
-        )
+        others = self._neighbour_xy(stamp_s)
+        height = self.cfg.robot_height_m + 0.1
+        hits, free_ends = split_robot_hits(origin, hits, others, self.cfg.robot_radius_m + 0.12, height)
         if len(free_ends):
             ends = np.concatenate([ends, free_ends])
         self.map.insert_scan(origin, hits, ends)
-        self.memory.add_hits(hits)
+        # The sticky memory never forgets, so it keeps a wider berth: a body seen while this robot turns
+        # smears by up to ~0.15 m (pose latency), and a remembered phantom could close a doorway for good.
+        self.memory.add_hits(hits[~near_robots(hits, others, self.cfg.robot_radius_m + 0.35, height)])
         self.frames_integrated += 1
         self._seq += 1
         return CloudFrame(
@@ -168,12 +185,27 @@ class RobotSystem:
         if goal is not None:
             self.boundary = self.boundary.widened_to(goal[0], goal[1], self.cfg.boundary_margin_m)
 
-    def on_neighbour(self, name: str, initial_pose_fleet: Pose2D, pose_own: Pose2D, stamp_s: float) -> None:
-        """Take another robot's reported pose (its own frame) and keep it in this robot's frame."""
+    def on_neighbour(
+        self,
+        name: str,
+        initial_pose_fleet: Pose2D,
+        pose_own: Pose2D,
+        stamp_s: float,
+        goal_own: tuple | None = None,
+        waiting_on: str = "",
+    ) -> None:
+        """Take another robot's report (pose and goal in its own frame, the robot it waits on) and keep it
+        in this robot's frame."""
         if name == self.cfg.name:
             return
         T = self.cfg.initial_pose_fleet.inverse().compose(initial_pose_fleet)
-        self.neighbours[name] = Neighbour(T.transform_point(pose_own.x, pose_own.y), stamp_s)
+        p = T.compose(pose_own)
+        goal = None if goal_own is None else T.transform_point(goal_own[0], goal_own[1])
+        old = self.neighbours.get(name)
+        since = None
+        if waiting_on == self.cfg.name:
+            since = stamp_s if old is None or old.waiting_since_s is None else old.waiting_since_s
+        self.neighbours[name] = Neighbour((p.x, p.y), stamp_s, p.yaw, goal, waiting_on, since)
 
     def forget_neighbour(self, name: str) -> None:
         """Drop a robot that left the fleet."""
@@ -215,6 +247,18 @@ class RobotSystem:
         """Advance the robot's logic by one control period and return the (v, ω) command."""
         p = self.pose
         self.swept.add(p.x, p.y)
+        if self.phase is Phase.YIELD:
+            self._hold_yield(now_s)
+        elif not self._yield_if_asked(now_s):
+            self._advance(now_s)
+        blocked = self._look_ahead(now_s)
+        self._watch_stuck(now_s, blocked)
+        cmd = self.follower.update(self.pose, dt_s, blocked_ahead=blocked)
+        self._watch_stall(now_s, cmd)
+        return cmd
+
+    def _advance(self, now_s: float) -> None:
+        """Move the exploration loop on by one step of its current phase."""
         if self.phase is Phase.START:
             self._begin_scan() if self.cfg.scan_at_start else self._set_phase(Phase.SELECT)
         elif self.phase in (Phase.SCAN, Phase.BACKOUT):
@@ -224,11 +268,6 @@ class RobotSystem:
             self._arrived(now_s)
         elif now_s - self._last_plan_s >= self.cfg.replan_period_s or self.phase is Phase.SELECT:
             self._plan_step_safely(now_s)
-        blocked = self._look_ahead(now_s)
-        self._watch_stuck(now_s, blocked)
-        cmd = self.follower.update(self.pose, dt_s, blocked_ahead=blocked)
-        self._watch_stall(now_s, cmd)
-        return cmd
 
     def _set_phase(self, phase: Phase) -> None:
         self.phase = phase
@@ -385,13 +424,75 @@ class RobotSystem:
         self.follower.set_path([escape_xy], reverse=behind)
         self._set_phase(Phase.BACKOUT)
 
+    # --- right of way ---------------------------------------------------------------------------------
+
+    def _yield_if_asked(self, now_s: float) -> bool:
+        """Start to make way for a robot that has waited on this one long enough; True if it did."""
+        if self.phase in (Phase.START, Phase.SCAN, Phase.BACKOUT):
+            return False
+        row = self.cfg.right_of_way
+        for name, n in self._live_neighbours(now_s):
+            if n.waiting_since_s is None or now_s - n.waiting_since_s < row.yield_after_s:
+                continue
+            if must_yield(self.cfg.name, self.waiting_on, name, n.waiting_on):
+                self._begin_yield(now_s, name, n)
+                return True
+        return False
+
+    def _begin_yield(self, now_s: float, name: str, n: Neighbour) -> None:
+        """Drive to the nearest spot clear of robot ``name``'s way (stay put if there is none)."""
+        p = self.pose
+        others = [m.xy for _, m in self._live_neighbours(now_s)]
+        grid = self.planner.grid(self.map, self.boundary, [(p.x, p.y), n.xy], self.memory, self.swept)
+        spot = yield_spot(
+            grid, self.planner.blocked(grid, others), (p.x, p.y), n.xy, self._predicted_path(n),
+            self.cfg.right_of_way,
+        )
+        self._yield = Yielding(name, now_s)
+        self.yields += 1
+        self._set_phase(Phase.YIELD)
+        if spot is None:
+            return
+        plan = self.planner.plan(self.map, self.boundary, (p.x, p.y), spot, others, self.memory, self.swept)
+        if plan.waypoints:
+            first = plan.waypoints[0]
+            behind = math.cos(math.atan2(first[1] - p.y, first[0] - p.x) - p.yaw) < 0.0
+            self.follower.set_path(plan.waypoints, reverse=behind)
+
+    def _predicted_path(self, n: Neighbour) -> np.ndarray:
+        """Return points along the way robot ``n`` wants to go: its planned path on this robot's map to its
+        goal, else straight along its heading."""
+        row = self.cfg.right_of_way
+        if n.goal_xy is not None:
+            plan = self.planner.plan(self.map, self.boundary, n.xy, n.goal_xy, [], self.memory, self.swept)
+            if plan.waypoints:
+                return polyline_points([n.xy, *plan.waypoints], self.cfg.map_resolution_m, row.path_horizon_m)
+        end = (n.xy[0] + row.path_horizon_m * math.cos(n.yaw), n.xy[1] + row.path_horizon_m * math.sin(n.yaw))
+        return polyline_points([n.xy, end], self.cfg.map_resolution_m, row.path_horizon_m)
+
+    def _hold_yield(self, now_s: float) -> None:
+        """Hold the yield spot until the other robot has passed (or for at most ``hold_max_s``)."""
+        y, row = self._yield, self.cfg.right_of_way
+        n = self.neighbours.get(y.other) if y is not None else None
+        passed = (
+            n is None
+            or now_s - n.stamp_s > self.cfg.neighbour_timeout_s
+            or (n.waiting_on != self.cfg.name and self.pose.distance_to(*n.xy) >= row.pass_distance_m)
+        )
+        if (self.follower.done and passed) or y is None or now_s - y.since_s >= row.hold_max_s:
+            self._yield = None
+            self._set_phase(Phase.SELECT)
+            self._plan_step_safely(now_s)
+
     # --- safety ---------------------------------------------------------------------------------------
 
     def _look_ahead(self, now_s: float) -> bool:
         """Return True when the robot must not drive on: the corridor it moves into is blocked, or unknown
         and the robot backs up to look at it first."""
+        self.waiting_on = ""
         mode = str(self.follower.mode)
-        if self.phase not in (Phase.FOLLOW, Phase.BACKOUT) or mode not in ("forward", "backward"):
+        moving = self.phase in (Phase.FOLLOW, Phase.BACKOUT, Phase.YIELD)
+        if not moving or mode not in ("forward", "backward"):
             return False
         direction = 1 if mode == "forward" else -1
         p = self.pose
@@ -400,19 +501,22 @@ class RobotSystem:
         wps = self.follower.remaining_waypoints
         to_wp = p.distance_to(*wps[0]) if wps else 0.0
         length = self.cfg.robot_radius_m + min(stop_m + 0.1, to_wp + 0.05)
-        if robot_in_corridor(
+        live = self._live_neighbours(now_s)
+        k = first_robot_in_corridor(
             p,
             direction,
-            self._neighbour_xy(now_s),
+            [n.xy for _, n in live],
             length + self.cfg.robot_radius_m,
             2.0 * self.cfg.robot_radius_m + 0.1,
-        ):
+        )
+        if k is not None:
+            self.waiting_on = live[k][0]
             return True
         pts = self._swept_corridor(p, direction, length, wps[0] if wps else None)
         band = self.cfg.planning
         state = check_corridor(self.map, self.swept, self.memory, pts, band.band_lo_m, band.band_hi_m)
         if state is Corridor.UNKNOWN and direction == 1:
-            if not self._may_peek(now_s):
+            if self.phase is Phase.YIELD or not self._may_peek(now_s):
                 return True  # looked from here just now: wait; the stuck watch replans or gives up
             # Step back to look; with no known-free way back (e.g. at the start) there is nothing to wait for.
             return self._peek(now_s)
@@ -481,9 +585,10 @@ class RobotSystem:
         if now_s - self._stall_ref[0] >= self.cfg.stall_s:
             self.stalls += 1
             self._stall_ref = None
-            if self.active is not None:
+            if self.active is not None and self.phase is not Phase.YIELD:
                 self._give_up(self.active, now_s)
                 self.active = None
+            self._yield = None
             sign = -1.0 if cmd[0] > 0 else 1.0
             self.follower.set_path(
                 [(p.x + sign * 0.2 * math.cos(p.yaw), p.y + sign * 0.2 * math.sin(p.yaw))], reverse=cmd[0] > 0
@@ -491,13 +596,16 @@ class RobotSystem:
             self._set_phase(Phase.BACKOUT)
 
     def _watch_stuck(self, now_s: float, blocked: bool) -> None:
-        if not blocked:
+        """Replan, then give the goal up, when the look-ahead keeps the robot stopped (a yielding robot
+        just holds: its hold ends by itself)."""
+        if not blocked or self.phase is Phase.YIELD:
             self._blocked_since_s = None
             return
         if self._blocked_since_s is None:
             self._blocked_since_s = now_s
         waited = now_s - self._blocked_since_s
-        if waited >= self.cfg.stuck_abandon_s and self.active is not None:
+        abandon_s = self.cfg.robot_wait_abandon_s if self.waiting_on else self.cfg.stuck_abandon_s
+        if waited >= abandon_s and self.active is not None:
             self._blocked_since_s = None
             self._give_up(self.active, now_s)
             self.active = None
@@ -511,6 +619,9 @@ class RobotSystem:
     def _context(self, now_s: float) -> ExplorationContext:
         return ExplorationContext(self.map, self.pose, self.boundary, self.unreachable, now_s, self.rng)
 
-    def _neighbour_xy(self, now_s: float) -> list[tuple[float, float]]:
+    def _live_neighbours(self, now_s: float) -> list[tuple[str, Neighbour]]:
         limit = self.cfg.neighbour_timeout_s
-        return [n.xy for n in self.neighbours.values() if now_s - n.stamp_s <= limit]
+        return [(k, n) for k, n in sorted(self.neighbours.items()) if now_s - n.stamp_s <= limit]
+
+    def _neighbour_xy(self, now_s: float) -> list[tuple[float, float]]:
+        return [n.xy for _, n in self._live_neighbours(now_s)]

@@ -105,10 +105,18 @@ def robot_in_corridor(
     pose: Pose2D, direction: int, others: list[tuple[float, float]], length_m: float, clearance_m: float
 ) -> bool:
     """Return True when another robot's centre lies within ``clearance_m`` of the corridor ahead/behind."""
+    return first_robot_in_corridor(pose, direction, others, length_m, clearance_m) is not None
+
+
+def first_robot_in_corridor(
+    pose: Pose2D, direction: int, others: list[tuple[float, float]], length_m: float, clearance_m: float
+) -> int | None:
+    """Return the index of the nearest robot in the corridor ahead/behind (see ``robot_in_corridor``)."""
     c, s = math.cos(pose.yaw), math.sin(pose.yaw)
-    for x, y in others:
+    best, best_ahead = None, math.inf
+    for k, (x, y) in enumerate(others):
         dx, dy = x - pose.x, y - pose.y
         ahead, side = (dx * c + dy * s) * direction, -dx * s + dy * c
-        if 0.0 < ahead < length_m + clearance_m and abs(side) < clearance_m:
-            return True
-    return False
+        if 0.0 < ahead < length_m + clearance_m and abs(side) < clearance_m and ahead < best_ahead:
+            best, best_ahead = k, ahead
+    return best

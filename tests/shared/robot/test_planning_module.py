@@ -174,6 +174,20 @@ def test_unknown_cells_free_or_blocked_by_setting():
     assert near.waypoints is not None
 
 
+def test_unknown_outside_the_boundary_is_no_shortcut():
+    """A gap in what is seen of a wall on the boundary must not open a way round through unseen space."""
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 4.0, -1.5, 1.5)
+    wall_x(vmap, 2.02, -1.5, 1.5, from_x=0.0)  # across the whole room, but not beyond its edges
+    start, goal = (1.0, 0.0), (3.0, 0.0)
+    r = PlanningModule().plan(vmap, ROOM, start, goal)
+    assert r.waypoints is None and r.reason == "no path"
+    wide = Boundary(Aabb((0.0, -2.5, 0.0), (4.0, 2.5, 0.5)))  # the unknown beyond the wall's ends is inside
+    around = PlanningModule().plan(vmap, wide, start, goal)
+    assert around.waypoints is not None
+    assert np.abs(path_samples(start, around.waypoints)[:, 1]).max() > 1.5
+
+
 def test_remembered_obstacle_is_planned_around():
     vmap = VoxelMap(RES)
     free_box(vmap, -0.5, 4.5, -1.5, 1.5)
