@@ -18,6 +18,7 @@ class OccupancyGrid2D:
     cells: np.ndarray
     origin_xy: tuple[float, float]
     resolution_m: float
+    keep_out: np.ndarray | None = None  # bool (nx, ny): cells a robot centre must not enter (not inflated)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -59,11 +60,12 @@ def distance_to_mask_m(mask: np.ndarray, resolution_m: float) -> np.ndarray:
 
 
 def blocked_mask(grid: OccupancyGrid2D, robot_radius_m: float, unknown_is_free: bool) -> np.ndarray:
-    """Return the bool (nx, ny) of cells whose centre is within robot_radius_m of an obstacle cell centre."""
+    """Return the bool (nx, ny) of cells whose centre is within robot_radius_m of an obstacle cell centre,
+    or in the grid's keep-out mask."""
     obstacles = obstacle_mask(grid, unknown_is_free)
-    if robot_radius_m <= 0.0:
-        return obstacles
-    return distance_to_mask_m(obstacles, grid.resolution_m) <= robot_radius_m + 1e-9
+    if robot_radius_m > 0.0:
+        obstacles = distance_to_mask_m(obstacles, grid.resolution_m) <= robot_radius_m + 1e-9
+    return obstacles if grid.keep_out is None else obstacles | grid.keep_out
 
 
 def clearance_cost(

@@ -63,7 +63,7 @@ class PlanningModule:
         swept: SweptArea | None = None,
     ) -> OccupancyGrid2D:
         """Project the map within the boundary (grown by a margin, and holding ``extra_xy``) to 2D, with the
-        remembered obstacles, and the unknown cells outside the boundary, marked occupied."""
+        remembered obstacles marked occupied and the unknown cells outside the boundary kept out of."""
         area = boundary.aabb_local()
         m = self.settings.planning_margin_m
         lo = [area.lo[0] - m, area.lo[1] - m]
@@ -73,15 +73,16 @@ class PlanningModule:
             hi = [max(hi[0], x + m), max(hi[1], y + m)]
         s = self.settings
         cells, origin = vmap.project_2d(s.band_lo_m, s.band_hi_m, tuple(lo), tuple(hi))
-        # Unknown is free only inside the boundary: outside it, an unseen stretch of the outer wall would
-        # otherwise open a shortcut around the building.
-        outside = ~boundary.column_mask(np.asarray(origin, dtype=float), vmap.resolution_m, cells.shape)
-        cells[outside & (cells == UNKNOWN)] = OCCUPIED
         if memory is not None:
             cells[memory.block(origin, cells.shape)] = OCCUPIED
         if swept is not None:
             cells[swept.block(origin, cells.shape)] = FREE  # the robot's body has been there
-        return OccupancyGrid2D(cells, np.asarray(origin, dtype=float), vmap.resolution_m)
+        # Unknown is free only inside the boundary: outside it, an unseen stretch of the outer wall would
+        # otherwise open a shortcut around the building.
+        outside = ~boundary.column_mask(np.asarray(origin, dtype=float), vmap.resolution_m, cells.shape)
+        return OccupancyGrid2D(
+            cells, np.asarray(origin, dtype=float), vmap.resolution_m, keep_out=outside & (cells == UNKNOWN)
+        )
 
     def blocked(self, grid: OccupancyGrid2D, neighbours: list[tuple[float, float]]) -> np.ndarray:
         """Return the inflated blocked mask, with other robots' discs added."""

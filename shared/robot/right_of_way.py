@@ -23,7 +23,7 @@ class RightOfWaySettings:
     """When and where to yield; lengths in metres, times in seconds."""
 
     yield_after_s: float = 1.5  # how long a neighbour must have waited on this robot before it yields
-    clear_of_path_m: float = 0.45  # this far off the path the other robot can pass (two radii + 0.09)
+    clear_of_path_m: float = 0.5  # this far off its path the other robot passes (look-ahead: 0.46)
     clear_of_robot_m: float = 0.8
     search_radius_m: float = 3.0
     path_horizon_m: float = 4.0

@@ -104,10 +104,11 @@ class Neighbour:
 
 @dataclass
 class Yielding:
-    """This robot makes way for ``other`` since ``since_s``."""
+    """This robot makes way for ``other`` since ``since_s``; it last chose a spot at ``moved_s``."""
 
     other: str
     since_s: float
+    moved_s: float
 
 
 class RobotSystem:
@@ -439,8 +440,9 @@ class RobotSystem:
                 return True
         return False
 
-    def _begin_yield(self, now_s: float, name: str, n: Neighbour) -> None:
-        """Drive to the nearest spot clear of robot ``name``'s way (stay put if there is none)."""
+    def _begin_yield(self, now_s: float, name: str, n: Neighbour, since_s: float | None = None) -> None:
+        """Drive to the nearest spot clear of robot ``name``'s way (stay put if there is none); ``since_s``
+        is when this yield began, if it is a second try."""
         p = self.pose
         others = [m.xy for _, m in self._live_neighbours(now_s)]
         grid = self.planner.grid(self.map, self.boundary, [(p.x, p.y), n.xy], self.memory, self.swept)
@@ -448,8 +450,8 @@ class RobotSystem:
             grid, self.planner.blocked(grid, others), (p.x, p.y), n.xy, self._predicted_path(n),
             self.cfg.right_of_way,
         )
-        self._yield = Yielding(name, now_s)
-        self.yields += 1
+        self._yield = Yielding(name, now_s if since_s is None else since_s, now_s)
+        self.yields += since_s is None
         self._set_phase(Phase.YIELD)
         if spot is None:
             return
@@ -460,29 +462,36 @@ class RobotSystem:
             self.follower.set_path(plan.waypoints, reverse=behind)
 
     def _predicted_path(self, n: Neighbour) -> np.ndarray:
-        """Return points along the way robot ``n`` wants to go: its planned path on this robot's map to its
-        goal, else straight along its heading."""
-        row = self.cfg.right_of_way
-        if n.goal_xy is not None:
-            plan = self.planner.plan(self.map, self.boundary, n.xy, n.goal_xy, [], self.memory, self.swept)
-            if plan.waypoints:
-                return polyline_points([n.xy, *plan.waypoints], self.cfg.map_resolution_m, row.path_horizon_m)
+        """Return points along the ways robot ``n`` may go: straight along its heading (the corridor its
+        look-ahead watches), and its path to its goal as planned on this robot's map."""
+        row, res = self.cfg.right_of_way, self.cfg.map_resolution_m
         end = (n.xy[0] + row.path_horizon_m * math.cos(n.yaw), n.xy[1] + row.path_horizon_m * math.sin(n.yaw))
-        return polyline_points([n.xy, end], self.cfg.map_resolution_m, row.path_horizon_m)
+        ahead = polyline_points([n.xy, end], res, row.path_horizon_m)
+        if n.goal_xy is None:
+            return ahead
+        plan = self.planner.plan(self.map, self.boundary, n.xy, n.goal_xy, [], self.memory, self.swept)
+        if not plan.waypoints:
+            return ahead
+        return np.vstack([ahead, polyline_points([n.xy, *plan.waypoints], res, row.path_horizon_m)])
 
     def _hold_yield(self, now_s: float) -> None:
-        """Hold the yield spot until the other robot has passed (or for at most ``hold_max_s``)."""
+        """Hold the yield spot until the other robot has passed (or for at most ``hold_max_s``); if it still
+        waits on this robot a while after the spot is reached, look for a better spot from here."""
         y, row = self._yield, self.cfg.right_of_way
         n = self.neighbours.get(y.other) if y is not None else None
-        passed = (
-            n is None
-            or now_s - n.stamp_s > self.cfg.neighbour_timeout_s
-            or (n.waiting_on != self.cfg.name and self.pose.distance_to(*n.xy) >= row.pass_distance_m)
-        )
-        if (self.follower.done and passed) or y is None or now_s - y.since_s >= row.hold_max_s:
-            self._yield = None
-            self._set_phase(Phase.SELECT)
-            self._plan_step_safely(now_s)
+        gone = n is None or now_s - n.stamp_s > self.cfg.neighbour_timeout_s
+        if y is None or now_s - y.since_s >= row.hold_max_s or (self.follower.done and gone):
+            self._end_yield(now_s)
+        elif self.follower.done and n.waiting_on == self.cfg.name:
+            if now_s - max(y.moved_s, n.waiting_since_s or 0.0) >= row.yield_after_s:
+                self._begin_yield(now_s, y.other, n, since_s=y.since_s)
+        elif self.follower.done and self.pose.distance_to(*n.xy) >= row.pass_distance_m:
+            self._end_yield(now_s)
+
+    def _end_yield(self, now_s: float) -> None:
+        self._yield = None
+        self._set_phase(Phase.SELECT)
+        self._plan_step_safely(now_s)
 
     # --- safety ---------------------------------------------------------------------------------------
 
@@ -516,7 +525,7 @@ class RobotSystem:
         band = self.cfg.planning
         state = check_corridor(self.map, self.swept, self.memory, pts, band.band_lo_m, band.band_hi_m)
         if state is Corridor.UNKNOWN and direction == 1:
-            if self.phase is Phase.YIELD or not self._may_peek(now_s):
+            if not self._may_peek(now_s):
                 return True  # looked from here just now: wait; the stuck watch replans or gives up
             # Step back to look; with no known-free way back (e.g. at the start) there is nothing to wait for.
             return self._peek(now_s)
@@ -544,14 +553,15 @@ class RobotSystem:
 
     def _peek(self, now_s: float) -> bool:
         """Move ``peek_back_m`` to where the corridor ahead comes into the sensor's range: straight back if
-        that way is known free, else forward along the clearest known-free heading. False if neither is."""
+        that way is known free, else forward along the clearest known-free heading. False if neither is.
+        A yielding robot stays yielding: from where it looked, it picks its spot again."""
         p = self.pose
         d = self.cfg.peek_back_m
         if self._corridor_clear(p, -1, d):
             self._last_peek = (now_s, p.x, p.y)
             self.peeks += 1
             self.follower.set_path([(p.x - d * math.cos(p.yaw), p.y - d * math.sin(p.yaw))], reverse=True)
-            self._set_phase(Phase.BACKOUT)
+            self._set_phase(Phase.YIELD if self.phase is Phase.YIELD else Phase.BACKOUT)
             return True
         for turn in (math.pi, 0.75 * math.pi, -0.75 * math.pi, 0.5 * math.pi, -0.5 * math.pi):
             heading = Pose2D(p.x, p.y, p.yaw + turn)
@@ -559,7 +569,7 @@ class RobotSystem:
                 self._last_peek = (now_s, p.x, p.y)
                 self.peeks += 1
                 self.follower.set_path([(p.x + d * math.cos(heading.yaw), p.y + d * math.sin(heading.yaw))])
-                self._set_phase(Phase.BACKOUT)
+                self._set_phase(Phase.YIELD if self.phase is Phase.YIELD else Phase.BACKOUT)
                 return True
         return False
 

@@ -71,6 +71,7 @@ SAMPLES = [
     JoinReply("r9", True, 2, (1.0, 0.0, 1.57), (-5.0, -5.0, 0.0), (5.0, 5.0, 0.5), ""),
     JoinReply("r9", False, -1, (0.0, 0.0, 0.0), reason="fleet full"),
     MetricsMsg(12.5, '{"explored_percent": 42.0}'),
+    StateMsg("r2", 3.0, (0.0, 0.0, 0.0), (1.0, 2.0, 0.1), 0.0, "server", (4.0, 5.0, 0.5), 12, waiting_on="r1"),
 ]
 
 
@@ -277,6 +278,8 @@ def test_rejects_bool_as_number():
         (StateMsg, 7, {"mode": "flying"}, "not one of"),
         (StateMsg, 7, {"mode": 1}, "not a string"),
         (StateMsg, 7, {"last_cloud_seq": -2}, "out of range"),
+        (StateMsg, 7, {"waiting_on": "R 2!"}, "invalid robot name"),
+        (StateMsg, 7, {"waiting_on": "r" * 40}, "too long"),
         (GoalsMsg, 10, {"done": 1}, "not a bool"),
         (GoalsMsg, 10, {"manual": ["r1", "r1"]}, "duplicate"),
         (GoalsMsg, 10, {"manual": ["r3"]}, "without a goal"),

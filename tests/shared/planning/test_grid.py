@@ -29,6 +29,15 @@ def test_inflation_is_a_disk():
     assert blocked_mask(make_grid(cells), 0.0, True).sum() == 1
 
 
+def test_keep_out_cells_are_blocked_but_not_inflated():
+    cells = np.full((11, 11), FREE)
+    keep_out = np.zeros((11, 11), dtype=bool)
+    keep_out[:, 8:] = True
+    g = OccupancyGrid2D(cells, (0.0, 0.0), 0.1, keep_out=keep_out)
+    b = blocked_mask(g, robot_radius_m=0.2, unknown_is_free=True)
+    assert np.array_equal(b, keep_out)
+
+
 def test_unknown_cells_block_unless_free():
     cells = np.full((5, 5), FREE)
     cells[0, 0] = UNKNOWN
