@@ -9,6 +9,7 @@ from dataclasses import dataclass
 FLEET_MEASURES = [
     ("explored_percent", "Explored Percentage"),
     ("time_to_explore_s", "Time to explore (s)"),
+    ("time_to_95_percent_s", "Time to 95 % explored (s)"),
     ("path_length_total_m", "Total Path Length (m)"),
     ("lateral_stress_total", "Lateral Stress (Ns)"),
     ("tangential_stress_total", "Tangential Stress (Ns)"),
@@ -30,7 +31,7 @@ class Cell:
     n: int
 
     def __str__(self) -> str:
-        return f"{self.mean:.2f} ± {self.sd:.2f}"
+        return "–" if self.n == 0 else f"{self.mean:.2f} ± {self.sd:.2f}"
 
 
 def cell(values: list[float]) -> Cell:

@@ -19,6 +19,14 @@ def read_timeline(path: Path) -> tuple[list[float], list[float]]:
     return [float(r["sim_s"]) for r in rows], [float(r["explored_percent"]) for r in rows]
 
 
+def time_to_reach(path: Path, percent: float) -> float | None:
+    """Return the first sim time at which the run's explored % reached ``percent``, None if it never did."""
+    for t, ep in zip(*read_timeline(path), strict=True):
+        if ep >= percent:
+            return t
+    return None
+
+
 def fastest(runs: list[dict]) -> dict:
     """Return the run that ended soonest (ties: higher explored %)."""
     return min(runs, key=lambda r: (r["time_to_explore_s"], -r["explored_percent"]))

@@ -16,7 +16,7 @@ from services.bench.aggregate import (
     robot_level,
     system_cells,
 )
-from services.bench.plots import fastest, highest_ep, plot_runs
+from services.bench.plots import fastest, highest_ep, plot_runs, time_to_reach
 from services.bench.thesis_numbers import TABLE_5_1, TABLE_5_2, TABLE_5_3
 
 RUN_FIELDS = [
@@ -28,6 +28,7 @@ RUN_FIELDS = [
     "done_reason",
     "explored_percent",
     "time_to_explore_s",
+    "time_to_95_percent_s",
     "path_length_total_m",
     "path_length_mean_m",
     "path_length_sd_m",
@@ -135,11 +136,19 @@ def claims_5_1(systems: dict) -> list[str]:
         return []
     ratio = t_o.mean / t_e.mean
     ok = ratio <= 0.62 and ep_o.mean >= ep_e.mean
-    return [
+    lines = [
         "- Claim: oens time ≤ 0.62 × explore-lite time at equal or better EP "
         f"(thesis: {855.02 / 1377.39:.2f}). "
         f"Measured: {ratio:.2f}, EP {ep_o.mean:.2f} % vs {ep_e.mean:.2f} %: {_verdict(ok)}."
     ]
+    t95_o = _mean(systems, "oens", 1, "time_to_95_percent_s")
+    t95_e = _mean(systems, "explore-lite", 1, "time_to_95_percent_s")
+    if t95_o and t95_e and t95_o.n and t95_e.n:
+        lines.append(
+            f"- To 95 % explored: oens {t95_o.mean:.1f} s, explore-lite {t95_e.mean:.1f} s "
+            f"(ratio {t95_o.mean / t95_e.mean:.2f})."
+        )
+    return lines
 
 
 def claims_5_2(systems: dict) -> list[str]:
@@ -193,6 +202,8 @@ def _num(v: float) -> str:
 
 def write_report(summaries: list[dict], out_dir: Path, command: str, wall_s: float, workers: int) -> Path:
     """Write report.md, runs.csv, cells.csv and the figures into ``out_dir``; return report.md's path."""
+    for r in summaries:
+        _add_time_to_95(r, out_dir)
     groups = group_runs(summaries)
     write_runs_csv(summaries, out_dir / "runs.csv")
     write_cells_csv(groups, out_dir / "cells.csv")
@@ -214,6 +225,15 @@ def write_report(summaries: list[dict], out_dir: Path, command: str, wall_s: flo
     path = out_dir / "report.md"
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+def _add_time_to_95(summary: dict, out_dir: Path) -> None:
+    """Add the time to 95 % explored from the run's timeline, when it has one and got there: it compares
+    systems that stop at different final explored percentages."""
+    path = out_dir / summary.get("run_dir", "-") / "timeline.csv"
+    t = time_to_reach(path, 95.0) if path.is_file() else None
+    if t is not None:
+        summary["time_to_95_percent_s"] = t
 
 
 def _table_section(table: str, systems: dict, oracle_s: float | None, out_dir: Path) -> list[str]:

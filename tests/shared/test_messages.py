@@ -71,7 +71,7 @@ SAMPLES = [
     JoinReply("r9", True, 2, (1.0, 0.0, 1.57), (-5.0, -5.0, 0.0), (5.0, 5.0, 0.5), ""),
     JoinReply("r9", False, -1, (0.0, 0.0, 0.0), reason="fleet full"),
     MetricsMsg(12.5, '{"explored_percent": 42.0}'),
-    StateMsg("r2", 3.0, (0.0, 0.0, 0.0), (1.0, 2.0, 0.1), 0.0, "server", (4.0, 5.0, 0.5), 12, waiting_on="r1"),
+    StateMsg("r2", 3.0, (0.0, 0.0, 0.0), (1.0, 2.0, 0.1), 0.0, "server", (4.0, 5.0, 0.5), 1, waiting_on="r1"),
 ]
 
 
