@@ -41,11 +41,6 @@ MAX_HISTORY = 20_000
 MAX_MAP_CELLS = 16_000_000
 
 
-def map2d_key(keys: Keys) -> str:
-    """Return the server's 2D-occupancy queryable key (not in shared.bus.keys yet)."""
-    return f"{keys.prefix}/server/map2d"
-
-
 @dataclass
 class RobotTrack:
     """What the dashboard knows about one robot; poses in the robot's own frame."""
@@ -300,7 +295,7 @@ class FleetView:
 
     def map2d(self) -> Map2D | None:
         """Query the merged map's top-down occupancy; None when the server does not answer properly."""
-        key = map2d_key(self.keys)
+        key = self.keys.server_map2d
         raw = self._query(key)
         if raw is None:
             return None

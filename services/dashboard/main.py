@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import signal
+import sys
+
 import uvicorn
 
 from services.dashboard.app import create_app
@@ -14,6 +17,9 @@ def main(config: DashboardSettings) -> int:
     """Join the fleet over Zenoh and serve the dashboard until interrupted; return the exit code."""
     bus = ZenohBus(ZenohBusSettings(connect=config.connect, listen=(LOOPBACK_LISTEN,)))
     view = FleetView(bus, config.fleet, config.trail_len, config.query_timeout_s)
+    # uvicorn shuts down on SIGTERM and then re-raises it to the handler that was there before it; make
+    # that handler a clean exit, so the finally below closes the Zenoh session and the exit code is 0.
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
     try:
         app = create_app(config, view)
         server = uvicorn.Server(uvicorn.Config(app, host=config.host, port=config.port, log_level="warning"))

@@ -54,7 +54,7 @@ class ServerService:
         self.shell.listen_liveliness(k.alive_robot("*"), "alive")
         self.shell.serve(k.server_status, lambda key, p: json.dumps(self.status()).encode())
         self.shell.serve(k.server_map_bt, lambda key, p: self.core.map.to_bt_bytes())
-        self.shell.serve(f"{k.prefix}/server/map2d", lambda key, p: self.map2d())
+        self.shell.serve(k.server_map2d, lambda key, p: self.map2d())
         self.shell.alive(k.alive_server)
         self._next_cycle_s = 0.0
         self.now_s = 0.0

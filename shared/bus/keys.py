@@ -149,6 +149,11 @@ class Keys:
         return self._k("server", "map.bt")
 
     @property
+    def server_map2d(self) -> str:
+        """Queryable: the merged map projected to 2D for the dashboard (msgpack)."""
+        return self._k("server", "map2d")
+
+    @property
     def server_boundary(self) -> str:
         """The boundary in force, re-published by the server for the robots (BoundaryMsg, frame_pose set)."""
         return self._k("server", "boundary")

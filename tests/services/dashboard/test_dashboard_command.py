@@ -61,6 +61,8 @@ def test_dashboard_process_over_zenoh(tmp_path):
         assert _wait(lambda: goals)[0] == ManualGoalMsg("r1", (1.0, 2.0, 0.25))
         assert httpx.post(f"{base}/api/boundary", json={}, timeout=5).status_code == 401
         assert httpx.get(f"{base}/api/map.bt", timeout=10).status_code == 503  # no server in this fleet
+        proc.terminate()
+        assert proc.wait(timeout=20) == 0  # SIGTERM is a clean stop, not death by signal (-15)
     finally:
         proc.terminate()
         try:

@@ -23,6 +23,7 @@ def test_keys_layout():
     assert k.server_goals == "octofleet/f1/server/goals"
     assert k.server_status == "octofleet/f1/server/status"
     assert k.server_map_bt == "octofleet/f1/server/map.bt"
+    assert k.server_map2d == "octofleet/f1/server/map2d"
     assert k.ops_boundary == "octofleet/f1/ops/boundary"
     assert k.ops_goal("r1") == "octofleet/f1/ops/goal/r1"
     assert k.evaluator_metrics == "octofleet/f1/evaluator/metrics"
@@ -47,6 +48,7 @@ def test_every_key_is_valid_and_wildcards_match():
     assert key_expr_matches(k.all, k.sim_clock)
     assert not key_expr_matches(Keys("f2").all, k.sim_clock)
     validate_key(k.server_map_bt)
+    validate_key(k.server_map2d)
 
 
 @pytest.mark.parametrize("bad", ["", "R1", "-r", "_r", "r 1", "r/1", "a" * 33, "r*", None, 5])
