@@ -83,9 +83,7 @@ def test_the_others_stay_up_and_report_a_dead_evaluator_and_sim(tmp_path: Path, 
         for p in procs.values():
             p.send_signal(signal.SIGTERM)
         codes = {name: p.wait(30) for name, p in procs.items()}
-        # uvicorn re-raises the SIGTERM it handled once it has shut down, so the dashboard ends with -15.
-        assert codes == {**dict.fromkeys(procs, 0), "dashboard": codes["dashboard"]}, codes
-        assert codes["dashboard"] in (0, -signal.SIGTERM), codes
+        assert codes == dict.fromkeys(procs, 0), codes
     finally:
         for p in procs.values():
             kill_group(p)
