@@ -218,6 +218,9 @@ def write_report(summaries: list[dict], out_dir: Path, command: str, wall_s: flo
         "",
         NOTES,
     ]
+    if (out_dir / "FINDINGS.md").is_file():
+        lines += ["Why claims did or did not reproduce, with the experiments behind the reasons: "
+                  "[FINDINGS.md](FINDINGS.md) (written by hand, not by the suite).", ""]
     for table in dict.fromkeys(k[0] for k in groups):
         systems = {k: v for k, v in groups.items() if k[0] == table}
         world = next(iter(systems))[1]

@@ -43,6 +43,8 @@ def test_argparse_errors_exit_2(argv: list[str]) -> None:
 def test_tiny_suite_writes_report_csv_and_png(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """One short run per system: report.md with the table, runs.csv with a row per run, the figures."""
     out = tmp_path / "bench"
+    out.mkdir()
+    (out / "FINDINGS.md").write_text("# hand-written\n")
     argv = ["bench", "--world", "thesis-single", "--strategies", "explore-lite", "--runs", "1"]
     argv += ["--max-sim-s", "4", "--workers", "2", "--no-progress", "--out", str(out)]
     assert main(argv) == 0
@@ -50,6 +52,8 @@ def test_tiny_suite_writes_report_csv_and_png(tmp_path: Path, capsys: pytest.Cap
     report = (out / "report.md").read_text()
     assert "explore-lite (1 robot)" in report and "oracle (1 robot)" in report
     assert "Time / oracle time" in report
+    assert "Time to 95 % explored (s)" in report
+    assert "[FINDINGS.md](FINDINGS.md)" in report  # the hand-written analysis beside it is linked
     with (out / "runs.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     assert sorted(r["strategy"] for r in rows) == ["explore-lite", "oracle"]
