@@ -101,11 +101,13 @@ class WaypointFollower:
         self._waypoints = []
         self._rotation_left_rad = None
 
-    def update(self, pose: Pose2D, dt_s: float, blocked_ahead: bool = False) -> tuple[float, float]:
+    def update(
+        self, pose: Pose2D, dt_s: float, blocked_ahead: bool = False, blocked_behind: bool = False
+    ) -> tuple[float, float]:
         """Return the (v, ω) command for this step, ramped from the last one within the limits.
 
         ``blocked_ahead`` forbids forward speed (the robot brakes at max_accel to a stop) while rotation and
-        backward motion stay allowed.
+        backward motion stay allowed; ``blocked_behind`` likewise forbids backward speed.
         """
         if self._rotation_left_rad is not None:
             v_target, w_target = self._rotation_step(pose)
@@ -115,6 +117,8 @@ class WaypointFollower:
             self._mode, v_target, w_target = Mode.IDLE, 0.0, 0.0
         if blocked_ahead:
             v_target = min(v_target, 0.0)
+        if blocked_behind:
+            v_target = max(v_target, 0.0)
         lim, dt_s = self.limits, max(dt_s, 0.0)
         self._v = _ramp(v_target, self._v, lim.max_accel_mps2 * dt_s, lim.max_speed_mps)
         self._w = _ramp(w_target, self._w, lim.max_yaw_accel_radps2 * dt_s, lim.max_yaw_rate_radps)

@@ -254,7 +254,10 @@ class RobotSystem:
             self._advance(now_s)
         blocked = self._look_ahead(now_s)
         self._watch_stuck(now_s, blocked)
-        cmd = self.follower.update(self.pose, dt_s, blocked_ahead=blocked)
+        backing = str(self.follower.mode) == "backward"  # the direction _look_ahead checked
+        cmd = self.follower.update(
+            self.pose, dt_s, blocked_ahead=blocked and not backing, blocked_behind=blocked and backing
+        )
         self._watch_stall(now_s, cmd)
         return cmd
 

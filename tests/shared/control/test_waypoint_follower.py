@@ -106,6 +106,19 @@ def test_blocked_ahead_allows_backing_out():
     assert v < 0.0
 
 
+def test_blocked_behind_stops_backing_but_not_driving_forward():
+    f = WaypointFollower(ControlLimits())
+    f.set_path([(-0.5, 0.0)], reverse=True)
+    for _ in range(20):
+        v, _ = f.update(Pose2D(), DT)
+    assert v < 0.0
+    for _ in range(40):  # brakes at max_accel, then stays stopped
+        v, _ = f.update(Pose2D(), DT, blocked_behind=True)
+    assert v == 0.0
+    f.set_path([(0.5, 0.0)])
+    assert f.update(Pose2D(), DT, blocked_behind=True)[0] > 0.0
+
+
 @pytest.mark.parametrize("angle", [2 * math.pi, -math.pi / 2, 0.01])
 def test_rotate_by_turns_the_requested_angle(angle):
     f = WaypointFollower(ControlLimits())
