@@ -14,37 +14,10 @@ from shared.robot.boundary import Boundary
 from shared.robot.obstacle_memory import ObstacleMemory
 from shared.robot.planning_module import PlanningModule, PlanningSettings, mark_discs
 
-RES = 0.05
+from .map_builders import RES, centres, free_box, wall_x, wall_y
+
 SETTINGS = PlanningSettings()
 ROOM = Boundary(Aabb((0.0, -1.5, 0.0), (4.0, 1.5, 0.5)))
-
-
-def _centres(lo: float, hi: float) -> np.ndarray:
-    i0, i1 = math.floor(lo / RES + 1e-9), math.ceil(hi / RES - 1e-9)
-    return (np.arange(i0, i1) + 0.5) * RES
-
-
-def free_box(vmap: VoxelMap, x0: float, x1: float, y0: float, y1: float, z0=0.0, z1=0.6) -> None:
-    """Make a box known free with horizontal max-range rays along +x (one scan per row)."""
-    for y in _centres(y0, y1):
-        for z in _centres(z0, z1):
-            vmap.insert_scan(np.array([x0, y, z]), np.zeros((0, 3)), np.array([[x1, y, z]]))
-
-
-def wall_x(vmap: VoxelMap, x: float, y0: float, y1: float, from_x: float, z0=0.0, z1=0.6) -> None:
-    """Hit a thin wall at ``x`` for y in [y0, y1) with horizontal rays from ``from_x`` (twice)."""
-    for _ in range(2):
-        for y in _centres(y0, y1):
-            for z in _centres(z0, z1):
-                vmap.insert_scan(np.array([from_x, y, z]), np.array([[x, y, z]]), np.zeros((0, 3)))
-
-
-def wall_y(vmap: VoxelMap, y: float, x0: float, x1: float, from_y: float, z0=0.0, z1=0.6) -> None:
-    """Hit a thin wall at ``y`` for x in [x0, x1) with rays along y from ``from_y`` (twice)."""
-    for _ in range(2):
-        for x in _centres(x0, x1):
-            for z in _centres(z0, z1):
-                vmap.insert_scan(np.array([x, from_y, z]), np.array([[x, y, z]]), np.zeros((0, 3)))
 
 
 def room_with_wall() -> VoxelMap:
@@ -127,8 +100,8 @@ def test_goal_far_inside_an_obstacle_is_reported():
     vmap = VoxelMap(RES)
     free_box(vmap, -0.5, 4.5, -1.5, 1.5)
     for _ in range(2):  # a 1.6 x 2 m block, its 0.3 m high top hit by rays from above
-        for x in _centres(2.0, 3.6):
-            for y in _centres(-1.0, 1.0):
+        for x in centres(2.0, 3.6):
+            for y in centres(-1.0, 1.0):
                 vmap.insert_scan(np.array([x, y, 1.0]), np.array([[x, y, 0.3]]), np.zeros((0, 3)))
     r = PlanningModule().plan(vmap, ROOM, (0.5, 0.0), (2.8, 0.0))
     assert r.waypoints is None
@@ -192,7 +165,7 @@ def test_remembered_obstacle_is_planned_around():
     vmap = VoxelMap(RES)
     free_box(vmap, -0.5, 4.5, -1.5, 1.5)
     mem = ObstacleMemory(RES, SETTINGS.band_lo_m, SETTINGS.band_hi_m, min_hits=1)
-    mem.add_hits(np.array([[2.0 + 0.01, y, 0.3] for y in _centres(-0.8, 0.8)]))
+    mem.add_hits(np.array([[2.0 + 0.01, y, 0.3] for y in centres(-0.8, 0.8)]))
     start = (1.0, 0.0)
     straight = PlanningModule().plan(vmap, ROOM, start, (3.0, 0.0))
     assert len(straight.waypoints) == 1

@@ -19,29 +19,9 @@ from shared.robot.safety import (
     robot_in_corridor,
 )
 
-RES = 0.05
+from .map_builders import RES, centres, free_box, wall_x
+
 BAND = (0.08, 0.55)
-
-
-def _centres(lo: float, hi: float) -> np.ndarray:
-    """Return voxel-centre coordinates between lo and hi (so rays never run along voxel borders)."""
-    i0, i1 = math.floor(lo / RES + 1e-9), math.ceil(hi / RES - 1e-9)
-    return (np.arange(i0, i1) + 0.5) * RES
-
-
-def free_box(vmap: VoxelMap, x0: float, x1: float, y0: float, y1: float, z0=0.0, z1=0.6) -> None:
-    """Make the voxels of a box known free with horizontal max-range rays along +x."""
-    for y in _centres(y0, y1):
-        for z in _centres(z0, z1):
-            vmap.insert_scan(np.array([x0, y, z]), np.zeros((0, 3)), np.array([[x1, y, z]]))
-
-
-def wall_x(vmap: VoxelMap, x: float, y0: float, y1: float, from_x: float, z0=0.0, z1=0.6) -> None:
-    """Insert horizontal rays from ``from_x`` that hit a wall at ``x`` (twice: well above the threshold)."""
-    for _ in range(2):
-        for y in _centres(y0, y1):
-            for z in _centres(z0, z1):
-                vmap.insert_scan(np.array([from_x, y, z]), np.array([[x, y, z]]), np.zeros((0, 3)))
 
 
 def _memory() -> ObstacleMemory:
@@ -158,8 +138,8 @@ def test_wall_in_the_corridor_blocks_it():
 def test_a_wall_beside_the_corridor_does_not_block_it():
     vmap = VoxelMap(RES)
     free_box(vmap, -0.5, 2.0, -0.5, 0.5)
-    for y in _centres(0.4, 0.5):  # a strip along y = 0.45, outside the 0.18 m half-width
-        for z in _centres(0.1, 0.5):
+    for y in centres(0.4, 0.5):  # a strip along y = 0.45, outside the 0.18 m half-width
+        for z in centres(0.1, 0.5):
             for _ in range(2):
                 vmap.insert_scan(np.array([-0.5, y, z]), np.array([[1.0, y, z]]), np.zeros((0, 3)))
     pts = corridor_points(Pose2D(), 1, 0.18, 0.13, 0.8)
@@ -195,8 +175,8 @@ def test_unknown_tolerance_allows_a_small_unknown_share():
 def test_a_box_seen_only_from_above_is_not_known_free():
     """Rays from above stop at the top of a 0.3 m box: only the band above it is seen free."""
     vmap = VoxelMap(RES)
-    for x in _centres(0.4, 0.9):
-        for y in _centres(-0.25, 0.25):
+    for x in centres(0.4, 0.9):
+        for y in centres(-0.25, 0.25):
             # Looking down from 1.2 m: the ray clears the voxels above the box's top at 0.3 m.
             vmap.insert_scan(np.array([x, y, 1.2]), np.zeros((0, 3)), np.array([[x, y, 0.31]]))
     xy = np.array([[0.62, 0.02], [0.72, -0.08]])

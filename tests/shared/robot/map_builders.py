@@ -1,0 +1,40 @@
+"""Hand-made VoxelMaps for the robot tests: free boxes and thin walls, built from real ray insertions."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from shared.mapping.voxel_map import VoxelMap
+
+RES = 0.05
+
+
+def centres(lo: float, hi: float) -> np.ndarray:
+    """Return voxel-centre coordinates between lo and hi (so rays never run along voxel borders)."""
+    i0, i1 = math.floor(lo / RES + 1e-9), math.ceil(hi / RES - 1e-9)
+    return (np.arange(i0, i1) + 0.5) * RES
+
+
+def free_box(vmap: VoxelMap, x0: float, x1: float, y0: float, y1: float, z0=0.0, z1=0.6) -> None:
+    """Make a box known free with horizontal max-range rays along +x (one scan per row)."""
+    for y in centres(y0, y1):
+        for z in centres(z0, z1):
+            vmap.insert_scan(np.array([x0, y, z]), np.zeros((0, 3)), np.array([[x1, y, z]]))
+
+
+def wall_x(vmap: VoxelMap, x: float, y0: float, y1: float, from_x: float, z0=0.0, z1=0.6) -> None:
+    """Hit a thin wall at ``x`` for y in [y0, y1) with horizontal rays from ``from_x`` (twice)."""
+    for _ in range(2):
+        for y in centres(y0, y1):
+            for z in centres(z0, z1):
+                vmap.insert_scan(np.array([from_x, y, z]), np.array([[x, y, z]]), np.zeros((0, 3)))
+
+
+def wall_y(vmap: VoxelMap, y: float, x0: float, x1: float, from_y: float, z0=0.0, z1=0.6) -> None:
+    """Hit a thin wall at ``y`` for x in [x0, x1) with rays along y from ``from_y`` (twice)."""
+    for _ in range(2):
+        for x in centres(x0, x1):
+            for z in centres(z0, z1):
+                vmap.insert_scan(np.array([x, from_y, z]), np.array([[x, y, z]]), np.zeros((0, 3)))
