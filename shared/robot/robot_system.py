@@ -26,7 +26,7 @@ from shared.robot.client_module import ClientModule
 from shared.robot.obstacle_memory import ObstacleMemory
 from shared.robot.planning_module import PlanningModule, PlanningSettings, PlanResult
 from shared.robot.right_of_way import RightOfWaySettings, must_yield, polyline_points, yield_spot
-from shared.robot.safety import Corridor, SweptArea, check_corridor, corridor_points, first_robot_in_corridor
+from shared.robot.safety import Corridor, SweptArea, check_corridor, corridor_points, robot_in_corridor
 from shared.sensor import SensorSpec, ranges_to_points
 from shared.strategies.base import ExplorationContext, ExplorationStrategy
 
@@ -514,7 +514,7 @@ class RobotSystem:
         to_wp = p.distance_to(*wps[0]) if wps else 0.0
         length = self.cfg.robot_radius_m + min(stop_m + 0.1, to_wp + 0.05)
         live = self._live_neighbours(now_s)
-        k = first_robot_in_corridor(
+        k = robot_in_corridor(
             p,
             direction,
             [n.xy for _, n in live],

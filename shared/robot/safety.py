@@ -103,15 +103,9 @@ def check_corridor(
 
 def robot_in_corridor(
     pose: Pose2D, direction: int, others: list[tuple[float, float]], length_m: float, clearance_m: float
-) -> bool:
-    """Return True when another robot's centre lies within ``clearance_m`` of the corridor ahead/behind."""
-    return first_robot_in_corridor(pose, direction, others, length_m, clearance_m) is not None
-
-
-def first_robot_in_corridor(
-    pose: Pose2D, direction: int, others: list[tuple[float, float]], length_m: float, clearance_m: float
 ) -> int | None:
-    """Return the index of the nearest robot in the corridor ahead/behind (see ``robot_in_corridor``)."""
+    """Return the index of the nearest other robot whose centre lies within ``clearance_m`` of the corridor
+    ahead (direction +1) or behind (-1), None if there is none."""
     c, s = math.cos(pose.yaw), math.sin(pose.yaw)
     best, best_ahead = None, math.inf
     for k, (x, y) in enumerate(others):

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import os
 import re
-import signal
 import subprocess
 import threading
 import time
@@ -31,6 +30,7 @@ from ..services.fleet_helpers import (
     new_fleet,
     server_status,
     start,
+    stop_cleanly,
     wait_for,
 )
 
@@ -97,10 +97,7 @@ def test_killed_server_restarts_from_its_snapshot_and_the_fleet_finishes(tmp_pat
             done = wait_for("the fleet done", lambda: (m := metrics(bus, fleet)) and m["fleet_done"] and m,
                             300, 1.0)
             after = server_status(bus, fleet)
-        for p in procs.values():
-            p.send_signal(signal.SIGTERM)
-        for name, p in procs.items():
-            assert p.wait(30) == 0, (tmp_path / f"{name}.err").read_text()[-2000:]
+        stop_cleanly(procs, tmp_path)
     finally:
         for p in procs.values():
             kill_group(p)

@@ -50,6 +50,14 @@ def kill_group(proc: subprocess.Popen) -> None:
         proc.wait(10)
 
 
+def stop_cleanly(procs: dict[str, subprocess.Popen], log_dir: Path) -> None:
+    """SIGTERM every process and assert each exits 0 within 30 s (showing its stderr's tail if not)."""
+    for p in procs.values():
+        p.send_signal(signal.SIGTERM)
+    for name, p in procs.items():
+        assert p.wait(30) == 0, (log_dir / f"{name}.err").read_text()[-2000:]
+
+
 def fleet_pids(fleet: str) -> dict[int, str]:
     """Return pid -> command line of every running process of ``fleet`` (found by its flags via ps)."""
     out = subprocess.run(["ps", "-ww", "-eo", "pid=,stat=,args="], capture_output=True, text=True, check=True)

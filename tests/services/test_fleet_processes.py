@@ -27,6 +27,7 @@ from .fleet_helpers import new_fleet as _fleet
 from .fleet_helpers import service_name as _service_name
 from .fleet_helpers import shm_names as _shm
 from .fleet_helpers import start as _start
+from .fleet_helpers import stop_cleanly as _stop_cleanly
 from .fleet_helpers import summary as _summary
 from .fleet_helpers import wait_for as _wait_for
 
@@ -129,10 +130,7 @@ def test_robots_started_before_the_server(tmp_path: Path) -> None:
             done = _wait_for("the fleet done", lambda: (m := _metrics(bus, fleet)) and m["fleet_done"] and m,
                              300, 1.0)
         assert done["explored_percent"] >= 95.0, done
-        for p in procs.values():
-            p.send_signal(signal.SIGTERM)
-        for name, p in procs.items():
-            assert p.wait(30) == 0, (tmp_path / f"{name}.err").read_text()[-2000:]
+        _stop_cleanly(procs, tmp_path)
     finally:
         for p in procs.values():
             _kill_group(p)

@@ -204,19 +204,24 @@ def test_column_states_occupied_and_known_free():
 
 def test_robot_in_corridor_ahead_and_behind():
     p = Pose2D(0.0, 0.0, 0.0)
-    assert robot_in_corridor(p, 1, [(0.8, 0.1)], length_m=1.0, clearance_m=0.46)
-    assert not robot_in_corridor(p, -1, [(0.8, 0.1)], length_m=1.0, clearance_m=0.46)
-    assert robot_in_corridor(p, -1, [(-0.8, 0.1)], length_m=1.0, clearance_m=0.46)
+    assert robot_in_corridor(p, 1, [(0.8, 0.1)], length_m=1.0, clearance_m=0.46) is not None
+    assert robot_in_corridor(p, -1, [(0.8, 0.1)], length_m=1.0, clearance_m=0.46) is None
+    assert robot_in_corridor(p, -1, [(-0.8, 0.1)], length_m=1.0, clearance_m=0.46) is not None
 
 
 def test_robot_beside_or_beyond_the_corridor_is_not_in_it():
     p = Pose2D(0.0, 0.0, 0.0)
-    assert not robot_in_corridor(p, 1, [(0.5, 0.6)], length_m=1.0, clearance_m=0.46)  # to the side
-    assert not robot_in_corridor(p, 1, [(1.6, 0.0)], length_m=1.0, clearance_m=0.46)  # too far
-    assert not robot_in_corridor(p, 1, [], length_m=1.0, clearance_m=0.46)
+    assert robot_in_corridor(p, 1, [(0.5, 0.6)], length_m=1.0, clearance_m=0.46) is None  # to the side
+    assert robot_in_corridor(p, 1, [(1.6, 0.0)], length_m=1.0, clearance_m=0.46) is None  # too far
+    assert robot_in_corridor(p, 1, [], length_m=1.0, clearance_m=0.46) is None
 
 
 def test_robot_in_corridor_follows_the_heading():
     p = Pose2D(1.0, 1.0, math.pi / 2)
-    assert robot_in_corridor(p, 1, [(1.1, 1.7)], length_m=1.0, clearance_m=0.46)
-    assert not robot_in_corridor(p, 1, [(1.7, 1.1)], length_m=1.0, clearance_m=0.46)
+    assert robot_in_corridor(p, 1, [(1.1, 1.7)], length_m=1.0, clearance_m=0.46) is not None
+    assert robot_in_corridor(p, 1, [(1.7, 1.1)], length_m=1.0, clearance_m=0.46) is None
+
+
+def test_robot_in_corridor_names_the_nearest_robot_in_the_way():
+    p = Pose2D(0.0, 0.0, 0.0)
+    assert robot_in_corridor(p, 1, [(0.9, 0.0), (0.5, 0.6), (0.5, 0.1)], length_m=1.0, clearance_m=0.46) == 2
