@@ -72,9 +72,10 @@ def test_killed_server_restarts_from_its_snapshot_and_the_fleet_finishes(tmp_pat
             procs[name] = start(["robot", "--name", name, *peer], tmp_path / name)
         with bus_to(hub) as bus:
             goals, modes = GoalWatch(bus, fleet), Modes(bus, fleet)
-            wait_for("a third explored, a snapshot written", lambda: (
+            # Two snapshots: the first may be written (sim 2 s) before the server has merged any frame.
+            wait_for("a third explored, two snapshots written", lambda: (
                 (m := metrics(bus, fleet)) and m["explored_percent"] >= 33.0
-                and (s := server_status(bus, fleet)) and s["snapshot"]["written"] >= 1), 120, 0.5)
+                and (s := server_status(bus, fleet)) and s["snapshot"]["written"] >= 2), 120, 0.5)
             before = server_status(bus, fleet)
             explored_kill = metrics(bus, fleet)["explored_percent"]
             kill_group(procs.pop("server"))
