@@ -7,16 +7,14 @@ import argparse
 import importlib
 import sys
 
+from services.errors import EXIT_BAD_INPUT, CliError
+
 # Command modules, in help order. Each module's register() adds its subparser(s).
 COMMANDS = [
     "world", "run", "bench", "up", "sim", "server", "robot", "evaluator", "health", "serve", "dashboard",
 ]
 
-EXIT_BAD_INPUT = 2
-
-
-class CliError(Exception):
-    """Bad input from the user: printed as one line on stderr, exit code 2."""
+__all__ = ["EXIT_BAD_INPUT", "CliError", "build_parser", "main"]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -15,10 +15,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from services.cli import CliError
+from services.bus.zenoh_bus import LOOPBACK_LISTEN, ZenohBusSettings
+from services.errors import CliError
 from shared.bus.base import Bus, Sample
 from shared.bus.keys import Keys, validate_name
-from shared.bus.zenoh_bus import LOOPBACK_LISTEN, ZenohBusSettings
 from shared.messages import ClockMsg, MessageError
 from shared.settings import ServiceSettings, SettingsError
 from shared.world import World, WorldError, check_robot_count, load_world

@@ -8,16 +8,16 @@ from shared.world import World
 
 
 def bench_sim_rtf(world: World, robot_counts: tuple[int, ...] = (1, 3)) -> list[dict]:
-    """Return sim.bench's real-time factor for each robot count (sensors at 5 Hz)."""
-    from sim.bench import bench_sim
+    """Return services.bench.sim_bench's real-time factor for each robot count (sensors at 5 Hz)."""
+    from services.bench.sim_bench import bench_sim
 
     return [bench_sim(world, n) for n in robot_counts]
 
 
 def bench_robot() -> dict[str, float]:
     """Return the robot floors' medians in ms: frame integration, Algorithm 1, A* 200² and 800²."""
-    from shared.mapping.bench import bench_integrate
-    from shared.planning.bench import bench_astar, bench_cluster_goals
+    from services.bench.mapping_bench import bench_integrate
+    from services.bench.planning_bench import bench_astar, bench_cluster_goals
 
     out = {"integrate_80x60_5cm_ms": bench_integrate()["median_ms"]}
     out.update(bench_cluster_goals())
@@ -62,8 +62,8 @@ def bench_server(
 
 def bench_bus(world: World, n: int = 300) -> dict:
     """Return goal-message round-trip latency over Zenoh between two processes, and cloud bandwidth."""
+    from services.bench.bus_bench import bench_round_trip_processes
     from services.bench.recorded_frames import wander_frames
-    from shared.bus.bench import bench_round_trip_processes
     from shared.messages import CloudMsg, GoalsMsg
 
     goals = GoalsMsg(1, 0.0, {f"r{i}": (1.0, 2.0, 0.25) for i in range(1, 4)})

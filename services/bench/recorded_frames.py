@@ -8,11 +8,11 @@ from collections.abc import Iterator
 
 import numpy as np
 
+from services.bench.sim_bench import _wander_cmd
 from shared.geometry import Pose2D
 from shared.merging import CloudFrame
 from shared.sensor import ranges_to_points
 from shared.world import World
-from sim.bench import _wander_cmd
 from sim.pybullet_sim import PyBulletSim, SimSettings
 
 EXTRA_START_OFFSETS_M = ((0.0, 1.2), (0.0, 2.4), (0.6, 1.8), (-0.6, 1.8), (0.0, 3.6), (0.6, 3.0))

@@ -9,7 +9,7 @@ import sys
 import time
 from pathlib import Path
 
-from services.cli import CliError
+from services.errors import CliError
 from shared.strategies import available_strategies
 from shared.world import WorldError, load_world, shipped_world_names
 

@@ -7,8 +7,8 @@ import argparse
 import socket
 import threading
 
-from services.cli import CliError
 from services.commands.robot import hostname_robot_name
+from services.errors import CliError
 from services.process import add_bus_flags, bus_settings, check_fleet
 from shared.bus.keys import Keys, is_valid_name
 
@@ -30,7 +30,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Return 0 if the token shows up within the timeout, 1 otherwise."""
-    from shared.bus.zenoh_bus import ZenohBus
+    from services.bus.zenoh_bus import ZenohBus
 
     keys = Keys(check_fleet(args.fleet))
     name = hostname_robot_name(socket.gethostname()) if args.name_from_hostname else args.name

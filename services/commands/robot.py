@@ -6,7 +6,7 @@ import argparse
 import re
 import socket
 
-from services.cli import CliError
+from services.errors import CliError
 from services.process import (
     add_bus_flags,
     add_settings_flags,

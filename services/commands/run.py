@@ -7,7 +7,7 @@ import json
 import math
 from pathlib import Path
 
-from services.cli import CliError
+from services.errors import CliError
 from shared.strategies import available_strategies
 from shared.world import WorldError, check_robot_count, load_world
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from services.cli import CliError
+from services.errors import CliError
 from services.process import (
     add_bus_flags,
     add_settings_flags,

@@ -6,7 +6,7 @@ import argparse
 import math
 from pathlib import Path
 
-from services.cli import CliError
+from services.errors import CliError
 from services.process import check_fleet, check_world, setup_logging
 from shared.strategies import available_strategies, strategy_class
 

@@ -26,7 +26,7 @@ from pathlib import Path
 import httpx
 from websockets.sync.client import connect as ws_connect
 
-from shared.bus.zenoh_bus import free_tcp_port
+from services.bus.zenoh_bus import free_tcp_port
 
 FLOOR_PERCENT = 5.0
 TICK_S = 1.0 / os.sysconf("SC_CLK_TCK")

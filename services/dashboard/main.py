@@ -7,10 +7,10 @@ import sys
 
 import uvicorn
 
+from services.bus.zenoh_bus import LOOPBACK_LISTEN, ZenohBus, ZenohBusSettings
 from services.dashboard.app import create_app
 from services.dashboard.fleet_view import FleetView
 from services.dashboard.settings import DashboardSettings
-from shared.bus.zenoh_bus import LOOPBACK_LISTEN, ZenohBus, ZenohBusSettings
 
 
 def main(config: DashboardSettings) -> int:

@@ -18,11 +18,11 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from services.bus.zenoh_bus import ZenohBus, ZenohBusSettings, fleet_endpoint, free_tcp_port
 from services.process import StopFlag
 from services.runner.episode import summary_from_metrics
 from shared.bus.base import Bus
 from shared.bus.keys import Keys
-from shared.bus.zenoh_bus import ZenohBus, ZenohBusSettings, fleet_endpoint, free_tcp_port
 
 log = logging.getLogger("octofleet.up")
 

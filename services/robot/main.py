@@ -8,12 +8,12 @@ import logging
 import time
 from dataclasses import dataclass
 
+from services.bus.zenoh_bus import ZenohBus, ZenohBusSettings
 from services.process import SimClock, StopFlag, run_on_clock
 from services.robot.service import RobotService, build_robot_system
 from services.robot.settings import RobotSettings
 from shared.bus.base import Bus
 from shared.bus.keys import Keys
-from shared.bus.zenoh_bus import ZenohBus, ZenohBusSettings
 from shared.messages import JoinReply, JoinRequest, MessageError
 
 log = logging.getLogger("octofleet.robot")

@@ -5,10 +5,10 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 
+from services.bus.zenoh_bus import ZenohBus, ZenohBusSettings
 from services.process import SimClock, StopFlag, run_on_clock, step_locked
 from services.server.service import ServerService, build_server_core
 from services.server.settings import ServerSettings
-from shared.bus.zenoh_bus import ZenohBus, ZenohBusSettings
 
 log = logging.getLogger("octofleet.server")
 

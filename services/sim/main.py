@@ -11,12 +11,12 @@ import threading
 import time
 from dataclasses import dataclass
 
+from services.bus.zenoh_bus import ZenohBus, ZenohBusSettings
 from services.process import StopFlag
 from services.sim.service import SimService
 from services.sim.settings import SimServiceSettings
 from shared.bus.base import Bus
 from shared.bus.keys import Keys
-from shared.bus.zenoh_bus import ZenohBus, ZenohBusSettings
 from shared.world import load_world
 from sim.pybullet_sim import PyBulletSim, SimSettings
 

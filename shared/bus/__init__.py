@@ -1,6 +1,6 @@
 """The message bus seam: one interface, a Zenoh implementation and an in-memory synchronous twin.
 
-``ZenohBus`` lives in ``shared.bus.zenoh_bus`` (imported on demand so memory-only users never load zenoh).
+``ZenohBus``, the network transport, lives in ``services.bus.zenoh_bus``: it is I/O, so not in ``shared``.
 """
 
 from shared.bus.base import Bus, BusClosedError, Handle, Sample

@@ -24,8 +24,8 @@ from pathlib import Path
 import pytest
 import zenoh
 
+from services.bus.zenoh_bus import free_tcp_port
 from shared.bus.keys import Keys
-from shared.bus.zenoh_bus import free_tcp_port
 from shared.messages import BoundaryMsg, GoalsMsg, ManualGoalMsg, StateMsg
 
 from ..services.fleet_helpers import kill_group, wait_for
@@ -161,7 +161,7 @@ def test_only_the_dashboard_publishes_manual_goals_and_boundaries(router, monito
 
 def test_a_service_bus_logs_in_with_its_credentials(router, monitor) -> None:
     """The services' own ZenohBus (settings user/password, flag --zenoh-user) passes the router's login."""
-    from shared.bus.zenoh_bus import ZenohBus, ZenohBusSettings
+    from services.bus.zenoh_bus import ZenohBus, ZenohBusSettings
 
     settings = ZenohBusSettings(mode="client", listen=(), connect=(router,), user="r1", password=USERS["r1"])
     with ZenohBus(settings) as bus:

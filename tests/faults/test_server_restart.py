@@ -15,9 +15,9 @@ from pathlib import Path
 
 import pytest
 
+from services.bus.zenoh_bus import fleet_endpoint, free_tcp_port
 from services.server.snapshot import DEFAULT_PERIOD_S
 from shared.bus.keys import Keys
-from shared.bus.zenoh_bus import fleet_endpoint, free_tcp_port
 from shared.messages import StateMsg
 
 from ..services.fleet_helpers import (

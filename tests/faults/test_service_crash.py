@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from shared.bus.zenoh_bus import fleet_endpoint, free_tcp_port
+from services.bus.zenoh_bus import fleet_endpoint, free_tcp_port
 
 from ..services.fleet_helpers import (
     RTF,

@@ -11,7 +11,7 @@ import sys
 import threading
 import time
 
-from shared.bus.zenoh_bus import ZenohBus, ZenohBusSettings
+from services.bus.zenoh_bus import ZenohBus, ZenohBusSettings
 
 
 def main() -> int:

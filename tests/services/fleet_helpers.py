@@ -18,8 +18,8 @@ from pathlib import Path
 
 import pytest
 
+from services.bus.zenoh_bus import ZenohBus, ZenohBusSettings
 from shared.bus.keys import Keys
-from shared.bus.zenoh_bus import ZenohBus, ZenohBusSettings
 from shared.messages import GoalsMsg
 
 OCTOFLEET = [str(Path(sys.executable).with_name("octofleet"))]

@@ -12,9 +12,9 @@ from pathlib import Path
 
 import pytest
 
+from services.bus.zenoh_bus import fleet_endpoint, free_tcp_port
 from services.runner.episode import summary_from_metrics
 from shared.bus.keys import Keys
-from shared.bus.zenoh_bus import fleet_endpoint, free_tcp_port
 
 from .fleet_helpers import OCTOFLEET, RTF, GoalWatch
 from .fleet_helpers import alive_event as _alive

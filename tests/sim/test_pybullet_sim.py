@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
+from services.bench.sim_bench import bench_sim
 from shared.geometry import Aabb, Pose2D
 from shared.sensor import ray_directions
 from shared.world import Arena, Box, Cylinder, Sphere, World
-from sim.bench import bench_sim
 from sim.pybullet_sim import PyBulletSim, SimSettings
 
 QUIET = SimSettings(sensor_noise=False)

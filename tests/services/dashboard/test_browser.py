@@ -18,10 +18,10 @@ from pathlib import Path
 import httpx
 import pytest
 
+from services.bus.zenoh_bus import free_tcp_port
 from services.dashboard.fleet_view import FleetView
 from services.dashboard.harness import DashboardThread, LocalFleet
 from services.dashboard.settings import DashboardSettings
-from shared.bus.zenoh_bus import free_tcp_port
 
 playwright_sync = pytest.importorskip("playwright.sync_api")
 

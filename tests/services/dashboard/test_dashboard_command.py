@@ -10,8 +10,8 @@ import time
 import httpx
 import pytest
 
+from services.bus.zenoh_bus import ZenohBus, ZenohBusSettings, fleet_endpoint, free_tcp_port
 from services.cli import main as cli_main
-from shared.bus.zenoh_bus import ZenohBus, ZenohBusSettings, fleet_endpoint, free_tcp_port
 from shared.messages import ManualGoalMsg, StateMsg
 
 WAIT_S = 30.0

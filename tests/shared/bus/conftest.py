@@ -10,9 +10,9 @@ from dataclasses import dataclass
 
 import pytest
 
+from services.bus.zenoh_bus import ZenohBus, ZenohBusSettings, fleet_endpoint, free_tcp_port
 from shared.bus.base import Bus
 from shared.bus.memory import InMemoryNetwork
-from shared.bus.zenoh_bus import ZenohBus, ZenohBusSettings, fleet_endpoint, free_tcp_port
 
 WAIT_S = 5.0
 _sync_ids = itertools.count()

@@ -4,8 +4,8 @@ import numpy as np
 import octomap
 import pytest
 
+from services.bench.mapping_bench import room_ranges
 from shared.mapping import FREE, OCCUPIED, UNKNOWN
-from shared.mapping.bench import room_ranges
 from shared.mapping.voxel_map import CHUNK_VOXELS, OccupancyParams, VoxelMap, logodds
 from shared.sensor import SensorSpec, ranges_to_points
 

@@ -1,6 +1,6 @@
 """Bus latency benchmark: put → callback between two sessions, and round trips to another process.
 
-Run ``python -m shared.bus.bench`` for the figures on this machine.
+Run ``python -m services.bench.bus_bench`` for the figures on this machine.
 """
 
 from __future__ import annotations
@@ -17,15 +17,15 @@ from pathlib import Path
 
 import numpy as np
 
+from services.bus.zenoh_bus import ZenohBus, ZenohBusSettings, fleet_endpoint, free_tcp_port
 from shared.bus.base import Bus, Sample
 from shared.bus.memory import InMemoryNetwork
-from shared.bus.zenoh_bus import ZenohBus, ZenohBusSettings, fleet_endpoint, free_tcp_port
 
 _REPO_ROOT = Path(__file__).resolve().parents[2]
 _ECHO_CHILD = textwrap.dedent(
     """
     import sys, threading
-    from shared.bus.zenoh_bus import ZenohBus, ZenohBusSettings
+    from services.bus.zenoh_bus import ZenohBus, ZenohBusSettings
     bus = ZenohBus(ZenohBusSettings(connect=[sys.argv[1]]))
     bus.subscribe("bench/ping", lambda s: bus.put("bench/pong", s.payload))
     bus.declare_liveliness("bench/alive/echo")

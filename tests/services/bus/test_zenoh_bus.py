@@ -6,11 +6,10 @@ import json
 
 import pytest
 
-from shared.bus.bench import bench_latency, bench_round_trip_processes
+from services.bench.bus_bench import bench_latency, bench_round_trip_processes
+from services.bus.zenoh_bus import ZenohBus, ZenohBusSettings, fleet_endpoint, free_tcp_port
 from shared.bus.memory import InMemoryNetwork
-from shared.bus.zenoh_bus import ZenohBus, ZenohBusSettings, fleet_endpoint, free_tcp_port
-
-from .conftest import open_zenoh_pair
+from tests.shared.bus.conftest import open_zenoh_pair
 
 pytestmark = pytest.mark.timeout(120)
 

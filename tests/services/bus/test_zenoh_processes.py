@@ -13,10 +13,9 @@ from pathlib import Path
 
 import pytest
 
+from services.bus.zenoh_bus import ZenohBus, ZenohBusSettings, fleet_endpoint, free_tcp_port
 from shared.bus.base import Sample
-from shared.bus.zenoh_bus import ZenohBus, ZenohBusSettings, fleet_endpoint, free_tcp_port
-
-from .conftest import WAIT_S, wait_until
+from tests.shared.bus.conftest import WAIT_S, wait_until
 
 pytestmark = pytest.mark.timeout(90)
 
@@ -25,7 +24,7 @@ REPO_ROOT = Path(__file__).resolve().parents[3]
 CHILD = textwrap.dedent(
     """
     import sys, time
-    from shared.bus.zenoh_bus import ZenohBus, ZenohBusSettings
+    from services.bus.zenoh_bus import ZenohBus, ZenohBusSettings
     bus = ZenohBus(ZenohBusSettings(connect=[sys.argv[1]], lease_s=float(sys.argv[2])))
     bus.declare_liveliness("test/alive/child")
     bus.queryable("test/child/status", lambda key, payload: b"ok:" + payload)

@@ -1,6 +1,7 @@
 """Real-time-factor benchmark of PyBulletSim: robots wander, depth sensors cast, physics steps.
 
-Run: ``.venv/bin/python -m sim.bench [world] [n_robots ...]`` (default: thesis-multi, 1 and 3 robots).
+Run: ``.venv/bin/python -m services.bench.sim_bench [world] [n_robots ...]`` (default: thesis-multi,
+1 and 3 robots).
 """
 
 from __future__ import annotations

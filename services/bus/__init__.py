@@ -1,0 +1,1 @@
+"""The network transport: the Bus interface over Zenoh sessions (I/O, so it lives outside shared/)."""
