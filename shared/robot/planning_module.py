@@ -12,7 +12,7 @@ from shared.mapping.voxel_map import VoxelMap
 from shared.planning.astar import astar
 from shared.planning.grid import OccupancyGrid2D, blocked_mask, clearance_cost, nearest_free_cell
 from shared.planning.path_simplify import cells_to_waypoints, shortcut_path, simplify_path
-from shared.robot.boundary import Boundary
+from shared.boundary import Boundary
 from shared.robot.obstacle_memory import ObstacleMemory
 from shared.robot.safety import SweptArea
 

@@ -21,7 +21,7 @@ from shared.exploration.goal_set import GoalSet
 from shared.geometry import Aabb, Pose2D
 from shared.mapping.voxel_map import VoxelMap
 from shared.merging import CloudFrame, near_robots, split_robot_hits
-from shared.robot.boundary import Boundary
+from shared.boundary import Boundary
 from shared.robot.client_module import ClientModule
 from shared.robot.obstacle_memory import ObstacleMemory
 from shared.robot.planning_module import PlanningModule, PlanningSettings, PlanResult

@@ -20,7 +20,7 @@ from shared.exploration.stale_goals import StaleGoalFilter
 from shared.geometry import Aabb, Pose2D
 from shared.mapping.voxel_map import VoxelMap
 from shared.merging import CloudFrame, relative_transform, split_robot_hits
-from shared.robot.boundary import Boundary
+from shared.boundary import Boundary
 from shared.strategies.base import ExplorationContext
 from shared.strategies.oens import unexplored_clusters
 

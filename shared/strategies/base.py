@@ -12,7 +12,7 @@ import numpy as np
 from shared.exploration.goal_set import GoalSet
 from shared.geometry import Pose2D
 from shared.mapping.voxel_map import VoxelMap
-from shared.robot.boundary import Boundary
+from shared.boundary import Boundary
 
 # Modules that hold strategies; each registers its classes on import.
 STRATEGY_MODULES = [

@@ -10,7 +10,7 @@ import pytest
 from shared.geometry import Aabb
 from shared.mapping import OCCUPIED
 from shared.mapping.voxel_map import VoxelMap
-from shared.robot.boundary import Boundary
+from shared.boundary import Boundary
 from shared.robot.obstacle_memory import ObstacleMemory
 from shared.robot.planning_module import PlanningModule, PlanningSettings, mark_discs
 

@@ -10,7 +10,7 @@ from shared.exploration.goal_set import GoalSet
 from shared.geometry import Aabb, Pose2D
 from shared.mapping import FREE
 from shared.mapping.voxel_map import VoxelMap
-from shared.robot.boundary import Boundary
+from shared.boundary import Boundary
 from shared.strategies import ExplorationContext, make_strategy
 
 
