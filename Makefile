@@ -12,12 +12,13 @@ setup:
 demo: setup
 	$(BIN)/octofleet up --world $(WORLD) --robots $(ROBOTS)
 
-test: setup
-	$(BIN)/ruff check .
+test: lint
 	$(BIN)/python -m pytest -q -p no:cacheprovider
 
+# ruff, then the layer contracts in pyproject.toml ([tool.importlinter]): shared <- sim <- services.
 lint: setup
 	$(BIN)/ruff check .
+	$(BIN)/lint-imports --no-cache --no-logo
 
 bench: setup
 	$(BIN)/octofleet bench sim
