@@ -1,4 +1,4 @@
-"""Wire messages: frozen dataclasses encoded as msgpack maps with a schema version, validated on receipt.
+"""The validation spec of the wire messages: limits, field specs, the ``Message`` base and its codec.
 
 Every payload is a msgpack map ``{"v": 1, "k": <kind>, <field>: <value>, ...}`` holding exactly the fields
 of its dataclass. Arrays travel as ``{"shape": [..], "data": <raw little-endian float32 bytes>}``, never as
@@ -11,28 +11,22 @@ truncated, not a map, missing or wrong schema version or kind, unknown or missin
 names. The same checks run when a message is constructed, so an encoded message is always decodable.
 ``MessageError.reason`` is a short stable category (safe to count by); ``detail`` carries specifics.
 
-Services decode through ``decode_or_count`` so a bad message is rejected, counted in a ``RejectCounter``
-and never raised into a service loop.
+The messages themselves are declared in ``definitions``; this module knows nothing of any one of them.
 """
 
 from __future__ import annotations
 
-import logging
 import math
 import numbers
-import threading
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, fields
-from typing import Any, ClassVar, NamedTuple, Self, TypeVar
+from dataclasses import field, fields
+from typing import Any, ClassVar, NamedTuple, Self
 
 import msgpack
 import numpy as np
 
-from shared.bus.base import Sample
-from shared.bus.keys import is_valid_name, key_kind
-from shared.geometry import Aabb, Pose2D
-
-_log = logging.getLogger(__name__)
+from shared.bus.keys import is_valid_name
+from shared.geometry import Pose2D
 
 SCHEMA_VERSION = 1
 MAX_PAYLOAD_BYTES = 32 * 1024 * 1024
@@ -41,6 +35,7 @@ MAX_DEPTH_SIDE_PX = 4096
 MAX_DEPTH_PIXELS = 2_000_000
 MAX_ROBOTS = 64
 MAX_TEXT_CHARS = 256
+MAX_METRICS_CHARS = 1_000_000
 MAX_INT = 2**63 - 1
 MODES = ("server", "local", "manual", "idle", "done")
 
@@ -424,275 +419,3 @@ def _same(a: Any, b: Any) -> bool:
     if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
         return isinstance(a, np.ndarray) and isinstance(b, np.ndarray) and np.array_equal(a, b)
     return a == b
-
-
-@dataclass(frozen=True, eq=False)
-class DepthMsg(Message):
-    """A depth image: ranges in metres (>= 0, finite), float32, shape (height_px, width_px)."""
-
-    KIND: ClassVar[str] = "depth"
-    robot: str = _f(_NAME)
-    stamp_s: float = _f(_STAMP)
-    width_px: int = _f(_Int(min_value=1))
-    height_px: int = _f(_Int(min_value=1))
-    ranges_m: np.ndarray = _f(_Array(2, nonneg=True, max_side=MAX_DEPTH_SIDE_PX))
-
-    def _validate(self) -> None:
-        """Image size within limits and matching the array."""
-        if self.width_px > MAX_DEPTH_SIDE_PX or self.height_px > MAX_DEPTH_SIDE_PX:
-            raise MessageError("depth: image side too large")
-        if self.width_px * self.height_px > MAX_DEPTH_PIXELS:
-            raise MessageError("depth: too many pixels")
-        if self.ranges_m.shape != (self.height_px, self.width_px):
-            raise MessageError("depth.ranges_m: shape does not match width_px/height_px")
-
-
-@dataclass(frozen=True, eq=False)
-class OdomMsg(Message):
-    """Wheel odometry: pose in the robot's odometry frame and measured velocities."""
-
-    KIND: ClassVar[str] = "odom"
-    robot: str = _f(_NAME)
-    stamp_s: float = _f(_STAMP)
-    x: float = _f(_NUM)
-    y: float = _f(_NUM)
-    yaw: float = _f(_NUM)
-    v_mps: float = _f(_NUM)
-    w_radps: float = _f(_NUM)
-
-
-@dataclass(frozen=True, eq=False)
-class SlamMsg(Message):
-    """A SLAM pose estimate in the robot's own map frame."""
-
-    KIND: ClassVar[str] = "slam"
-    robot: str = _f(_NAME)
-    stamp_s: float = _f(_STAMP)
-    x: float = _f(_NUM)
-    y: float = _f(_NUM)
-    yaw: float = _f(_NUM)
-
-
-@dataclass(frozen=True, eq=False)
-class CmdVelMsg(Message):
-    """A velocity command from a robot to the simulator."""
-
-    KIND: ClassVar[str] = "cmd_vel"
-    robot: str = _f(_NAME)
-    stamp_s: float = _f(_STAMP)
-    v_mps: float = _f(_NUM)
-    w_radps: float = _f(_NUM)
-
-
-@dataclass(frozen=True, eq=False)
-class ClockMsg(Message):
-    """The simulation clock."""
-
-    KIND: ClassVar[str] = "clock"
-    sim_s: float = _f(_STAMP)
-
-
-@dataclass(frozen=True, eq=False)
-class CloudMsg(Message):
-    """Hits and free-ray ends (float32, (N,3)/(M,3)) from ``origin``, in the robot's own map frame."""
-
-    KIND: ClassVar[str] = "cloud"
-    robot: str = _f(_NAME)
-    seq: int = _f(_Int())
-    stamp_s: float = _f(_STAMP)
-    origin: Vec3 = _f(_VEC3)
-    hits: np.ndarray = _f(_Array(2, cols=3, max_side=MAX_CLOUD_POINTS))
-    ends: np.ndarray = _f(_Array(2, cols=3, max_side=MAX_CLOUD_POINTS))
-    pose: Vec3 = _f(_POSE)
-
-    def _validate(self) -> None:
-        """At most MAX_CLOUD_POINTS points in all."""
-        if len(self.hits) + len(self.ends) > MAX_CLOUD_POINTS:
-            raise MessageError("cloud: too many points")
-
-
-@dataclass(frozen=True, eq=False)
-class StateMsg(Message):
-    """A robot's state: start pose in the fleet frame, pose in its own frame, mode and current goal."""
-
-    KIND: ClassVar[str] = "state"
-    robot: str = _f(_NAME)
-    stamp_s: float = _f(_STAMP)
-    initial_pose: Vec3 = _f(_POSE)
-    pose: Vec3 = _f(_POSE)
-    v_mps: float = _f(_NUM)
-    mode: str = _f(_Str(MODES))
-    goal: Vec3 | None = _f(_OPT_VEC3)
-    last_cloud_seq: int = _f(_Int(min_value=-1))
-    waiting_on: str = _f(_Str(max_chars=32), default="")  # the robot that blocks this one's way, if any
-
-    def _validate(self) -> None:
-        """``waiting_on`` is empty or a robot name."""
-        if self.waiting_on and not is_valid_name(self.waiting_on):
-            raise MessageError("state.waiting_on: invalid robot name", repr(self.waiting_on)[:40])
-
-
-@dataclass(frozen=True, eq=False)
-class UnreachableMsg(Message):
-    """A robot reports that a goal (in its own frame) cannot be reached."""
-
-    KIND: ClassVar[str] = "unreachable"
-    robot: str = _f(_NAME)
-    stamp_s: float = _f(_STAMP)
-    goal: Vec3 = _f(_VEC3)
-
-
-@dataclass(frozen=True, eq=False)
-class GoalsMsg(Message):
-    """All robots' goals, each in the robot's own frame (None: no goal); ``manual`` ⊆ goals' names."""
-
-    KIND: ClassVar[str] = "goals"
-    seq: int = _f(_Int())
-    stamp_s: float = _f(_STAMP)
-    goals: dict[str, Vec3 | None] = _f(_NameMap(_OPT_VEC3))
-    manual: tuple[str, ...] = _f(_NameList(), default=())
-    done: bool = _f(_Bool(), default=False)
-
-    def _validate(self) -> None:
-        """Manual robots must be among the goals."""
-        if not set(self.manual) <= set(self.goals):
-            raise MessageError("goals.manual: robot without a goal entry")
-
-
-@dataclass(frozen=True, eq=False)
-class BoundaryMsg(Message):
-    """The exploration boundary box in the root frame; ``max`` exceeds ``min`` on every axis."""
-
-    KIND: ClassVar[str] = "boundary"
-    min: Vec3 = _f(_VEC3)
-    max: Vec3 = _f(_VEC3)
-    # Pose (x, y, yaw) of the box's frame in the fleet frame: the server's re-publication to robots
-    # (``server/boundary``) sets the root robot's initial pose here; the dashboard leaves it at 0.
-    frame_pose: Vec3 = _f(_POSE, default=(0.0, 0.0, 0.0))
-
-    def _validate(self) -> None:
-        """max > min on every axis."""
-        if any(hi <= lo for lo, hi in zip(self.min, self.max, strict=True)):
-            raise MessageError("boundary: max must exceed min")
-
-    def to_aabb(self) -> Aabb:
-        """Return the boundary as a geometry.Aabb."""
-        return Aabb(self.min, self.max)
-
-
-@dataclass(frozen=True, eq=False)
-class ManualGoalMsg(Message):
-    """A manual goal for one robot from the dashboard (root frame); None clears it."""
-
-    KIND: ClassVar[str] = "manual_goal"
-    robot: str = _f(_NAME)
-    goal: Vec3 | None = _f(_OPT_VEC3)
-
-
-@dataclass(frozen=True, eq=False)
-class TruthMsg(Message):
-    """The simulator's true state of every robot, for the evaluator."""
-
-    KIND: ClassVar[str] = "truth"
-    stamp_s: float = _f(_STAMP)
-    robots: dict[str, RobotTruth] = _f(_NameMap(_Truth()))
-
-
-@dataclass(frozen=True, eq=False)
-class JoinRequest(Message):
-    """A robot asks the simulator to join the fleet."""
-
-    KIND: ClassVar[str] = "join_request"
-    robot: str = _f(_NAME)
-
-
-@dataclass(frozen=True, eq=False)
-class JoinReply(Message):
-    """The simulator's answer to a JoinRequest: start slot and initial pose in the fleet frame."""
-
-    KIND: ClassVar[str] = "join_reply"
-    robot: str = _f(_NAME)
-    ok: bool = _f(_Bool())
-    start_index: int = _f(_Int(min_value=-1))
-    initial_pose: Vec3 = _f(_POSE)
-    area_min: Vec3 = _f(_VEC3, default=(0.0, 0.0, 0.0))  # the operator's exploration area, fleet frame
-    area_max: Vec3 = _f(_VEC3, default=(1.0, 1.0, 1.0))
-    reason: str = _f(_Str(), default="")
-
-
-MAX_METRICS_CHARS = 1_000_000
-
-
-@dataclass(frozen=True, eq=False)
-class MetricsMsg(Message):
-    """The evaluator's live measures, as a JSON object text (for dashboards and logs)."""
-
-    KIND: ClassVar[str] = "metrics"
-    sim_s: float = _f(_STAMP)
-    body_json: str = _f(_Str(max_chars=MAX_METRICS_CHARS))
-
-
-ALL_MESSAGES: tuple[type[Message], ...] = (
-    DepthMsg,
-    OdomMsg,
-    SlamMsg,
-    CmdVelMsg,
-    ClockMsg,
-    CloudMsg,
-    StateMsg,
-    UnreachableMsg,
-    GoalsMsg,
-    BoundaryMsg,
-    ManualGoalMsg,
-    TruthMsg,
-    JoinRequest,
-    JoinReply,
-    MetricsMsg,
-)
-
-
-class RejectCounter:
-    """Thread-safe counts of rejected messages by key kind and reason; logs each new pair once."""
-
-    def __init__(self, logger: logging.Logger | None = None) -> None:
-        self._counts: dict[tuple[str, str], int] = {}
-        self._lock = threading.Lock()
-        self._log = logger or _log
-
-    def record(self, key: str, reason: str, detail: str = "") -> None:
-        """Count one rejection of a message put on ``key``."""
-        kind = key_kind(key)
-        with self._lock:
-            first = (kind, reason) not in self._counts
-            self._counts[(kind, reason)] = self._counts.get((kind, reason), 0) + 1
-        if first:
-            self._log.warning("rejected message on %s: %s %s (counting further ones)", key, reason, detail)
-
-    def snapshot(self) -> dict[str, dict[str, int]]:
-        """Return {key kind: {reason: count}}."""
-        out: dict[str, dict[str, int]] = {}
-        with self._lock:
-            for (kind, reason), n in sorted(self._counts.items()):
-                out.setdefault(kind, {})[reason] = n
-        return out
-
-    @property
-    def total(self) -> int:
-        """Return the number of rejections so far."""
-        with self._lock:
-            return sum(self._counts.values())
-
-
-M = TypeVar("M", bound=Message)
-
-
-def decode_or_count(cls: type[M], sample: Sample, counter: RejectCounter) -> M | None:
-    """Decode ``sample`` as ``cls``; on any failure count it and return None (never raise)."""
-    try:
-        return cls.decode(sample.payload)
-    except MessageError as exc:
-        counter.record(sample.key, exc.reason, exc.detail)
-    except Exception as exc:
-        _log.exception("unexpected error decoding %s on %s", cls.__name__, sample.key)
-        counter.record(sample.key, f"internal decode error ({type(exc).__name__})")
-    return None
