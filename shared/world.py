@@ -1,4 +1,4 @@
-"""The OctoFleet world model (format ``octofleet-world/1``, see WORLD_FORMAT.md): data types and parser."""
+"""The OctoFleet world model (format ``octofleet-world/1``, docs/world-format.md): data types and parser."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Ground truth for scoring: the explorable volume of a world (WORLD_FORMAT.md).
+"""Ground truth for scoring: the explorable volume of a world (docs/world-format.md).
 
 The explorable volume is the set of evaluation-box voxels the sensor can observe from some pose the robot
 can reach from its start. It is computed from the true geometry: the floor a robot's footprint can reach

@@ -1,4 +1,4 @@
-"""The world format (WORLD_FORMAT.md): one test per rule, the example file, the shipped worlds, geometry."""
+"""The world format (docs/world-format.md): one test per rule, the example file, shipped worlds, geometry."""
 
 from __future__ import annotations
 
