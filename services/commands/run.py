@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 
 from services.errors import CliError
+from services.strategy_settings import add_strategy_settings_flags, effective_settings, overrides_from_args
 from shared.strategies import available_strategies
 from shared.world import WorldError, check_robot_count, load_world
 
@@ -22,6 +23,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--max-sim-s", type=float, default=1800.0, help="sim-time limit in seconds (default 1800)")
     p.add_argument("--stop-at-percent", type=float, default=None, help="end once this explored %% is reached")
     p.add_argument("--out", type=Path, default=None, help="folder for summary.json and timeline.csv")
+    add_strategy_settings_flags(p)
     p.set_defaults(func=run_command)
 
 
@@ -29,13 +31,17 @@ def run_command(args: argparse.Namespace) -> int:
     """Validate the arguments, run the episode and print the summary."""
     from services.runner.episode import EpisodeConfig, run_episode
 
+    strategy = _strategy(args.strategy)
+    overrides = overrides_from_args(args)
+    effective_settings(strategy, overrides)  # refuses an unknown key or a bad value before the run
     cfg = EpisodeConfig(
         world=_world(args.world, args.robots),
         robots=args.robots,
-        strategy=_strategy(args.strategy),
+        strategy=strategy,
         seed=args.seed,
         max_sim_s=_positive(args.max_sim_s, "--max-sim-s"),
         stop_at_percent=None if args.stop_at_percent is None else _percent(args.stop_at_percent),
+        overrides=overrides,
     )
     summary = run_episode(cfg, args.out)
     print(json.dumps(summary, sort_keys=False), flush=True)

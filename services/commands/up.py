@@ -8,6 +8,7 @@ from pathlib import Path
 
 from services.errors import CliError
 from services.process import check_fleet, check_world, setup_logging
+from services.strategy_settings import add_strategy_settings_flags, effective_settings, overrides_from_args
 from shared.strategies import available_strategies, strategy_class
 
 
@@ -30,6 +31,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="where <fleet>/endpoint is written (default runs)")
     p.add_argument("--stop-timeout-s", type=float, default=10.0,
                    help="wall seconds between SIGTERM and SIGKILL at shutdown (default 10)")
+    add_strategy_settings_flags(p)
     p.set_defaults(func=up_command)
 
 
@@ -46,6 +48,9 @@ def up_command(args: argparse.Namespace) -> int:
            f"--max-sim-s must be positive, got {args.max_sim_s}")
     _check(0.1 <= args.lease_s <= 3600, f"--lease-s must be within [0.1, 3600], got {args.lease_s}")
     _check(args.stop_timeout_s > 0, f"--stop-timeout-s must be positive, got {args.stop_timeout_s}")
+    overrides = overrides_from_args(args)
+    with_server = args.robots > 1 and strategy_class(args.strategy).coordinator is not None
+    settings = effective_settings(args.strategy, overrides, with_coordinator=with_server)
     cfg = UpConfig(
         world=args.world,
         world_name=world.name,
@@ -62,6 +67,8 @@ def up_command(args: argparse.Namespace) -> int:
         runs_dir=args.runs_dir,
         stop_timeout_s=args.stop_timeout_s,
         coordinator=strategy_class(args.strategy).coordinator,
+        overrides=overrides,
+        strategy_settings=settings,
     )
     setup_logging()
     return main(cfg)

@@ -21,6 +21,7 @@ from pathlib import Path
 from services.bus.zenoh_bus import ZenohBus, ZenohBusSettings, fleet_endpoint, free_tcp_port
 from services.process import StopFlag
 from services.runner.episode import summary_from_metrics
+from services.strategy_settings import StrategyOverrides
 from shared.bus.base import Bus
 from shared.bus.keys import Keys
 
@@ -52,6 +53,8 @@ class UpConfig:
     stop_timeout_s: float = 10.0
     poll_period_s: float = 1.0
     coordinator: str | None = "voronoi"  # the server's; None: no server (robots work alone)
+    overrides: StrategyOverrides = field(default_factory=StrategyOverrides)
+    strategy_settings: dict | None = None  # the effective settings, for the summary
 
 
 @dataclass
@@ -114,12 +117,15 @@ def child_commands(cfg: UpConfig, hub: str) -> list[tuple[str, list[str]]]:
                     "--rtf", str(cfg.rtf), "--wait-robots", str(cfg.robots), *wait,
                     "--wait-timeout-s", str(cfg.start_timeout_s)])]
     if cfg.coordinator:
-        out.append(("server", ["server", *peer, "--world", cfg.world, "--coordinator", cfg.coordinator]))
+        coord = StrategyOverrides(coordinator=cfg.overrides.coordinator).as_flags()
+        out.append(("server", ["server", *peer, "--world", cfg.world, "--coordinator", cfg.coordinator,
+                               *coord]))
     out.append(("evaluator", ["evaluator", *peer, "--world", cfg.world]))
     for i in range(cfg.robots):
         name = f"r{i + 1}"
         out.append((name, ["robot", "--name", name, *peer, "--strategy", cfg.strategy,
-                           "--seed", str(cfg.seed * 1000 + i)]))
+                           "--seed", str(cfg.seed * 1000 + i),
+                           *StrategyOverrides(strategy=cfg.overrides.strategy).as_flags()]))
     if cfg.dashboard and DASHBOARD_COMMAND.exists():
         out.append(("dashboard", ["dashboard", "--fleet", cfg.fleet, "--connect", hub,
                                   "--dashboard-port", str(cfg.dashboard_port)]))
@@ -257,7 +263,8 @@ def main(cfg: UpConfig) -> int:
         return 0 if stop.stopped else 1
     robots = max(cfg.robots, len(metrics.get("per_robot", [])))
     summary = summary_from_metrics(cfg.world_name or cfg.world, robots, cfg.strategy, cfg.seed, reason,
-                                   float(metrics["sim_s"]), time.perf_counter() - wall0, metrics)
+                                   float(metrics["sim_s"]), time.perf_counter() - wall0, metrics,
+                                   cfg.strategy_settings)
     say(json.dumps(summary, sort_keys=False))
     return 0
 

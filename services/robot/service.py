@@ -12,6 +12,7 @@ from shared.bus.base import Bus
 from shared.bus.keys import Keys
 from shared.control.waypoint_follower import ControlLimits
 from shared.geometry import Aabb, Pose2D
+from shared.knowledge import WorldKnowledge
 from shared.messages import (
     BoundaryMsg,
     CloudMsg,
@@ -26,10 +27,14 @@ from shared.messages import (
 )
 from shared.robot.robot_system import RobotConfig, RobotSystem
 from shared.strategies import make_strategy, strategy_class
+from shared.strategies.base import STRATEGIES
 
 
-def build_robot_system(settings: RobotSettings, join: JoinReply, world=None) -> RobotSystem:
-    """Return the robot's logic for the start pose and area the sim granted it."""
+def build_robot_system(
+    settings: RobotSettings, join: JoinReply, knowledge: WorldKnowledge | None = None
+) -> RobotSystem:
+    """Return the robot's logic for the start pose and area the sim granted it; ``knowledge`` is the ground
+    truth, for a strategy that needs the world (the oracle)."""
     cfg = RobotConfig(
         name=settings.name,
         initial_pose_fleet=Pose2D(*join.initial_pose),
@@ -40,9 +45,11 @@ def build_robot_system(settings: RobotSettings, join: JoinReply, world=None) -> 
         replan_period_s=settings.replan_period_s,
         server_timeout_s=settings.server_timeout_s,
     )
-    knows_world = getattr(strategy_class(settings.strategy), "needs_world", False)  # oracle: world, own start
-    extra = {"world": world, "initial_pose_world": tuple(join.initial_pose)} if knows_world else {}
-    return RobotSystem(cfg, make_strategy(settings.strategy, **extra), seed=settings.seed)
+    strategy_settings = STRATEGIES.settings(settings.strategy, settings.strategy_settings)
+    extra = {}
+    if strategy_class(settings.strategy).needs_world:  # the oracle: the truth, and its start in the world
+        extra = {"knowledge": knowledge, "initial_pose_world": tuple(join.initial_pose)}
+    return RobotSystem(cfg, make_strategy(settings.strategy, strategy_settings, **extra), seed=settings.seed)
 
 
 # Resync: while the server's goals are absent (it died, or a partition cut this robot off) the robot keeps

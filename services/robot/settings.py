@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from pydantic import Field
 
 from shared.settings import ServiceSettings
@@ -14,6 +16,7 @@ class RobotSettings(ServiceSettings):
     fleet: str = "default"
     name: str = Field("r1", pattern=r"^[a-z0-9][a-z0-9_-]{0,31}$")
     strategy: str = "oens"
+    strategy_settings: dict[str, Any] = Field(default_factory=dict)  # key -> value; unknown keys refused
     seed: int = 0
     control_hz: float = Field(20.0, gt=0, le=200)
     state_hz: float = Field(5.0, gt=0, le=100)

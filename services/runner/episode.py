@@ -18,11 +18,14 @@ from services.server.service import ServerService, build_server_core
 from services.server.settings import ServerSettings
 from services.sim.service import SimService
 from services.sim.settings import SimServiceSettings
+from services.strategy_settings import StrategyOverrides, effective_settings
 from shared.bus.memory import InMemoryNetwork
 from shared.strategies import strategy_class
+from shared.strategies.base import STRATEGIES
 from shared.world import World, check_robot_count
 from sim.pybullet_sim import PyBulletSim, SimSettings
 from sim.truth import TruthSettings, cached_explorable_volume
+from sim.world_knowledge import TrueWorldKnowledge
 
 FLEET = "episode"
 
@@ -39,6 +42,7 @@ class EpisodeConfig:
     stop_at_percent: float | None = None
     timeline_hz: float = 2.0
     sim: SimSettings = field(default_factory=SimSettings)
+    overrides: StrategyOverrides = field(default_factory=StrategyOverrides)  # strategy/coordinator settings
 
 
 @dataclass
@@ -63,6 +67,8 @@ def build_episode(cfg: EpisodeConfig) -> Episode:
     Raises ValueError/KeyError (WorldError, unknown strategy) for bad input."""
     check_robot_count(cfg.world, cfg.robots)
     strat = strategy_class(cfg.strategy)
+    strategy_settings = STRATEGIES.settings(cfg.strategy, cfg.overrides.strategy)
+    knowledge = TrueWorldKnowledge(cfg.world) if strat.needs_world else None
     truth = cached_explorable_volume(
         cfg.world, TruthSettings(sensor=cfg.sim.sensor, robot_radius_m=cfg.sim.robot_radius_m)
     )
@@ -83,18 +89,25 @@ def build_episode(cfg: EpisodeConfig) -> Episode:
             seed=cfg.seed * 1000 + i,
             max_speed_mps=cfg.sim.max_speed_mps,
             max_yaw_rate_radps=cfg.sim.max_yaw_rate_radps,
+            strategy_settings=cfg.overrides.strategy,
         )
         reply = sim.join(rs.name)
         if not reply.ok:
             raise ValueError(f"robot {rs.name} cannot join: {reply.reason}")
-        robots.append(RobotService(rs, net.endpoint(rs.name), build_robot_system(rs, reply, cfg.world)))
+        robots.append(RobotService(rs, net.endpoint(rs.name), build_robot_system(rs, reply, knowledge)))
     server = None
     if cfg.robots > 1 and strat.coordinator is not None:
         ev = cfg.world.evaluation
         ss = ServerSettings(
-            fleet=FLEET, coordinator=strat.coordinator, area_min=ev.lo, area_max=ev.hi, input_workers=0
+            fleet=FLEET,
+            coordinator=strat.coordinator,
+            coordinator_settings=cfg.overrides.coordinator,
+            area_min=ev.lo,
+            area_max=ev.hi,
+            input_workers=0,
         )
-        server = ServerService(ss, net.endpoint("server"), build_server_core(ss))
+        clusters = strategy_settings.clusters() if hasattr(strategy_settings, "clusters") else None
+        server = ServerService(ss, net.endpoint("server"), build_server_core(ss, clusters))
     evaluator = EvaluatorService(
         EvaluatorSettings(fleet=FLEET, world=cfg.world.name, stop_at_percent=cfg.stop_at_percent),
         net.endpoint("evaluator"),
@@ -159,12 +172,28 @@ def _sample(ep: Episode, now: float) -> None:
 def _summary(ep: Episode, reason: str, wall_s: float) -> dict:
     c = ep.cfg
     return summary_from_metrics(
-        c.world.name, c.robots, c.strategy, c.seed, reason, ep.sim.time_s, wall_s, ep.evaluator.metrics()
+        c.world.name,
+        c.robots,
+        c.strategy,
+        c.seed,
+        reason,
+        ep.sim.time_s,
+        wall_s,
+        ep.evaluator.metrics(),
+        effective_settings(c.strategy, c.overrides, with_coordinator=ep.server is not None),
     )
 
 
 def summary_from_metrics(
-    world: str, robots: int, strategy: str, seed: int, reason: str, sim_s: float, wall_s: float, m: dict
+    world: str,
+    robots: int,
+    strategy: str,
+    seed: int,
+    reason: str,
+    sim_s: float,
+    wall_s: float,
+    m: dict,
+    strategy_settings: dict | None = None,
 ) -> dict:
     """Return the run summary (the ``octofleet run`` and ``up`` contract) from evaluator metrics."""
     return {
@@ -186,6 +215,7 @@ def summary_from_metrics(
         "sim_s": round(sim_s, 4),
         "wall_s": round(wall_s, 3),
         "per_robot": m["per_robot"],
+        "strategy_settings": strategy_settings,
     }
 
 

@@ -14,6 +14,7 @@ from services.server.snapshot import Snapshotter
 from shared.bus.base import Bus
 from shared.bus.keys import Keys
 from shared.coordination.coordinator import make_coordinator
+from shared.exploration.unexplored_clusters import ClusterGoalSettings
 from shared.geometry import Aabb, Pose2D
 from shared.merging import CloudFrame
 from shared.messages import BoundaryMsg, CloudMsg, GoalsMsg, ManualGoalMsg, StateMsg, UnreachableMsg
@@ -23,18 +24,18 @@ from shared.server.server_core import ServerConfig, ServerCore
 MAX_BOUNDARY_VOXELS = 16_000_000  # an operator boundary spanning more is rejected (63 x 63 x 0.5 m at 5 cm)
 
 
-def build_server_core(settings: ServerSettings) -> ServerCore:
-    """Return the server logic for these settings."""
+def build_server_core(settings: ServerSettings, clusters: ClusterGoalSettings | None = None) -> ServerCore:
+    """Return the server logic for these settings; ``clusters`` (the strategy's Algorithm 1 parameters)
+    replaces the settings' isotropic cluster size and unknown fraction."""
     c = settings.cluster_size_m
     cfg = ServerConfig(
         area_fleet=Aabb(settings.area_min, settings.area_max),
         root_robot=settings.root_robot,
         map_resolution_m=settings.map_resolution_m,
-        cluster_size_m=(c, c, c),
-        unknown_fraction=settings.unknown_fraction,
+        clusters=clusters or ClusterGoalSettings((c, c, c), settings.unknown_fraction),
         robot_timeout_s=settings.robot_timeout_s,
     )
-    return ServerCore(cfg, make_coordinator(settings.coordinator))
+    return ServerCore(cfg, make_coordinator(settings.coordinator, settings.coordinator_settings))
 
 
 class ServerService:

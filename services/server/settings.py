@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from pydantic import Field
 
 from shared.settings import ServiceSettings
@@ -13,6 +15,7 @@ class ServerSettings(ServiceSettings):
     env_prefix: str = "SERVER"
     fleet: str = "default"
     coordinator: str = "voronoi"
+    coordinator_settings: dict[str, Any] = Field(default_factory=dict)  # key -> value; unknown keys refused
     root_robot: str | None = None
     area_min: tuple[float, float, float] = (-5.0, -5.0, 0.0)
     area_max: tuple[float, float, float] = (5.0, 5.0, 0.5)

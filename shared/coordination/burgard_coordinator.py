@@ -16,6 +16,8 @@ As for the Voronoi coordinator, targets closer to a robot than ``min_goal_distan
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from shared.coordination.coordinator import Coordinator, register
@@ -53,21 +55,27 @@ def greedy_assignment(
     return out
 
 
+@dataclass(frozen=True)
+class BurgardSettings:
+    """β (the weight of travel cost against utility), the discount's range, and the near-goal rule (m)."""
+
+    beta: float = 1.0
+    sensor_range_m: float = SensorSpec().max_range_m
+    min_goal_distance_m: float = 0.8
+
+
 @register
 class BurgardCoordinator(Coordinator):
     """Greedy utility-minus-cost assignment with the visibility discount."""
 
     name = "burgard"
+    Settings = BurgardSettings
 
-    def __init__(
-        self,
-        beta: float = 1.0,
-        sensor_range_m: float = SensorSpec().max_range_m,
-        min_goal_distance_m: float = 0.8,
-    ) -> None:
-        self.beta = beta
-        self.sensor_range_m = sensor_range_m
-        self.min_goal_distance_m = min_goal_distance_m
+    def __init__(self, settings: BurgardSettings | None = None) -> None:
+        super().__init__(settings)
+        self.beta = self.settings.beta
+        self.sensor_range_m = self.settings.sensor_range_m
+        self.min_goal_distance_m = self.settings.min_goal_distance_m
 
     def assign(
         self, goals: np.ndarray, robots: dict[str, tuple[float, float]]

@@ -1,8 +1,14 @@
-"""Algorithms 2 and 3: Voronoi division of goals among robots, then the nearest goal in each robot's cell."""
+"""Algorithms 2 and 3: the Voronoi division of goals among robots, and the nearest goal in a robot's cell.
+
+``VoronoiCoordinator`` (voronoi_coordinator.py) runs them every server cycle, with its keep-goal and
+fill-in rules around them.
+"""
 
 from __future__ import annotations
 
 import numpy as np
+
+from shared.exploration.nearest_goal import observable_distance
 
 RobotPositions = dict[str, tuple[float, float]]
 
@@ -19,7 +25,8 @@ def _planar_d2(goals: np.ndarray, x: float, y: float) -> np.ndarray:
 
 
 def assign_goals_to_robots(goals: np.ndarray, robots: RobotPositions) -> dict[str, np.ndarray]:
-    """Return per robot the ascending indices of goals nearest to it (eq. 4.3); ties go to the first name."""
+    """Algorithm 2: return per robot the ascending indices of the goals nearest to it (eq. 4.3), ties to the
+    first name."""
     goals = _as_goals(goals)
     names = sorted(robots)
     if not names:
@@ -29,24 +36,12 @@ def assign_goals_to_robots(goals: np.ndarray, robots: RobotPositions) -> dict[st
     return {n: np.flatnonzero(owner == i) for i, n in enumerate(names)}
 
 
-def select_goal_per_robot(
-    goals: np.ndarray, robots: RobotPositions, assignment: dict[str, np.ndarray]
-) -> dict[str, int | None]:
-    """Return per robot the index of the nearest goal in its cell (ties go low), None for an empty cell."""
-    goals = _as_goals(goals)
-    out: dict[str, int | None] = {}
-    for name in sorted(robots):
-        cell = np.asarray(assignment.get(name, ()), dtype=np.int64)
-        if len(cell) == 0:
-            out[name] = None
-            continue
-        d2 = _planar_d2(goals[cell], *robots[name][:2])
-        out[name] = int(cell[np.argmin(d2)])
-    return out
-
-
-def voronoi_goals(goals: np.ndarray, robots: RobotPositions) -> dict[str, np.ndarray | None]:
-    """Return per robot its selected goal coordinates (Algorithm 2 then 3), None when its cell is empty."""
-    goals = _as_goals(goals)
-    chosen = select_goal_per_robot(goals, robots, assign_goals_to_robots(goals, robots))
-    return {n: (None if i is None else goals[i].copy()) for n, i in chosen.items()}
+def nearest_goal_in_cell(
+    goals: np.ndarray, cell: np.ndarray, xy: tuple[float, float], min_goal_distance_m: float
+) -> int | None:
+    """Algorithm 3: return the index (from ``cell``) of the goal nearest ``xy``, too-close goals last (ties
+    go low); None for an empty cell."""
+    if len(cell) == 0:
+        return None
+    d = np.hypot(goals[cell, 0] - xy[0], goals[cell, 1] - xy[1])
+    return int(cell[int(np.argmin(observable_distance(d, min_goal_distance_m)))])

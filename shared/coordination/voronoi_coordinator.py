@@ -10,10 +10,22 @@ goal that no other robot was given, instead of idling.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from shared.coordination.coordinator import Coordinator, register
-from shared.coordination.voronoi import assign_goals_to_robots
+from shared.coordination.voronoi import assign_goals_to_robots, nearest_goal_in_cell
+
+
+@dataclass(frozen=True)
+class VoronoiSettings:
+    """The additions' switches; lengths in metres."""
+
+    min_goal_distance_m: float = 0.8  # goals closer than this rank last (the sensor cannot see that close)
+    fill_empty_cells: bool = True  # a robot with an empty cell takes the nearest goal nobody was given
+    keep_goals: bool = True  # a robot keeps its goal while that goal is still a candidate
+    exclusive_m: float = 1.0  # a filling-in robot takes no goal this close to one already chosen
 
 
 @register
@@ -21,18 +33,15 @@ class VoronoiCoordinator(Coordinator):
     """Algorithms 2 and 3."""
 
     name = "voronoi"
+    Settings = VoronoiSettings
 
-    def __init__(
-        self,
-        min_goal_distance_m: float = 0.8,
-        fill_empty_cells: bool = True,
-        keep_goals: bool = True,
-        exclusive_m: float = 1.0,
-    ) -> None:
-        self.min_goal_distance_m = min_goal_distance_m
-        self.fill_empty_cells = fill_empty_cells
-        self.keep_goals = keep_goals
-        self.exclusive_m = exclusive_m
+    def __init__(self, settings: VoronoiSettings | None = None) -> None:
+        super().__init__(settings)
+        s = self.settings
+        self.min_goal_distance_m = s.min_goal_distance_m
+        self.fill_empty_cells = s.fill_empty_cells
+        self.keep_goals = s.keep_goals
+        self.exclusive_m = s.exclusive_m
         self.current: dict[str, np.ndarray] = {}
 
     def assign(
@@ -92,9 +101,5 @@ class VoronoiCoordinator(Coordinator):
         return indices[d > self.exclusive_m]
 
     def _nearest(self, goals: np.ndarray, indices: np.ndarray, xy: tuple[float, float]) -> int | None:
-        """Return the index (from ``indices``) of the nearest observable goal, or None."""
-        if len(indices) == 0:
-            return None
-        d = np.hypot(goals[indices, 0] - xy[0], goals[indices, 1] - xy[1])
-        key = np.where(d < self.min_goal_distance_m, d + 1e6, d)
-        return int(indices[int(np.argmin(key))])
+        """Return the index (from ``indices``) of the nearest observable goal (Algorithm 3), or None."""
+        return nearest_goal_in_cell(goals, indices, xy, self.min_goal_distance_m)

@@ -7,15 +7,30 @@ and a scan for nothing, so it joins the unreachable set instead.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from shared.exploration.goal_set import GoalSet
+
+# Goals are matched across calls on a 1 cm lattice (keys per metre).
+KEY_PER_M = 100
+
+
+@dataclass(frozen=True)
+class StaleGoalSettings:
+    """How near (m) and for how long (s) robots must have been for a goal to count as stale."""
+
+    near_m: float = 1.5
+    stale_after_s: float = 20.0
 
 
 class StaleGoalFilter:
     """Accumulates, per candidate goal, the time some robot spent near it."""
 
-    def __init__(self, near_m: float = 1.5, stale_after_s: float = 20.0) -> None:
+    def __init__(
+        self, near_m: float = StaleGoalSettings.near_m, stale_after_s: float = StaleGoalSettings.stale_after_s
+    ) -> None:
         self.near_m = near_m
         self.stale_after_s = stale_after_s
         self._near_s: dict[tuple[int, int, int], float] = {}
@@ -36,7 +51,7 @@ class StaleGoalFilter:
         for goal, near in zip(goals, d <= self.near_m, strict=True):
             if not near:
                 continue
-            key = tuple(int(round(v * 100)) for v in goal[:3])
+            key = tuple(int(round(v * KEY_PER_M)) for v in goal[:3])
             self._near_s[key] = self._near_s.get(key, 0.0) + dt
             if self._near_s[key] >= self.stale_after_s:
                 marked += int(unreachable.add(goal))

@@ -14,15 +14,14 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from shared.boundary import Boundary
 from shared.coordination.coordinator import Coordinator
 from shared.exploration.goal_set import GoalSet
-from shared.exploration.stale_goals import StaleGoalFilter
+from shared.exploration.stale_goals import StaleGoalFilter, StaleGoalSettings
+from shared.exploration.unexplored_clusters import ClusterGoalSettings, unexplored_clusters
 from shared.geometry import Aabb, Pose2D
 from shared.mapping.voxel_map import VoxelMap
 from shared.merging import CloudFrame, relative_transform, split_robot_hits
-from shared.boundary import Boundary
-from shared.strategies.base import ExplorationContext
-from shared.strategies.oens import unexplored_clusters
 
 
 @dataclass(frozen=True)
@@ -32,15 +31,14 @@ class ServerConfig:
     area_fleet: Aabb
     root_robot: str | None = None  # None: the first robot to report becomes the root
     map_resolution_m: float = 0.05
-    cluster_size_m: tuple[float, float, float] = (0.25, 0.25, 0.25)
-    unknown_fraction: float = 0.5
+    clusters: ClusterGoalSettings = ClusterGoalSettings()  # Algorithm 1 on the merged map
     unreachable_tolerance_m: float = 0.15
     robot_radius_m: float = 0.18
     robot_height_m: float = 0.45
     max_frames_per_cycle: int = 400
     robot_timeout_s: float = 10.0
-    stale_near_m: float = 1.5
-    stale_after_s: float = 12.0
+    # Several robots pass near a goal, so a goal that none of them explored goes stale sooner than alone.
+    stale: StaleGoalSettings = StaleGoalSettings(stale_after_s=12.0)
     min_frames_before_done: int = 25  # 5 s of depth frames at 5 Hz: past the first full scan
 
 
@@ -95,7 +93,7 @@ class ServerCore:
         self.root_initial_fleet: Pose2D | None = None
         self.map = VoxelMap(resolution_m=cfg.map_resolution_m)
         self.unreachable = GoalSet(cfg.unreachable_tolerance_m)
-        self.stale = StaleGoalFilter(cfg.stale_near_m, cfg.stale_after_s)
+        self.stale = StaleGoalFilter(cfg.stale.near_m, cfg.stale.stale_after_s)
         self.area_root: Aabb | None = None  # operator boundary, root frame; None: the configured area
         self.manual_root: dict[str, np.ndarray] = {}
         self.pending: deque[CloudFrame] = deque()
@@ -213,8 +211,7 @@ class ServerCore:
 
     def candidate_goals(self, bound: Boundary, now_s: float) -> np.ndarray:
         """Return Algorithm 1's goals on the merged map, minus the unreachable set (root frame)."""
-        ctx = ExplorationContext(self.map, Pose2D(), bound, self.unreachable, now_s, np.random.default_rng(0))
-        goals = unexplored_clusters(ctx, self.cfg.cluster_size_m, self.cfg.unknown_fraction)
+        goals = unexplored_clusters(self.map, bound, self.unreachable, self.cfg.clusters)
         robots_xy = [(r.pose_root.x, r.pose_root.y) for r in self.robots.values()]
         if self.stale.update(goals, robots_xy, now_s, self.unreachable):
             goals = self.unreachable.filter(goals)

@@ -2,17 +2,18 @@
 
 from __future__ import annotations
 
-import importlib
 from abc import ABC, abstractmethod
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
+from shared.boundary import Boundary
 from shared.exploration.goal_set import GoalSet
 from shared.geometry import Pose2D
 from shared.mapping.voxel_map import VoxelMap
-from shared.boundary import Boundary
+from shared.registry import NoSettings, Registry
 
 # Modules that hold strategies; each registers its classes on import.
 STRATEGY_MODULES = [
@@ -22,8 +23,6 @@ STRATEGY_MODULES = [
     "shared.strategies.burgard",
     "shared.strategies.oracle",
 ]
-
-_REGISTRY: dict[str, type[ExplorationStrategy]] = {}
 
 
 @dataclass
@@ -39,15 +38,24 @@ class ExplorationContext:
 
 
 class ExplorationStrategy(ABC):
-    """Goal selection on one robot. Goals are (x, y, z) in the robot's own frame, metres."""
+    """Goal selection on one robot. Goals are (x, y, z) in the robot's own frame, metres.
+
+    A strategy is built from its ``Settings`` (a frozen dataclass, set from the command line or a file)
+    and, when ``needs_world`` is set, the ground truth (a ``WorldKnowledge``, shared/knowledge.py)."""
 
     name: ClassVar[str]
+    Settings: ClassVar[type] = NoSettings
     # Server-side coordinator to run when the fleet has more than one robot (None: robots work alone).
     coordinator: ClassVar[str | None] = None
     # Turn a full circle on reaching a goal (the thesis's rotation scan).
     scan_on_arrival: ClassVar[bool] = True
     # Seconds between re-asking the strategy whether the current goal is still worth pursuing.
     reconsider_period_s: ClassVar[float] = 1.0
+    # Knows the world: the runner hands it the ground truth and the robot's start pose in the world.
+    needs_world: ClassVar[bool] = False
+
+    def __init__(self, settings: Any = None) -> None:
+        self.settings = settings if settings is not None else self.Settings()
 
     @abstractmethod
     def candidates(self, ctx: ExplorationContext) -> np.ndarray:
@@ -66,37 +74,25 @@ class ExplorationStrategy(ABC):
         return None
 
 
-def register(cls: type[ExplorationStrategy]) -> type[ExplorationStrategy]:
-    """Class decorator: make ``cls`` available under ``cls.name``."""
-    if cls.name in _REGISTRY and _REGISTRY[cls.name] is not cls:
-        raise ValueError(f"strategy name {cls.name!r} registered twice")
-    _REGISTRY[cls.name] = cls
-    return cls
-
-
-def _load_all() -> None:
-    for module in STRATEGY_MODULES:
-        try:
-            importlib.import_module(module)
-        except ModuleNotFoundError as exc:
-            if exc.name != module:
-                raise
+STRATEGIES: Registry[ExplorationStrategy] = Registry("strategy", STRATEGY_MODULES)
+register = STRATEGIES.register
 
 
 def available_strategies() -> list[str]:
     """Return the registered strategy names, sorted."""
-    _load_all()
-    return sorted(_REGISTRY)
+    return STRATEGIES.names()
 
 
 def strategy_class(name: str) -> type[ExplorationStrategy]:
     """Return the class registered as ``name``; raise KeyError naming the known ones."""
-    _load_all()
-    if name not in _REGISTRY:
-        raise KeyError(f"unknown strategy {name!r}; known: {', '.join(sorted(_REGISTRY))}")
-    return _REGISTRY[name]
+    return STRATEGIES.get(name)
 
 
-def make_strategy(name: str, **settings: object) -> ExplorationStrategy:
-    """Instantiate strategy ``name`` with keyword settings."""
-    return strategy_class(name)(**settings)
+def strategy_settings(name: str, overrides: Mapping[str, Any] | None = None) -> Any:
+    """Return strategy ``name``'s settings with ``overrides``; raise SettingsKeyError for a bad key."""
+    return STRATEGIES.settings(name, overrides)
+
+
+def make_strategy(name: str, settings: Any = None, **runtime: Any) -> ExplorationStrategy:
+    """Instantiate strategy ``name`` with its settings (defaults when None) and runtime collaborators."""
+    return STRATEGIES.make(name, settings, **runtime)

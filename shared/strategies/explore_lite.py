@@ -20,6 +20,7 @@ through the same planner and controller as ``oens``, so only goal selection diff
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -31,30 +32,40 @@ SAME_GOAL_M = 0.01  # explore.cpp: points closer than this are the same goal
 BLACKLIST_CELLS = 5  # explore.cpp goalOnBlacklist tolerance
 
 
+@dataclass(frozen=True)
+class ExploreLiteSettings:
+    """explore_lite's parameters under their ROS names (``explore.launch`` values): Hz, m, s."""
+
+    planner_frequency: float = 0.33
+    potential_scale: float = 3.0
+    gain_scale: float = 1.0
+    min_frontier_size: float = 0.75
+    progress_timeout: float = 30.0
+
+    def __post_init__(self) -> None:
+        if self.planner_frequency <= 0 or self.progress_timeout <= 0:
+            raise ValueError("planner_frequency and progress_timeout must be positive")
+
+
 @register
 class ExploreLite(ExplorationStrategy):
     """Cheapest frontier centroid, blacklisted on failed plans or no progress."""
 
     name = "explore-lite"
+    Settings = ExploreLiteSettings
     coordinator = None
     scan_on_arrival = False
 
     def __init__(
-        self,
-        planner_frequency: float = 0.33,
-        potential_scale: float = 3.0,
-        gain_scale: float = 1.0,
-        min_frontier_size: float = 0.75,
-        progress_timeout: float = 30.0,
-        planning: PlanningSettings | None = None,
+        self, settings: ExploreLiteSettings | None = None, planning: PlanningSettings | None = None
     ) -> None:
-        if planner_frequency <= 0 or progress_timeout <= 0:
-            raise ValueError("planner_frequency and progress_timeout must be positive")
-        self.reconsider_period_s = 1.0 / planner_frequency
-        self.potential_scale = potential_scale
-        self.gain_scale = gain_scale
-        self.min_frontier_size = min_frontier_size
-        self.progress_timeout_s = progress_timeout
+        super().__init__(settings)
+        s = self.settings
+        self.reconsider_period_s = 1.0 / s.planner_frequency
+        self.potential_scale = s.potential_scale
+        self.gain_scale = s.gain_scale
+        self.min_frontier_size = s.min_frontier_size
+        self.progress_timeout_s = s.progress_timeout
         planning = planning or PlanningSettings()
         self.projection = PlanningModule(planning)
         self.goal_z_m = 0.5 * (planning.band_lo_m + planning.band_hi_m)

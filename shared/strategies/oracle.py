@@ -1,7 +1,8 @@
 """``oracle``: a reference that knows the world. It is the yardstick for "how close to the limit", not a
 competitor.
 
-Plan, made once from the true geometry (sim.truth, sim.raycast):
+Plan, made once from the ground truth (a ``WorldKnowledge``, shared/knowledge.py, that the runner fills
+from the simulator):
 1. candidate viewpoints: floor cells on a ``spacing_m`` lattice that the robot's inflated footprint
    reaches from its start;
 2. what each sees: noise-free sensor frames at ``headings`` yaws (the full scan the robot turns on
@@ -16,16 +17,17 @@ every robot flies the whole tour alone, so use it with one robot.
 
 from __future__ import annotations
 
-import hashlib
 import math
-import os
+from dataclasses import astuple, dataclass
 
 import numpy as np
 from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from shared.evaluation import ExplorableVolume
 from shared.geometry import Pose2D
+from shared.knowledge import Raycaster, WorldKnowledge
 from shared.mapping.voxel_map import VoxelMap
 from shared.sensor import SensorSpec, ray_directions
 from shared.strategies.base import ExplorationContext, ExplorationStrategy, register
@@ -130,12 +132,9 @@ def scan_known(vmap, caster, sensor, x: float, y: float, yaws: np.ndarray) -> No
 
 
 def seen_voxels(
-    world, cells_xy: np.ndarray, headings: int, explorable, sensor: SensorSpec
+    caster: Raycaster, cells_xy: np.ndarray, headings: int, explorable: ExplorableVolume, sensor: SensorSpec
 ) -> list[np.ndarray]:
     """Return per viewpoint the flat indices of explorable voxels a full noise-free scan there observes."""
-    from sim.raycast import Open3dRaycaster
-
-    caster = Open3dRaycaster(world)
     yaws = np.arange(headings) * (2.0 * math.pi / headings)
     out = []
     for x, y in cells_xy:
@@ -146,50 +145,59 @@ def seen_voxels(
     return out
 
 
+@dataclass(frozen=True)
+class OracleSettings:
+    """The viewpoint lattice (m), headings per scan, the footprint's clearance (m), the least gain worth a
+    viewpoint (voxels), and the goals' height (m)."""
+
+    spacing_m: float = 0.5
+    headings: int = 8
+    clearance_m: float = 0.27
+    min_gain_voxels: int = 40
+    goal_z_m: float = 0.3
+
+
 @register
 class Oracle(ExplorationStrategy):
     """Greedy set cover of viewpoints, toured with 2-opt over true grid distances."""
 
     name = "oracle"
+    Settings = OracleSettings
     coordinator = None
     scan_on_arrival = True
     needs_world = True
 
     def __init__(
         self,
-        world=None,
+        settings: OracleSettings | None = None,
+        knowledge: WorldKnowledge | None = None,
         initial_pose_world: tuple[float, float, float] = (0.0, 0.0, 0.0),
-        spacing_m: float = 0.5,
-        headings: int = 8,
-        clearance_m: float = 0.27,
-        min_gain_voxels: int = 40,
-        goal_z_m: float = 0.3,
     ) -> None:
-        if world is None:
-            raise ValueError("oracle needs the world")
-        self.world = world
+        super().__init__(settings)
+        if knowledge is None:
+            raise ValueError("oracle needs the world's ground truth")
+        self.knowledge = knowledge
         self.T_local_world = Pose2D(*initial_pose_world).inverse()
         self.start_xy = (initial_pose_world[0], initial_pose_world[1])
-        self.spacing_m = spacing_m
-        self.headings = headings
-        self.clearance_m = clearance_m
-        self.min_gain_voxels = min_gain_voxels
-        self.goal_z_m = goal_z_m
+        s = self.settings
+        self.spacing_m = s.spacing_m
+        self.headings = s.headings
+        self.clearance_m = s.clearance_m
+        self.min_gain_voxels = s.min_gain_voxels
+        self.goal_z_m = s.goal_z_m
         self.tour_world: np.ndarray | None = None
         self.next_index = 0
 
     def plan_tour(self) -> np.ndarray:
         """Return the tour's viewpoints (K, 2) in world coordinates, start excluded."""
-        from sim.truth import TruthSettings, cached_explorable_volume, reachable_floor
-
-        ts = TruthSettings()
-        explorable = cached_explorable_volume(self.world, ts)
-        free, corner = reachable_floor(self.world, TruthSettings(robot_radius_m=self.clearance_m))
-        cell = ts.floor_cell_m
+        k = self.knowledge
+        explorable = k.explorable_volume()
+        free, corner = k.reachable_floor(self.clearance_m)
+        cell = k.floor_cell_m
         start = _nearest_true(free, ((np.array(self.start_xy) - corner) / cell).astype(int))
         cells = viewpoint_cells(free, start, max(1, round(self.spacing_m / cell)))
         xy = corner + (cells + 0.5) * cell
-        sets = seen_voxels(self.world, xy, self.headings, explorable, ts.sensor)
+        sets = seen_voxels(k.raycaster(), xy, self.headings, explorable, k.sensor)
         chosen = [c for c in greedy_set_cover(sets, explorable.mask.size, self.min_gain_voxels) if c != 0]
         nodes = [0, *chosen]
         flat = cells[nodes, 0] * free.shape[1] + cells[nodes, 1]
@@ -198,24 +206,9 @@ class Oracle(ExplorationStrategy):
         return xy[[nodes[k] for k in order[1:]]]
 
     def cached_tour(self) -> np.ndarray:
-        """Return the tour from the on-disk cache beside the truth cache; plan and store it if absent."""
-        from sim.truth import cache_dir
-
-        params = (self.spacing_m, self.headings, self.clearance_m, self.min_gain_voxels, self.start_xy)
-        key = hashlib.sha256(
-            repr(
-                (TOUR_VERSION, self.world.__class__(**{**self.world.__dict__, "source": ""}), params)
-            ).encode()
-        )
-        path = cache_dir().parent / "oracle" / f"{self.world.name}-{key.hexdigest()[:20]}.npy"
-        if path.exists():
-            return np.load(path)
-        tour = self.plan_tour()
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".{os.getpid()}.tmp.npy")
-        np.save(tmp, tour)
-        tmp.replace(path)
-        return tour
+        """Return the tour, planned once per world, settings and start (the knowledge keeps it)."""
+        key = ("oracle-tour", TOUR_VERSION, astuple(self.settings), self.start_xy)
+        return self.knowledge.memo(key, self.plan_tour)
 
     def tour_local(self) -> np.ndarray:
         """Return the remaining tour (K, 3) in the robot's own frame, planning it on first use."""

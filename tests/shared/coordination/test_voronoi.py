@@ -1,6 +1,6 @@
 import numpy as np
 
-from shared.coordination.voronoi import assign_goals_to_robots, select_goal_per_robot, voronoi_goals
+from shared.coordination.voronoi import assign_goals_to_robots, nearest_goal_in_cell
 
 GOALS = np.array(
     [
@@ -22,27 +22,31 @@ def test_assign_each_goal_to_its_nearest_robot_ties_to_first_name():
     assert cells["c"].tolist() == []
 
 
+def _select(goals, robots, min_goal_distance_m=0.0):
+    """Run Algorithm 2 then 3: each robot's chosen goal index, None for an empty cell."""
+    cells = assign_goals_to_robots(goals, robots)
+    return {n: nearest_goal_in_cell(goals, cells[n], robots[n], min_goal_distance_m) for n in sorted(robots)}
+
+
 def test_select_nearest_in_cell_and_none_for_empty_cell():
-    chosen = select_goal_per_robot(GOALS, ROBOTS, assign_goals_to_robots(GOALS, ROBOTS))
-    assert chosen == {"a": 0, "b": 1, "c": None}
+    assert _select(GOALS, ROBOTS) == {"a": 0, "b": 1, "c": None}
 
 
 def test_select_tie_goes_to_lowest_index():
     goals = np.array([[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
-    robots = {"r": (0.0, 0.0)}
-    assert select_goal_per_robot(goals, robots, {"r": np.array([0, 1])}) == {"r": 0}
-    assert select_goal_per_robot(goals, robots, {}) == {"r": None}
+    assert nearest_goal_in_cell(goals, np.array([0, 1]), (0.0, 0.0), 0.0) == 0
+    assert nearest_goal_in_cell(goals, np.array([], dtype=int), (0.0, 0.0), 0.0) is None
 
 
-def test_voronoi_goals_composes_both_stages():
-    out = voronoi_goals(GOALS, ROBOTS)
-    np.testing.assert_allclose(out["a"], GOALS[0])
-    np.testing.assert_allclose(out["b"], GOALS[1])
-    assert out["c"] is None
+def test_too_close_goals_rank_last_in_a_cell():
+    goals = np.array([[0.3, 0.0, 0.0], [2.0, 0.0, 0.0], [-0.2, 0.0, 0.0]])
+    cell = np.array([0, 1, 2])
+    assert nearest_goal_in_cell(goals, cell, (0.0, 0.0), 0.8) == 1
+    assert nearest_goal_in_cell(goals, np.array([0, 2]), (0.0, 0.0), 0.8) == 2  # only too-close: nearest
 
 
 def test_no_goals_and_no_robots():
-    assert voronoi_goals(np.empty((0, 3)), {"a": (0.0, 0.0)}) == {"a": None}
+    assert _select(np.empty((0, 3)), {"a": (0.0, 0.0)}) == {"a": None}
     assert assign_goals_to_robots(GOALS, {}) == {}
 
 

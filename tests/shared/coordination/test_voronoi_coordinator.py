@@ -3,9 +3,15 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from shared.coordination.coordinator import make_coordinator
-from shared.coordination.voronoi_coordinator import VoronoiCoordinator
+from shared.coordination.voronoi_coordinator import VoronoiCoordinator, VoronoiSettings
+
+
+def _vc(*args, **kwargs) -> VoronoiCoordinator:
+    """Return a Voronoi coordinator with these settings."""
+    return VoronoiCoordinator(VoronoiSettings(*args, **kwargs))
 
 
 def _g(*xy: tuple[float, float]) -> np.ndarray:
@@ -16,8 +22,15 @@ def test_registered_by_name():
     assert isinstance(make_coordinator("voronoi"), VoronoiCoordinator)
 
 
+def test_settings_by_key_and_unknown_keys_refused():
+    c = make_coordinator("voronoi", {"exclusive_m": "2.5", "keep_goals": "false"})
+    assert c.exclusive_m == 2.5 and c.keep_goals is False
+    with pytest.raises(KeyError, match="unknown setting 'nope'"):
+        make_coordinator("voronoi", {"nope": "1"})
+
+
 def test_each_robot_gets_the_nearest_goal_of_its_own_cell():
-    c = VoronoiCoordinator(min_goal_distance_m=0.0)
+    c = _vc(min_goal_distance_m=0.0)
     goals = _g((1.0, 0.0), (3.0, 0.0), (9.0, 0.0), (6.5, 0.0))
     out = c.assign(goals, {"a": (0.0, 0.0), "b": (10.0, 0.0)})
     np.testing.assert_allclose(out["a"], goals[0])
@@ -31,7 +44,7 @@ def test_no_goals_or_no_robots():
 
 
 def test_a_robot_keeps_its_goal_while_it_is_still_a_candidate():
-    c = VoronoiCoordinator(min_goal_distance_m=0.0)
+    c = _vc(min_goal_distance_m=0.0)
     goals = _g((2.0, 0.0), (5.0, 0.0))
     first = c.assign(goals, {"a": (0.0, 0.0)})
     np.testing.assert_allclose(first["a"], goals[0])
@@ -44,14 +57,14 @@ def test_a_robot_keeps_its_goal_while_it_is_still_a_candidate():
 
 
 def test_without_keep_goals_the_nearest_goal_wins_every_time():
-    c = VoronoiCoordinator(min_goal_distance_m=0.0, keep_goals=False)
+    c = _vc(min_goal_distance_m=0.0, keep_goals=False)
     goals = _g((2.0, 0.0), (5.0, 0.0))
     c.assign(goals, {"a": (0.0, 0.0)})
     np.testing.assert_allclose(c.assign(goals, {"a": (4.4, 0.0)})["a"], goals[1])
 
 
 def test_a_kept_goal_is_not_given_to_another_robot():
-    c = VoronoiCoordinator(min_goal_distance_m=0.0, fill_empty_cells=False)
+    c = _vc(min_goal_distance_m=0.0, fill_empty_cells=False)
     goals = _g((2.0, 0.0), (8.0, 0.0))
     c.assign(goals, {"a": (0.0, 0.0), "b": (10.0, 0.0)})
     # Robot b now stands right next to a's goal: by Voronoi it is in b's cell, but a keeps it.
@@ -63,38 +76,38 @@ def test_a_kept_goal_is_not_given_to_another_robot():
 def test_an_empty_cell_is_filled_with_the_nearest_unassigned_goal():
     goals = _g((1.5, 0.0), (2.0, 0.0), (2.5, 0.0))  # all in a's cell
     robots = {"a": (0.0, 0.0), "b": (10.0, 0.0)}
-    out = VoronoiCoordinator(min_goal_distance_m=0.0, exclusive_m=0.0).assign(goals, robots)
+    out = _vc(min_goal_distance_m=0.0, exclusive_m=0.0).assign(goals, robots)
     np.testing.assert_allclose(out["a"], goals[0])
     np.testing.assert_allclose(out["b"], goals[2])
-    idle = VoronoiCoordinator(min_goal_distance_m=0.0, fill_empty_cells=False).assign(goals, robots)
+    idle = _vc(min_goal_distance_m=0.0, fill_empty_cells=False).assign(goals, robots)
     assert idle["b"] is None
 
 
 def test_filling_skips_goals_next_to_another_robots_goal():
     goals = _g((1.5, 0.0), (2.0, 0.0), (4.0, 0.0))  # all in a's cell; the second is 0.5 m from a's goal
     robots = {"a": (0.0, 0.0), "b": (10.0, 0.0)}
-    out = VoronoiCoordinator(min_goal_distance_m=0.0, exclusive_m=1.0).assign(goals, robots)
+    out = _vc(min_goal_distance_m=0.0, exclusive_m=1.0).assign(goals, robots)
     np.testing.assert_allclose(out["a"], goals[0])
     np.testing.assert_allclose(out["b"], goals[2])
-    crowded = VoronoiCoordinator(min_goal_distance_m=0.0, exclusive_m=1.0).assign(goals[:2], robots)
+    crowded = _vc(min_goal_distance_m=0.0, exclusive_m=1.0).assign(goals[:2], robots)
     assert crowded["b"] is None
 
 
 def test_filling_never_duplicates_a_goal():
     goals = _g((1.0, 0.0))
-    out = VoronoiCoordinator(min_goal_distance_m=0.0).assign(goals, {"a": (0.0, 0.0), "b": (9.0, 0.0)})
+    out = _vc(min_goal_distance_m=0.0).assign(goals, {"a": (0.0, 0.0), "b": (9.0, 0.0)})
     np.testing.assert_allclose(out["a"], goals[0])
     assert out["b"] is None
 
 
 def test_goals_closer_than_min_goal_distance_rank_last():
-    c = VoronoiCoordinator(min_goal_distance_m=0.8)
+    c = _vc(min_goal_distance_m=0.8)
     goals = _g((0.3, 0.0), (2.0, 0.0))
     np.testing.assert_allclose(c.assign(goals, {"a": (0.0, 0.0)})["a"], goals[1])
     # Only a near goal left: it is still given.
     only_near = _g((0.3, 0.0))
-    out = VoronoiCoordinator(0.8).assign(only_near, {"a": (0.0, 0.0)})
+    out = _vc(0.8).assign(only_near, {"a": (0.0, 0.0)})
     np.testing.assert_allclose(out["a"], only_near[0])
     # And among near goals the nearest wins.
     near = _g((0.6, 0.0), (0.2, 0.0))
-    np.testing.assert_allclose(VoronoiCoordinator(0.8).assign(near, {"a": (0.0, 0.0)})["a"], near[1])
+    np.testing.assert_allclose(_vc(0.8).assign(near, {"a": (0.0, 0.0)})["a"], near[1])

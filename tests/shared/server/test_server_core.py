@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from shared.coordination.coordinator import Coordinator
-from shared.coordination.voronoi_coordinator import VoronoiCoordinator
+from shared.coordination.voronoi_coordinator import VoronoiCoordinator, VoronoiSettings
 from shared.geometry import Aabb, Pose2D
 from shared.mapping import OCCUPIED, UNKNOWN
 from shared.merging import CloudFrame, relative_transform
@@ -23,7 +23,7 @@ P3 = Pose2D(-1.3, 1.4, math.radians(90))
 
 
 def _server(coordinator: Coordinator | None = None, root: str | None = "r1") -> ServerCore:
-    coordinator = coordinator or VoronoiCoordinator(min_goal_distance_m=0.0)
+    coordinator = coordinator or VoronoiCoordinator(VoronoiSettings(min_goal_distance_m=0.0))
     return ServerCore(ServerConfig(area_fleet=AREA, root_robot=root), coordinator)
 
 
@@ -224,7 +224,7 @@ def _in_patch(g: tuple[float, float]) -> bool:
 
 
 def test_remove_robot_hands_its_region_to_the_others():
-    s = _patch_server(VoronoiCoordinator(0.0, fill_empty_cells=False))
+    s = _patch_server(VoronoiCoordinator(VoronoiSettings(0.0, fill_empty_cells=False)))
     out = s.cycle(1.0)
     assert out.candidates > 0
     assert out.goals["r1"] is None and out.goals["r3"] is None
@@ -243,7 +243,7 @@ def test_remove_robot_hands_its_region_to_the_others():
 
 
 def test_manual_goal_outranks_the_coordinator():
-    s = _patch_server(VoronoiCoordinator(0.0))
+    s = _patch_server(VoronoiCoordinator(VoronoiSettings(0.0)))
     goal_root = np.array([0.5, 2.0, 0.0])  # root frame (r1's)
     assert s.on_manual_goal("r2", goal_root)
     assert not s.on_manual_goal("ghost", goal_root)

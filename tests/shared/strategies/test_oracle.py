@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy.sparse.csgraph import dijkstra
 
+from shared.knowledge import WorldKnowledge
 from shared.strategies.oracle import (
     Oracle,
     greedy_set_cover,
@@ -60,25 +61,51 @@ def test_grid_distances_go_round_walls_without_cutting_corners() -> None:
 def test_tour_covers_the_explorable_volume(monkeypatch, tmp_path) -> None:
     """The viewpoints of the tour, with the start, see ≥ 99 % of the small world's explorable volume."""
     monkeypatch.setenv("OCTOFLEET_CACHE", str(tmp_path))
+    from sim.raycast import Open3dRaycaster
     from sim.truth import TruthSettings, cached_explorable_volume
+    from sim.world_knowledge import TrueWorldKnowledge
 
     world = parse_world(SMALL_WORLD, "<test>")
-    oracle = Oracle(world, world.start_pose(0).as_tuple())
+    oracle = Oracle(knowledge=TrueWorldKnowledge(world), initial_pose_world=world.start_pose(0).as_tuple())
     tour = oracle.cached_tour()
     assert len(tour) >= 1
     explorable = cached_explorable_volume(world, TruthSettings())
     points = np.vstack([np.array([world.starts[0][:2]]), tour])
     seen = np.zeros(explorable.mask.size, dtype=bool)
-    for s in seen_voxels(world, points, oracle.headings, explorable, TruthSettings().sensor):
+    for s in seen_voxels(Open3dRaycaster(world), points, oracle.headings, explorable, TruthSettings().sensor):
         seen[s] = True
     assert seen.sum() >= 0.99 * explorable.count
     assert np.allclose(oracle.cached_tour(), tour)
 
 
+class FixedKnowledge(WorldKnowledge):
+    """A stand-in for the truth that no test here asks: the tour is set by hand."""
+
+    def __init__(self, world) -> None:
+        self.world = world
+
+    def explorable_volume(self):
+        raise AssertionError("not used")
+
+    def reachable_floor(self, clearance_m):
+        raise AssertionError("not used")
+
+    def raycaster(self):
+        raise AssertionError("not used")
+
+    def memo(self, key, compute):
+        return compute()
+
+
+def test_oracle_refuses_to_run_without_the_truth() -> None:
+    with pytest.raises(ValueError, match="ground truth"):
+        Oracle()
+
+
 def test_goals_are_in_the_robots_frame() -> None:
     """A robot starting at (1, 2) facing +y gets world viewpoint (1, 3) as local (1, 0)."""
     world = parse_world(SMALL_WORLD, "<test>")
-    oracle = Oracle(world, (1.0, 2.0, np.pi / 2))
+    oracle = Oracle(knowledge=FixedKnowledge(world), initial_pose_world=(1.0, 2.0, np.pi / 2))
     oracle.tour_world = np.array([[1.0, 3.0]])
     assert oracle.tour_local()[0, :2] == pytest.approx([1.0, 0.0])
     oracle.on_finished(oracle.tour_local()[0], None)

@@ -1,0 +1,88 @@
+"""Algorithm 1 as the robot and the server both run it: the candidate goals of a map inside a boundary.
+
+``cluster_goals`` (cluster_goals.py) is the algorithm's core: the clusters whose unknown fraction reaches
+the threshold. Around it, this file applies the boundary and the two filters that keep robots away from
+clusters no pose can explore, then removes the unreachable set (Algorithm 1, lines 18-20):
+
+* with ``skip_obstacle_columns``, unknown voxels in a column holding an obstacle surface count as known
+  (an obstacle's inside);
+* with ``frontier_only``, a cluster must hold an unknown voxel next to a known-free one (unknown space
+  walled off by obstacles, or not yet reached, waits until the known free space reaches it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from shared.boundary import Boundary
+from shared.exploration.cluster_goals import cluster_goals
+from shared.exploration.goal_set import GoalSet
+from shared.mapping import FREE, OCCUPIED, UNKNOWN
+from shared.mapping.voxel_map import VoxelMap
+
+# Occupied voxels whose centre is this high above the floor mark an obstacle column (below: floor returns).
+OBSTACLE_COLUMN_MIN_Z_M = 0.1
+
+
+@dataclass(frozen=True)
+class ClusterGoalSettings:
+    """Algorithm 1's parameters: cluster edge lengths (m) and the unknown fraction that makes a goal."""
+
+    cluster_size_m: tuple[float, float, float] = (0.25, 0.25, 0.25)
+    unknown_fraction: float = 0.5
+    skip_obstacle_columns: bool = True
+    frontier_only: bool = True
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.unknown_fraction <= 1.0:
+            raise ValueError("unknown_fraction must be in (0, 1]")
+        if min(self.cluster_size_m) <= 0:
+            raise ValueError("cluster_size_m must be positive")
+
+
+def unexplored_clusters(
+    vmap: VoxelMap, boundary: Boundary, unreachable: GoalSet, settings: ClusterGoalSettings
+) -> np.ndarray:
+    """Return Algorithm 1's goals (K, 3) inside the (possibly rotated) boundary, minus the unreachable."""
+    area = boundary.aabb_local()
+    states, origin = vmap.states_box(area.lo, area.hi)
+    if states.size == 0:
+        return np.zeros((0, 3))
+    inside = boundary.column_mask(origin, vmap.resolution_m, states.shape[:2])
+    # Voxels outside the real area count as known, so they never make a cluster look unexplored.
+    states = np.where(inside[:, :, None], states, np.int8(FREE))
+    frontier = frontier_voxels(states) if settings.frontier_only else None
+    if settings.skip_obstacle_columns:
+        states = known_inside_obstacles(states, origin, vmap.resolution_m)
+    goals = cluster_goals(
+        states, origin, vmap.resolution_m, settings.cluster_size_m, settings.unknown_fraction, frontier
+    )
+    if len(goals):
+        goals = goals[boundary.contains_xy(goals)]
+    return unreachable.filter(goals)
+
+
+def frontier_voxels(states: np.ndarray) -> np.ndarray:
+    """Return the bool mask of UNKNOWN voxels with a FREE 6-neighbour (3D frontier voxels)."""
+    free = states == FREE
+    near_free = np.zeros_like(free)
+    for axis in range(3):
+        n = free.shape[axis]
+        if n < 2:
+            continue
+        lo = [slice(None)] * 3
+        hi = [slice(None)] * 3
+        lo[axis], hi[axis] = slice(0, n - 1), slice(1, n)
+        near_free[tuple(lo)] |= free[tuple(hi)]
+        near_free[tuple(hi)] |= free[tuple(lo)]
+    return near_free & (states == UNKNOWN)
+
+
+def known_inside_obstacles(states: np.ndarray, origin: np.ndarray, resolution_m: float) -> np.ndarray:
+    """Return states with the unknown voxels of obstacle columns set to FREE (counted as known)."""
+    z = origin[2] + (np.arange(states.shape[2]) + 0.5) * resolution_m
+    obstacle_col = np.any(states[:, :, z >= OBSTACLE_COLUMN_MIN_Z_M] == OCCUPIED, axis=2)
+    hidden = obstacle_col[:, :, None] & (states == UNKNOWN)
+    return np.where(hidden, np.int8(FREE), states)
