@@ -28,6 +28,9 @@ from ..services.fleet_helpers import (
 )
 
 pytestmark = pytest.mark.slow
+# The waits before up's end add up to 315 s; this keeps the test under 480 s, well inside pytest's 600 s.
+# --max-sim-s 600 ends up within 150 s at --rtf 4 even if the fleet never finishes.
+UP_FINISH_S = 160
 
 
 def test_killed_robot_loses_its_goals_and_the_fleet_finishes(tmp_path: Path, figures) -> None:
@@ -56,9 +59,9 @@ def test_killed_robot_loses_its_goals_and_the_fleet_finishes(tmp_path: Path, fig
 
             wait_for("a goal for r1 or r2 after the drop, or done", lambda: goals.first_after(
                 t_drop, survivors_served), 30, 0.1)
-        up.wait(600)
+        up.wait(UP_FINISH_S)
     except subprocess.TimeoutExpired:
-        pytest.fail("up did not finish within 600 s")
+        pytest.fail(f"up did not finish within {UP_FINISH_S} s")
     finally:
         kill_group(up)
     err = (tmp_path / "up.err").read_text()

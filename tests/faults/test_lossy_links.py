@@ -32,6 +32,8 @@ HERE = Path(__file__).resolve().parent
 WORLD = "thesis-single"
 LOSS_PERCENT = 20
 DELAY_MS = 100
+# 30 + 120 s of earlier waits + this = 450 s, under pytest's 600 s timeout with room for the teardown.
+FLEET_DONE_S = 300
 
 
 def _ip(*args: str, ns: str | None = None) -> None:
@@ -157,7 +159,7 @@ def test_fleet_finishes_over_a_slow_lossy_link(namespaces: Namespaces, tmp_path:
             (s := _last(watch, keys.server_status)) and {"r1", "r2"} <= set(s["robots"])), 120, 0.5)
         t_coord = time.monotonic()
         done = wait_for("the fleet done", lambda: (m := _last(watch, keys.evaluator_status))
-                        and m["fleet_done"] and m, 400, 1.0)
+                        and m["fleet_done"] and m, FLEET_DONE_S, 1.0)
         t_done = time.monotonic()
         status = _last(watch, keys.server_status)
         drops = ns.drop_counts()

@@ -363,6 +363,11 @@ GARBAGE: list[tuple[Callable[[Keys], str], bytes]] = [
 ]
 
 
+# The Zenoh test's waits before up's end add up to 185 s; this keeps it under 480 s, inside pytest's 600 s.
+# --max-sim-s 600 ends up within 150 s at --rtf 4 even if the fleet never finishes.
+UP_FINISH_S = 290
+
+
 @pytest.mark.slow
 def test_garbage_over_zenoh_is_counted_by_the_server_and_the_fleet_finishes(tmp_path: Path, figures) -> None:
     fleet, runs = new_fleet(), tmp_path / "runs"
@@ -395,9 +400,9 @@ def test_garbage_over_zenoh_is_counted_by_the_server_and_the_fleet_finishes(tmp_
                 "octofleet/*/ops/boundary"]["boundary: too large"]}
             assert "unknown robot" in rejected["octofleet/*/ops/goal/*"]
             assert "not a map" in rejected["octofleet/*/robot/*/cloud"]
-        assert up.wait(600) == 0, (tmp_path / "up.err").read_text()[-3000:]
+        assert up.wait(UP_FINISH_S) == 0, (tmp_path / "up.err").read_text()[-3000:]
     except subprocess.TimeoutExpired:
-        pytest.fail("up did not finish within 600 s")
+        pytest.fail(f"up did not finish within {UP_FINISH_S} s")
     finally:
         kill_group(up)
     s = up_summary(tmp_path / "up.out")

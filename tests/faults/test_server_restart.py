@@ -36,6 +36,8 @@ from ..services.fleet_helpers import (
 
 pytestmark = pytest.mark.slow
 WORLD = "thesis-single"
+# 232 s of earlier waits + this + 30 s to stop = 472 s, under pytest's 600 s timeout with room to tear down.
+FLEET_DONE_S = 210
 
 
 class Modes:
@@ -96,7 +98,7 @@ def test_killed_server_restarts_from_its_snapshot_and_the_fleet_finishes(tmp_pat
             wait_for("both robots following the server again",
                      lambda: modes.all(robots, "server") or modes.all(robots, "done"), 30, 0.1)
             done = wait_for("the fleet done", lambda: (m := metrics(bus, fleet)) and m["fleet_done"] and m,
-                            300, 1.0)
+                            FLEET_DONE_S, 1.0)
             after = server_status(bus, fleet)
         stop_cleanly(procs, tmp_path)
     finally:

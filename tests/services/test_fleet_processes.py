@@ -33,6 +33,10 @@ from .fleet_helpers import wait_for as _wait_for
 
 pytestmark = pytest.mark.slow
 
+# Each test's waits add up to at most 480 s, under pytest's 600 s timeout with room for the teardown.
+UP_FINISH_S = 450  # --max-sim-s 1500 ends the acceptance run within 375 s at --rtf 4
+FLEET_DONE_S = 240  # robots before the server: 180 s of earlier waits + this + 30 s to stop = 450 s
+
 # Python multiprocessing semaphores of unrelated jobs on a shared machine; no fleet process uses them.
 FOREIGN_SHM_PREFIX = "sem.mp-"
 SUMMARY_KEYS = list(
@@ -56,11 +60,11 @@ def test_up_thesis_multi_three_robots(tmp_path: Path) -> None:
                   tmp_path / "up")
     seen: dict[int, str] = {}
     try:
-        deadline = time.monotonic() + 900
+        deadline = time.monotonic() + UP_FINISH_S
         while proc.poll() is None and time.monotonic() < deadline:
             seen.update(_fleet_pids(fleet))
             time.sleep(1.0)
-        assert proc.poll() is not None, "up did not finish within 900 s"
+        assert proc.poll() is not None, f"up did not finish within {UP_FINISH_S} s"
     finally:
         _kill_group(proc)
     err = (tmp_path / "up.err").read_text()
@@ -128,7 +132,7 @@ def test_robots_started_before_the_server(tmp_path: Path) -> None:
             _wait_for("goals for both robots",
                       lambda: goals.first_with_goal("r1") and goals.first_with_goal("r2"), 60)
             done = _wait_for("the fleet done", lambda: (m := _metrics(bus, fleet)) and m["fleet_done"] and m,
-                             300, 1.0)
+                             FLEET_DONE_S, 1.0)
         assert done["explored_percent"] >= 95.0, done
         _stop_cleanly(procs, tmp_path)
     finally:
