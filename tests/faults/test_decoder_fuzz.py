@@ -1,6 +1,6 @@
-"""Hypothesis fuzz of the decoders where the services use them (issue 8, fault 5).
+"""Hypothesis fuzz of the decoders where the services use them (fault 5 of docs/reliability.md).
 
-tests/shared/test_messages.py fuzzes ``Message.decode`` alone (arbitrary bytes, mutated and structurally
+tests/shared/messages/ fuzzes ``Message.decode`` alone (arbitrary bytes, mutated and structurally
 altered valid payloads). Here the same kinds of payloads go through the services' ingress on a running
 in-memory fleet: on every subscribed key, each subscriber either handles the message or counts one reject,
 never both and never neither, nothing raises (no callback error, no exception out of a step), and the
@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from services.dashboard.fleet_view import FleetView, Map2D
-from shared.bus.keys import key_kind
+from shared.bus.keys import key_kind, robot_name_from_key
 from shared.bus.memory import InMemoryNetwork
 from shared.messages import JoinRequest, MessageError
 
@@ -65,6 +65,12 @@ def _key_and_payload(draw, world_valid: dict[str, bytes]) -> tuple[str, bytes]:
     return key, payload
 
 
+def _speaks_for_another(key: str, msg) -> bool:
+    """Return True when a decodable message names another robot than its key does."""
+    keyed, named = robot_name_from_key(key), getattr(msg, "robot", None)
+    return keyed is not None and named is not None and keyed != named
+
+
 def test_fuzz_every_subscribed_key_through_the_services(world: World) -> None:  # noqa: F811
     network = world.fleet.ep.sim.shell.bus.network
 
@@ -84,6 +90,8 @@ def test_fuzz_every_subscribed_key_through_the_services(world: World) -> None:  
             new = world.subs[n].handled[before[n][1]:]
             if msg is None:
                 assert rejected == 1, f"{n} counted a bad payload on {key} {rejected} times"
+            elif _speaks_for_another(key, msg):  # a robot speaks only for itself: refused, counted once
+                assert rejected == 1 and not any(m == msg for m in new), f"{n} took {key} for another robot"
             else:  # valid: handled (it may still be refused later, e.g. an unknown robot: counted once)
                 assert any(m == msg for m in new), f"{n} dropped a valid message on {key}"
                 assert rejected <= 1
