@@ -1,4 +1,4 @@
-"""Malformed payloads made from a valid message: one per fault of docs/reliability.md (NaN and Inf, wrong shapes and
+"""Malformed payloads made from a valid message: one per reliability fault (NaN and Inf, wrong shapes and
 types, truncated msgpack, oversize, unknown fields, a wrong schema version). Each is built on the wire
 (msgpack), since a message's constructor refuses to make an invalid one."""
 

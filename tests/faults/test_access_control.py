@@ -1,4 +1,4 @@
-"""Access control (docs/reliability.md): deploy/zenoh-acl/zenohd-secure.json5 on a real Zenoh router (the router of
+"""Access control: deploy/zenoh-acl/zenohd-secure.json5 on a real Zenoh router (the router of
 eclipse-zenoh's Python package, tests/faults/zenoh_router.py: no zenohd binary here) with a users file made
 by the test. A monitor session (user ``monitor``, may only listen) records what the router delivers.
 

@@ -1,4 +1,4 @@
-"""Hypothesis fuzz of the decoders where the services use them (fault 5 of docs/reliability.md).
+"""Hypothesis fuzz of the decoders where the services use them (reliability fault 5).
 
 tests/shared/messages/ fuzzes ``Message.decode`` alone (arbitrary bytes, mutated and structurally
 altered valid payloads). Here the same kinds of payloads go through the services' ingress on a running

@@ -1,4 +1,4 @@
-"""Robot dropout (fault 1 of docs/reliability.md): SIGKILL a robot mid-run. The server drops it (its liveliness token
+"""Robot dropout (reliability fault 1): SIGKILL a robot mid-run. The server drops it (its liveliness token
 vanishes when its TCP link closes; a silent robot goes after ``robot_timeout_s`` or the lease) and hands its
 region to the others; the fleet finishes with explored ≥ 95 %. Real processes over loopback Zenoh."""
 

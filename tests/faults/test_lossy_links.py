@@ -1,4 +1,4 @@
-"""Lossy, slow links (fault 3 of docs/reliability.md). The test makes two network namespaces joined by a veth pair
+"""Lossy, slow links (reliability fault 3). The test makes two network namespaces joined by a veth pair
 (addresses 10.200.X.1/30 and .2/30 exist only inside them, so no traffic leaves the test's namespaces):
 
 * namespace B: a Zenoh router (tests/faults/zenoh_router.py), the sim, the evaluator and the robots, all

@@ -1,4 +1,4 @@
-"""Malformed input on every subscribed key of every service (fault 5 of docs/reliability.md).
+"""Malformed input on every subscribed key of every service (reliability fault 5).
 
 The real services of an episode (sim, robots r1 and r2, server, evaluator) and the dashboard's FleetView run
 on one in-memory network, stepped by the sim clock (services.dashboard.harness.LocalFleet, composed like

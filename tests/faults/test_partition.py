@@ -1,4 +1,4 @@
-"""Partition (fault 4 of docs/reliability.md), on the in-memory bus with the real services stepped by the sim clock
+"""Partition (reliability fault 4), on the in-memory bus with the real services stepped by the sim clock
 (services.dashboard.harness.LocalFleet). Robot r2 is cut off from the server, the other robot and the
 dashboard for 30 sim s; its link to the sim (its body) stays, and so does the evaluator's (an observer).
 Meanwhile r2 explores alone (mode "local") and the server drops it. After the heal r2 rejoins, re-sends the

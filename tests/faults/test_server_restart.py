@@ -1,4 +1,4 @@
-"""Server restart (fault 2 of docs/reliability.md): SIGKILL the server mid-run. The robots go on with stage 1 (their
+"""Server restart (reliability fault 2): SIGKILL the server mid-run. The robots go on with stage 1 (their
 StateMsg mode becomes "local"); the server restarts with the same arguments and, within 10 s, has the
 merged map back, from its snapshot (``--snapshot-path``, services/server/snapshot.py) and the robots
 re-sending the frames of the outage (services/robot/service.py). Coordination resumes, and the final

@@ -1,4 +1,4 @@
-"""Sim or evaluator crash (fault 6 of docs/reliability.md). Real processes over loopback Zenoh.
+"""Sim or evaluator crash (reliability fault 6). Real processes over loopback Zenoh.
 
 * Launched one by one: SIGKILL the evaluator, then the sim. The others stay up (still running, still
   answering their queryables; each exits 0 on SIGTERM later, so none crashed), and the fault is reported:
