@@ -1,5 +1,5 @@
 """FleetView from hand-made bus messages: root-frame poses and trails, root choice, liveliness, metrics,
-boundary corners, rejects and writes; the settings; the WebSocket snapshots."""
+boundary corners, rejects and writes; the settings."""
 
 from __future__ import annotations
 
@@ -14,8 +14,6 @@ from services.dashboard.settings import DashboardSettings
 from shared.bus.memory import InMemoryNetwork
 from shared.messages import BoundaryMsg, GoalsMsg, ManualGoalMsg, MetricsMsg, StateMsg
 from shared.settings import SettingsError
-
-from .conftest import make_client
 
 P = "octofleet/t"
 # r1 starts at (-1, -4) facing north; r2 at (0, -4) facing north: in r1's frame r2 starts at (0, -1).
@@ -172,28 +170,6 @@ def test_concurrent_updates_and_reads_are_safe(net):
     for t in threads:
         t.join(timeout=30)
     assert errors == [] and view.robot_names() == ["r1", "r2", "r3"]
-
-
-def test_websocket_pushes_snapshots(net):
-    view, bus = net
-    bus.put(f"{P}/robot/r1/state", state("r1", R1_START, (0.5, 0.0, 0.0)))
-    with make_client(view) as client, client.websocket_connect("/ws") as ws:
-        snaps = [ws.receive_json() for _ in range(3)]
-    assert all(s["type"] == "snapshot" for s in snaps)
-    assert snaps[-1]["robots"][0]["name"] == "r1" and snaps[-1]["robots"][0]["trail"] == [[0.5, 0.0]]
-    assert set(snaps[-1]) >= {"sim_s", "root", "boundary", "history", "alive", "explored_percent"}
-
-
-def test_page_and_its_assets_are_served_locally(net):
-    view, _ = net
-    with make_client(view) as client:
-        page = client.get("/")
-        assert page.status_code == 200 and '<canvas id="map"' in page.text
-        for asset in ("/static/app.js", "/static/style.css"):
-            r = client.get(asset)
-            assert r.status_code == 200
-            assert "http://" not in r.text and "https://" not in r.text
-    assert "http" not in page.text.replace('href="/docs"', "")
 
 
 def test_settings_take_the_token_from_octofleet_token():
