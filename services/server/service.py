@@ -18,7 +18,7 @@ from shared.exploration.unexplored_clusters import ClusterGoalSettings
 from shared.geometry import Aabb, Pose2D
 from shared.merging import CloudFrame
 from shared.messages import BoundaryMsg, CloudMsg, GoalsMsg, ManualGoalMsg, StateMsg, UnreachableMsg
-from shared.robot.planning_module import PlanningSettings
+from shared.planning.planning_module import PlanningSettings
 from shared.server.server_core import ServerConfig, ServerCore
 
 MAX_BOUNDARY_VOXELS = 16_000_000  # an operator boundary spanning more is rejected (63 x 63 x 0.5 m at 5 cm)

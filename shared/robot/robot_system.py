@@ -15,16 +15,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from shared.boundary import Boundary
 from shared.control.pose_fusion import PoseFusion
 from shared.control.waypoint_follower import ControlLimits, WaypointFollower
 from shared.exploration.goal_set import GoalSet
 from shared.geometry import Aabb, Pose2D
 from shared.mapping.voxel_map import VoxelMap
 from shared.merging import CloudFrame, near_robots, split_robot_hits
-from shared.boundary import Boundary
+from shared.planning.planning_module import PlanningModule, PlanningSettings, PlanResult
 from shared.robot.client_module import ClientModule
 from shared.robot.obstacle_memory import ObstacleMemory
-from shared.robot.planning_module import PlanningModule, PlanningSettings, PlanResult
 from shared.robot.right_of_way import RightOfWaySettings, must_yield, polyline_points, yield_spot
 from shared.robot.safety import Corridor, SweptArea, check_corridor, corridor_points, robot_in_corridor
 from shared.sensor import SensorSpec, ranges_to_points
@@ -405,7 +405,7 @@ class RobotSystem:
         if result.escape is not None:
             self._back_out(result.escape)
             return True
-        if result.reason.startswith("start blocked"):
+        if result.start_blocked:
             raise RobotBoxedInError(result.reason)
         if result.waypoints is None:
             return False

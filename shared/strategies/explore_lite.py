@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from shared.exploration.frontier_search import Frontier, search_frontiers
-from shared.robot.planning_module import PlanningModule, PlanningSettings
+from shared.planning.planning_module import PlanningModule, PlanningSettings
 from shared.strategies.base import ExplorationContext, ExplorationStrategy, register
 
 SAME_GOAL_M = 0.01  # explore.cpp: points closer than this are the same goal

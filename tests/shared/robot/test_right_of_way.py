@@ -7,7 +7,7 @@ import pytest
 
 from shared.mapping import FREE, OCCUPIED
 from shared.planning.grid import OccupancyGrid2D, blocked_mask
-from shared.robot.planning_module import mark_discs
+from shared.planning.planning_module import mark_discs
 from shared.robot.right_of_way import RightOfWaySettings, must_yield, polyline_points, yield_spot
 
 RES = 0.05

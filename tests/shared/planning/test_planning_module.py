@@ -7,14 +7,14 @@ import math
 import numpy as np
 import pytest
 
+from shared.body import RobotBody
+from shared.boundary import Boundary
 from shared.geometry import Aabb
 from shared.mapping import OCCUPIED
 from shared.mapping.voxel_map import VoxelMap
-from shared.boundary import Boundary
+from shared.planning.planning_module import PlanFailure, PlanningModule, PlanningSettings, mark_discs
 from shared.robot.obstacle_memory import ObstacleMemory
-from shared.robot.planning_module import PlanningModule, PlanningSettings, mark_discs
-
-from .map_builders import RES, centres, free_box, wall_x, wall_y
+from tests.shared.robot.map_builders import RES, centres, free_box, wall_x, wall_y
 
 SETTINGS = PlanningSettings()
 ROOM = Boundary(Aabb((0.0, -1.5, 0.0), (4.0, 1.5, 0.5)))
@@ -65,10 +65,10 @@ def test_path_goes_around_the_wall_with_clearance():
     assert r.waypoints[-1] == pytest.approx(r.target)
     samples = path_samples(start, r.waypoints)
     clearance = min_clearance(samples, occupied_xy(vmap))
-    assert clearance >= SETTINGS.robot_radius_m
-    assert clearance >= SETTINGS.robot_radius_m + SETTINGS.inflation_margin_m - RES
+    assert clearance >= SETTINGS.body.radius_m
+    assert clearance >= SETTINGS.body.radius_m + SETTINGS.inflation_margin_m - RES
     # It had to detour past an end of the wall.
-    assert np.abs(samples[:, 1]).max() > 0.8 + SETTINGS.robot_radius_m
+    assert np.abs(samples[:, 1]).max() > 0.8 + SETTINGS.body.radius_m
     # Straight runs are pruned: a handful of waypoints, not one per cell.
     assert len(r.waypoints) <= 6
 
@@ -115,6 +115,7 @@ def test_start_blocked_returns_an_escape_point():
     r = pm.plan(vmap, ROOM, start, (0.5, 0.0))
     assert r.waypoints is None
     assert r.reason == "start blocked"
+    assert r.failure is PlanFailure.START_BLOCKED and r.start_blocked
     assert r.escape is not None
     grid = pm.grid(vmap, ROOM, [start, (0.5, 0.0)])
     blocked = pm.blocked(grid, [])
@@ -130,6 +131,7 @@ def test_start_boxed_in_has_no_escape():
     r = pm.plan(vmap, ROOM, (1.0, 0.0), (3.0, 0.0))
     assert r.waypoints is None and r.escape is None
     assert r.reason.startswith("start blocked")
+    assert r.failure is PlanFailure.START_BOXED_IN and r.start_blocked
 
 
 def test_unknown_cells_free_or_blocked_by_setting():
@@ -201,7 +203,7 @@ def test_a_neighbour_in_open_space_forces_a_detour():
     assert not r.blocked_by_robots
     samples = path_samples(start, r.waypoints)
     gap = float(np.hypot(samples[:, 0] - other[0], samples[:, 1] - other[1]).min())
-    assert gap >= SETTINGS.neighbour_radius_m + SETTINGS.robot_radius_m - RES
+    assert gap >= SETTINGS.neighbour_radius_m + SETTINGS.body.radius_m - RES
 
 
 def test_a_path_blocked_only_by_a_robot_is_still_returned_and_flagged():
@@ -233,6 +235,6 @@ def test_mark_discs_marks_cells_within_the_radius_only():
 
 def test_settings_are_validated():
     with pytest.raises(ValueError):
-        PlanningSettings(robot_radius_m=0.0)
+        PlanningSettings(body=RobotBody(radius_m=0.0))
     with pytest.raises(ValueError):
         PlanningSettings(band_lo_m=0.5, band_hi_m=0.4)

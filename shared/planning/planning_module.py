@@ -1,18 +1,23 @@
-"""The planning module (thesis §4.3.3): down-project the map to a 2D grid within the robot's height band,
-inflate it, plan with A*, and convert the path to sparse waypoints."""
+"""The planning module (thesis §4.3.3), Algorithm 5 lines 5-15: down-project the map to a 2D grid within
+the robot's height band (projection.py), inflate it by the body (grid.py), plan with A* (astar.py), and
+prune the path to sparse waypoints (path_simplify.py); a blocked start gives the back-out escape
+(escape.py) instead of a path."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import StrEnum
 
 import numpy as np
 
-from shared.mapping import FREE, OCCUPIED, UNKNOWN
+from shared.body import RobotBody
+from shared.boundary import Boundary
 from shared.mapping.voxel_map import VoxelMap
 from shared.planning.astar import astar
+from shared.planning.escape import escape_cell
 from shared.planning.grid import OccupancyGrid2D, blocked_mask, clearance_cost, nearest_free_cell
 from shared.planning.path_simplify import cells_to_waypoints, shortcut_path, simplify_path
-from shared.boundary import Boundary
+from shared.planning.projection import project_band
 from shared.robot.obstacle_memory import ObstacleMemory
 from shared.robot.safety import SweptArea
 
@@ -21,7 +26,7 @@ from shared.robot.safety import SweptArea
 class PlanningSettings:
     """Grid projection and A* settings; lengths in metres."""
 
-    robot_radius_m: float = 0.18
+    body: RobotBody = RobotBody()
     inflation_margin_m: float = 0.1
     band_lo_m: float = 0.08  # above floor noise: the floor itself is not an obstacle
     band_hi_m: float = 0.55  # robot height 0.45 m plus headroom
@@ -33,19 +38,38 @@ class PlanningSettings:
     neighbour_radius_m: float = 0.3  # body + pose staleness: centres 0.48 m apart clear the look-ahead
 
     def __post_init__(self) -> None:
-        if self.robot_radius_m <= 0 or self.band_hi_m <= self.band_lo_m:
+        if self.body.radius_m <= 0 or self.band_hi_m <= self.band_lo_m:
             raise ValueError("planning needs a positive robot radius and band_hi_m > band_lo_m")
+
+
+class PlanFailure(StrEnum):
+    """Why there is no path; each value is the reason's text."""
+
+    START_BLOCKED = "start blocked"  # the start cell is blocked, and the result carries an escape
+    START_BOXED_IN = "start blocked, no free cell nearby"
+    GOAL_IN_OBSTACLE = "goal in an obstacle"
+    NO_PATH = "no path"
 
 
 @dataclass(frozen=True)
 class PlanResult:
-    """A planned path: ``waypoints`` (x, y) ending at ``target``, or None with ``reason``."""
+    """A planned path: ``waypoints`` (x, y) ending at ``target``, or None with a ``failure``."""
 
     waypoints: list[tuple[float, float]] | None
     target: tuple[float, float] | None = None
-    reason: str = ""
+    failure: PlanFailure | None = None
     escape: tuple[float, float] | None = None  # where to back out to when the start cell is blocked
     blocked_by_robots: bool = False
+
+    @property
+    def reason(self) -> str:
+        """Return why there is no path ("" when there is one)."""
+        return "" if self.failure is None else self.failure.value
+
+    @property
+    def start_blocked(self) -> bool:
+        """Return True when the robot's own cell is blocked (with or without an escape)."""
+        return self.failure in (PlanFailure.START_BLOCKED, PlanFailure.START_BOXED_IN)
 
 
 class PlanningModule:
@@ -64,33 +88,16 @@ class PlanningModule:
     ) -> OccupancyGrid2D:
         """Project the map within the boundary (grown by a margin, and holding ``extra_xy``) to 2D, with the
         remembered obstacles marked occupied and the unknown cells outside the boundary kept out of."""
-        area = boundary.aabb_local()
-        m = self.settings.planning_margin_m
-        lo = [area.lo[0] - m, area.lo[1] - m]
-        hi = [area.hi[0] + m, area.hi[1] + m]
-        for x, y in extra_xy:
-            lo = [min(lo[0], x - m), min(lo[1], y - m)]
-            hi = [max(hi[0], x + m), max(hi[1], y + m)]
         s = self.settings
-        cells, origin = vmap.project_2d(s.band_lo_m, s.band_hi_m, tuple(lo), tuple(hi))
-        if memory is not None:
-            cells[memory.block(origin, cells.shape)] = OCCUPIED
-        if swept is not None:
-            cells[swept.block(origin, cells.shape)] = FREE  # the robot's body has been there
-        # Unknown is free only inside the boundary: outside it, an unseen stretch of the outer wall would
-        # otherwise open a shortcut around the building.
-        outside = ~boundary.column_mask(np.asarray(origin, dtype=float), vmap.resolution_m, cells.shape)
-        return OccupancyGrid2D(
-            cells, np.asarray(origin, dtype=float), vmap.resolution_m, keep_out=outside & (cells == UNKNOWN)
-        )
+        band = (s.band_lo_m, s.band_hi_m)
+        return project_band(vmap, boundary, extra_xy, band, s.planning_margin_m, memory, swept)
 
     def blocked(self, grid: OccupancyGrid2D, neighbours: list[tuple[float, float]]) -> np.ndarray:
         """Return the inflated blocked mask, with other robots' discs added."""
         s = self.settings
-        mask = blocked_mask(grid, s.robot_radius_m + s.inflation_margin_m, s.unknown_is_free)
-        return mark_discs(
-            mask, grid, neighbours, s.neighbour_radius_m + s.robot_radius_m + s.inflation_margin_m
-        )
+        r = s.body.radius_m
+        mask = blocked_mask(grid, r + s.inflation_margin_m, s.unknown_is_free)
+        return mark_discs(mask, grid, neighbours, s.neighbour_radius_m + r + s.inflation_margin_m)
 
     def plan(
         self,
@@ -108,28 +115,21 @@ class PlanningModule:
         return self._plan_on(grid, static, start_xy, goal_xy, list(neighbours))
 
     def _plan_on(self, grid, static, start_xy, goal_xy, neighbours) -> PlanResult:
+        """Plan on the projected grid: escape a blocked start, snap the goal, A*, prune the path."""
         s = self.settings
         res = grid.resolution_m
         start = grid.world_to_cell(*start_xy)
         if static[start]:
-            esc = nearest_free_cell(static, start, int(s.escape_radius_m / res))
+            esc = escape_cell(static, start, int(s.escape_radius_m / res))
             if esc is None:
-                return PlanResult(None, reason="start blocked, no free cell nearby")
-            return PlanResult(None, reason="start blocked", escape=grid.cell_to_world(*esc))
+                return PlanResult(None, failure=PlanFailure.START_BOXED_IN)
+            return PlanResult(None, failure=PlanFailure.START_BLOCKED, escape=grid.cell_to_world(*esc))
         goal = nearest_free_cell(static, grid.world_to_cell(*goal_xy), int(s.goal_snap_radius_m / res))
         if goal is None:
-            return PlanResult(None, reason="goal in an obstacle")
-        extra = clearance_cost(grid, static, s.clearance_decay_m)
-        cells, by_robots, mask = None, False, static
-        if neighbours:
-            dynamic = mark_discs(static.copy(), grid, neighbours, s.neighbour_radius_m + s.robot_radius_m)
-            dynamic[start] = False
-            cells, mask = astar(dynamic, start, goal, extra), dynamic
+            return PlanResult(None, failure=PlanFailure.GOAL_IN_OBSTACLE)
+        cells, mask, by_robots = self._search(grid, static, start, goal, neighbours)
         if cells is None:
-            cells, mask = astar(static, start, goal, extra), static
-            by_robots = cells is not None and bool(neighbours)
-        if cells is None:
-            return PlanResult(None, reason="no path")
+            return PlanResult(None, failure=PlanFailure.NO_PATH)
         cells = shortcut_path(mask, simplify_path(cells))  # shortcuts must respect what A* avoided
         waypoints = cells_to_waypoints(grid, cells)
         return PlanResult(
@@ -137,6 +137,21 @@ class PlanningModule:
             target=grid.cell_to_world(*goal),
             blocked_by_robots=by_robots,
         )
+
+    def _search(self, grid, static, start, goal, neighbours):
+        """Return (cells or None, the mask A* searched, blocked_by_robots): around the other robots first,
+        then, if they close every way, through them (they will move)."""
+        s = self.settings
+        extra = clearance_cost(grid, static, s.clearance_decay_m)
+        cells, by_robots, mask = None, False, static
+        if neighbours:
+            dynamic = mark_discs(static.copy(), grid, neighbours, s.neighbour_radius_m + s.body.radius_m)
+            dynamic[start] = False
+            cells, mask = astar(dynamic, start, goal, extra), dynamic
+        if cells is None:
+            cells, mask = astar(static, start, goal, extra), static
+            by_robots = cells is not None and bool(neighbours)
+        return cells, mask, by_robots
 
 
 def mark_discs(
