@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 
 import msgpack
 import numpy as np
@@ -35,7 +36,8 @@ def build_server_core(settings: ServerSettings, clusters: ClusterGoalSettings | 
         clusters=clusters or ClusterGoalSettings((c, c, c), settings.unknown_fraction),
         robot_timeout_s=settings.robot_timeout_s,
     )
-    return ServerCore(cfg, make_coordinator(settings.coordinator, settings.coordinator_settings))
+    coordinator = make_coordinator(settings.coordinator, settings.coordinator_settings)
+    return ServerCore(cfg, coordinator, stopwatch=time.perf_counter)
 
 
 class ServerService:

@@ -62,7 +62,10 @@ def _robot_or_wild(name: str) -> str:
 
 
 class Keys:
-    """The key expressions of one fleet."""
+    """The key expressions of one fleet.
+
+    Size: one short method per key of the fleet's key space (about 30). They stay in one class so that the
+    whole key space reads in one place, and a key is built nowhere else."""
 
     def __init__(self, fleet: str) -> None:
         self.fleet = validate_name(fleet, "fleet")

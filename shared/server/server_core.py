@@ -8,8 +8,8 @@ into its robot's frame (eq. 4.2 inverted). All goals leave in one message keyed 
 
 from __future__ import annotations
 
-import time
 from collections import deque
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -82,11 +82,20 @@ class GoalsOut:
     candidates: int
 
 
-class ServerCore:
-    """The server system without I/O."""
+def no_stopwatch() -> float:
+    """Return 0: a server core without a stopwatch records zero cycle times (shared/ reads no clock)."""
+    return 0.0
 
-    def __init__(self, cfg: ServerConfig, coordinator: Coordinator) -> None:
+
+class ServerCore:
+    """The server system without I/O. ``stopwatch`` returns seconds (the service passes a wall clock, only
+    to report how long each stage of a cycle takes)."""
+
+    def __init__(
+        self, cfg: ServerConfig, coordinator: Coordinator, stopwatch: Callable[[], float] = no_stopwatch
+    ) -> None:
         self.cfg = cfg
+        self.stopwatch = stopwatch
         self.coordinator = coordinator
         self.robots: dict[str, RobotRecord] = {}
         self.root_name: str | None = cfg.root_robot
@@ -174,13 +183,13 @@ class ServerCore:
         bound = self.boundary()
         if bound is None or not self.robots:
             return None
-        t0 = time.perf_counter()
+        t0 = self.stopwatch()
         frames = self.merge_pending()
-        t1 = time.perf_counter()
+        t1 = self.stopwatch()
         goals = self.candidate_goals(bound, now_s)
-        t2 = time.perf_counter()
+        t2 = self.stopwatch()
         out = self.assign(goals)
-        t3 = time.perf_counter()
+        t3 = self.stopwatch()
         self.cycles += 1
         self.timings.append(
             CycleTiming((t1 - t0) * 1e3, (t2 - t1) * 1e3, (t3 - t2) * 1e3, frames, len(goals))

@@ -275,13 +275,16 @@ def test_done_when_no_candidate_is_left():
 
 
 def test_cycle_timings_are_kept():
-    s = _server()
+    ticks = iter(range(100))
+    s = ServerCore(ServerConfig(area_fleet=AREA, root_robot="r1"), VoronoiCoordinator(),
+                   stopwatch=lambda: 0.001 * next(ticks))  # each reading 1 ms after the last
     s.on_state("r1", P1, Pose2D(), 0.0)
     for k in range(3):
         s.cycle(float(k))
     stats = s.timing_stats()
     assert stats["cycles"] == 3
-    assert stats["median_ms"] >= 0.0 and stats["p95_ms"] >= stats["median_ms"] - 1e-9
+    assert stats["median_ms"] == pytest.approx(3.0) and stats["p95_ms"] == pytest.approx(3.0)
+    assert stats["last"]["merge_ms"] == pytest.approx(1.0)
     assert set(stats["last"]) == {"merge_ms", "evaluate_ms", "assign_ms", "frames", "goals"}
 
 
