@@ -17,11 +17,12 @@ from typing import Any
 
 from services.bus.zenoh_bus import LOOPBACK_LISTEN, ZenohBusSettings
 from services.errors import CliError
+from services.worlds import load_world
 from shared.bus.base import Bus, Sample
 from shared.bus.keys import Keys, validate_name
 from shared.messages import ClockMsg, MessageError
 from shared.settings import ServiceSettings, SettingsError
-from shared.world import World, WorldError, check_robot_count, load_world
+from shared.world import World, WorldError, check_robot_count
 
 log = logging.getLogger("octofleet")
 

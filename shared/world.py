@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
-from pathlib import Path
 
 import yaml
 
@@ -407,35 +406,3 @@ def parse_world(text: str, source: str) -> World:
     obstacles = _parse_obstacles(raw.get("obstacles", []), source)
     starts = _parse_starts(raw["starts"], arena, obstacles, source)
     return World(name, description, arena, evaluation, obstacles, starts, source)
-
-
-def shipped_worlds_dir() -> Path:
-    """Return the directory holding the shipped worlds."""
-    return Path(__file__).with_name("worlds")
-
-
-def shipped_world_names() -> list[str]:
-    """Return the names of the shipped worlds, sorted."""
-    return sorted(path.stem for path in shipped_worlds_dir().glob("*.yaml"))
-
-
-def _resolve(name_or_path: str) -> Path:
-    """Return the file for a shipped world name or a path."""
-    if "/" not in name_or_path and name_or_path in shipped_world_names():
-        return shipped_worlds_dir() / f"{name_or_path}.yaml"
-    return Path(name_or_path)
-
-
-def load_world(name_or_path: str) -> World:
-    """Load and validate a shipped world by name, or any world file by path."""
-    path = _resolve(name_or_path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError as exc:
-        shipped = ", ".join(shipped_world_names())
-        raise WorldError(
-            str(path), "", f"no such file, and no shipped world has that name ({shipped})"
-        ) from exc
-    except (OSError, UnicodeDecodeError) as exc:
-        raise WorldError(str(path), "", f"cannot read the file: {exc}") from exc
-    return parse_world(text, str(path))

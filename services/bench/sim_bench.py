@@ -10,8 +10,9 @@ import math
 import sys
 import time
 
+from services.worlds import load_world
 from shared.geometry import wrap_angle
-from shared.world import World, load_world
+from shared.world import World
 from sim.pybullet_sim import PyBulletSim, SimSettings
 
 WALL_MARGIN_M = 0.8  # closer than this to the arena edge, a robot turns back towards the centre

@@ -74,7 +74,7 @@ def jobs_for(systems: list[System], runs: int, max_sim_s: float) -> list[Job]:
 def run_job(job: Job, out_root: str) -> dict:
     """Run one job (in a worker) and return its summary, tagged with the job."""
     from services.runner.episode import EpisodeConfig, run_episode
-    from shared.world import load_world
+    from services.worlds import load_world
 
     s = job.system
     cfg = EpisodeConfig(load_world(s.world), s.robots, s.strategy, job.seed, max_sim_s=job.max_sim_s)
@@ -89,7 +89,7 @@ def run_job(job: Job, out_root: str) -> dict:
 def prepare_truth(worlds: set[str]) -> None:
     """Compute (or load) each world's explorable volume once, before the workers race to cache it."""
     from services.runner.episode import EpisodeConfig
-    from shared.world import load_world
+    from services.worlds import load_world
     from sim.truth import TruthSettings, cached_explorable_volume
 
     sim = EpisodeConfig(load_world(THESIS_SINGLE), 1, "oens", 0).sim

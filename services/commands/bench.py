@@ -10,8 +10,9 @@ import time
 from pathlib import Path
 
 from services.errors import CliError
+from services.worlds import load_world, shipped_world_names
 from shared.strategies import available_strategies
-from shared.world import WorldError, load_world, shipped_world_names
+from shared.world import WorldError
 
 MICRO = ("sim", "robot", "server", "bus")
 SUITES = ("thesis", "all")

@@ -9,8 +9,9 @@ from pathlib import Path
 
 from services.errors import CliError
 from services.strategy_settings import add_strategy_settings_flags, effective_settings, overrides_from_args
+from services.worlds import load_world
 from shared.strategies import available_strategies
-from shared.world import WorldError, check_robot_count, load_world
+from shared.world import WorldError, check_robot_count
 
 
 def register(sub: argparse._SubParsersAction) -> None:

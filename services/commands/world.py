@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 
 from services.errors import CliError
-from shared.world import World, WorldError, load_world, shipped_world_names
+from services.worlds import load_world, shipped_world_names
+from shared.world import World, WorldError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -14,9 +14,9 @@ from services.dashboard.app import create_app
 from services.dashboard.fleet_view import FleetView
 from services.dashboard.settings import DashboardSettings
 from services.runner.episode import FLEET, Episode, EpisodeConfig, build_episode
+from services.worlds import load_world
 from shared.bus.base import Bus, Handle, Sample
 from shared.bus.memory import InMemoryBus
-from shared.world import load_world
 
 
 class LockedBus(Bus):

@@ -10,7 +10,7 @@ from services.bus.zenoh_bus import ZenohBus, ZenohBusSettings
 from services.evaluator.service import EvaluatorService
 from services.evaluator.settings import EvaluatorSettings
 from services.process import SimClock, StopFlag, run_on_clock, step_locked
-from shared.world import load_world
+from services.worlds import load_world
 from sim.pybullet_sim import SimSettings
 from sim.truth import TruthSettings, cached_explorable_volume
 

@@ -15,9 +15,9 @@ from services.bus.zenoh_bus import ZenohBus, ZenohBusSettings
 from services.process import StopFlag
 from services.sim.service import SimService
 from services.sim.settings import SimServiceSettings
+from services.worlds import load_world
 from shared.bus.base import Bus
 from shared.bus.keys import Keys
-from shared.world import load_world
 from sim.pybullet_sim import PyBulletSim, SimSettings
 
 log = logging.getLogger("octofleet.sim")

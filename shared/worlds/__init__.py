@@ -1,1 +1,1 @@
-"""The shipped worlds (``<name>.yaml``), loaded by ``shared.world.load_world``."""
+"""The shipped worlds (``<name>.yaml``), read by ``services.worlds.load_world``."""

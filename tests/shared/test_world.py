@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
+from services.worlds import load_world, shipped_world_names, shipped_worlds_dir
 from shared.world import (
     Arena,
     Box,
@@ -16,12 +17,9 @@ from shared.world import (
     World,
     WorldError,
     check_robot_count,
-    load_world,
     obstacle_aabb,
     obstacle_footprint_contains,
     parse_world,
-    shipped_world_names,
-    shipped_worlds_dir,
 )
 
 SOURCE = "bad.yaml"

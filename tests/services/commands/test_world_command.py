@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from services.cli import EXIT_BAD_INPUT, main
-from shared.world import shipped_world_names, shipped_worlds_dir
+from services.worlds import shipped_world_names, shipped_worlds_dir
 
 BAD_WORLD = """\
 format: octofleet-world/1

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from services.runner.episode import EpisodeConfig, run_episode
-from shared.world import load_world
+from services.worlds import load_world
 
 pytestmark = pytest.mark.slow
 
@@ -52,6 +52,7 @@ SUMMARY_FIELDS = [
     "sim_s",
     "wall_s",
     "per_robot",
+    "strategy_settings",
 ]
 PER_ROBOT_FIELDS = {"name", "path_length_m", "lateral_stress", "tangential_stress", "collisions"}
 MAX_SIM_S = 40.0
@@ -115,6 +116,10 @@ def test_summary_has_the_contract_fields(two_runs):
     assert s["collisions_total"] == sum(r["collisions"] for r in s["per_robot"])
     assert s["path_length_total_m"] > 0.5  # the robots moved
     assert s["wall_s"] > 0
+    assert s["strategy_settings"]["strategy"] == "oens"
+    assert s["strategy_settings"]["settings"]["unknown_fraction"] == 0.5
+    assert s["strategy_settings"]["coordinator"] == "voronoi"  # two robots: the server ran
+    assert s["strategy_settings"]["coordinator_settings"]["exclusive_m"] == 1.0
     assert json.loads((outs[0] / "summary.json").read_text()) == s
 
 

@@ -1,0 +1,70 @@
+"""Stored thesis-suite summaries: the checker finds a difference, and today's code reproduces a sample of the
+stored runs byte for byte (the whole suite: ``make golden``)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from services.bench.golden import collect, comparable, differences, main, run_key
+
+STORED = Path(__file__).with_name("golden") / "thesis-seeds-1-3.json"
+# A sample cheap enough for every test run: each thesis table's systems on seed 1.
+SAMPLE = [
+    ("thesis-single", 1, "oens"),
+    ("thesis-single", 1, "explore-lite"),
+    ("thesis-single", 1, "oracle"),
+    ("thesis-multi", 2, "oens"),
+    ("thesis-multi", 3, "burgard"),
+]
+
+
+def _summary(**changes) -> dict:
+    base = {"world": "w", "robots": 2, "strategy": "oens", "seed": 1, "sim_s": 10.0, "wall_s": 3.0}
+    return base | changes
+
+
+def test_comparable_drops_wall_time_and_added_fields():
+    s = comparable(_summary(strategy_settings={"a": 1}, cpu_s=1.0))
+    assert "wall_s" not in s and "strategy_settings" not in s and "cpu_s" not in s
+    assert s["sim_s"] == 10.0
+
+
+def test_differences_name_the_run_and_the_field():
+    stored = {run_key(_summary()): comparable(_summary())}
+    assert differences(stored, stored) == []
+    changed = {run_key(_summary()): comparable(_summary(sim_s=10.5))}
+    assert differences(stored, changed) == ["w/oens-2r/seed1: sim_s: stored 10.0, now 10.5"]
+    assert differences(stored, {}) == ["w/oens-2r/seed1: not run"]
+
+
+def test_record_then_check_round_trip(tmp_path):
+    run = tmp_path / "bench" / "runs" / "w" / "oens-2r" / "seed1"
+    run.mkdir(parents=True)
+    (run / "summary.json").write_text(json.dumps(_summary()))
+    stored = tmp_path / "stored.json"
+    assert main(["record", str(tmp_path / "bench"), str(stored)]) == 0
+    assert collect(tmp_path / "bench") == json.loads(stored.read_text())
+    assert main(["check", str(stored), str(tmp_path / "bench")]) == 0
+    (run / "summary.json").write_text(json.dumps(_summary(seed=1, sim_s=11.0)))
+    assert main(["check", str(stored), str(tmp_path / "bench")]) == 1
+    assert main(["check", str(stored), str(tmp_path / "empty")]) == 2
+
+
+def test_stored_copy_covers_the_thesis_suite():
+    stored = json.loads(STORED.read_text())
+    assert len(stored) == 33  # 11 systems x seeds 1-3
+    assert all(set(s) >= {"time_to_explore_s", "per_robot"} for s in stored.values())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("world", "robots", "strategy"), SAMPLE)
+def test_todays_code_reproduces_the_stored_summary(world, robots, strategy):
+    from services.runner.episode import EpisodeConfig, run_episode
+    from services.worlds import load_world
+
+    stored = json.loads(STORED.read_text())
+    summary = run_episode(EpisodeConfig(load_world(world), robots, strategy, seed=1))
+    assert comparable(summary) == stored[run_key(summary)]
