@@ -61,11 +61,5 @@ def test_an_upward_import_breaks_the_lint(tmp_path: Path, importer: str, contrac
 def test_the_unmodified_tree_keeps_every_contract(tmp_path: Path) -> None:
     out = _lint_imports(_copy_tree(tmp_path))
     report = out.stdout + out.stderr
-    heads = CHAIN_HEAD.findall(report)
-    # TEMPORARY: shared/strategies/oracle.py still imports sim.raycast and sim.truth, being fixed now.
-    # This xfails only while oracle's imports are the sole violations (any other one fails the test);
-    # delete this block once they are gone.
-    if out.returncode != 0 and heads and all(src == "shared.strategies.oracle" for src, _ in heads):
-        pytest.xfail(f"known violations, being fixed: {heads}")
     assert out.returncode == 0, report
     assert "0 broken" in report, report
