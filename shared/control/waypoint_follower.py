@@ -27,6 +27,19 @@ class Mode(StrEnum):
     FORWARD = "forward"
     BACKWARD = "backward"
 
+    @property
+    def direction(self) -> int:
+        """Return +1 driving forward, -1 driving backward, 0 turning in place or idle."""
+        return 1 if self is Mode.FORWARD else -1 if self is Mode.BACKWARD else 0
+
+
+@dataclass(frozen=True)
+class Route:
+    """Waypoints (x, y) to follow in order, driving backwards when ``reverse``."""
+
+    waypoints: list[tuple[float, float]]
+    reverse: bool = False
+
 
 def _clamp(v: float, lo: float, hi: float) -> float:
     """Return v limited to [lo, hi]."""
@@ -89,6 +102,10 @@ class WaypointFollower:
         self._waypoints = [(float(x), float(y)) for x, y in waypoints]
         self._reverse = reverse
         self._rotation_left_rad = None
+
+    def follow(self, route: Route) -> None:
+        """Follow ``route``; replaces any task."""
+        self.set_path(route.waypoints, reverse=route.reverse)
 
     def rotate_by(self, angle_rad: float) -> None:
         """Turn in place by angle_rad (counter-clockwise positive, may exceed 2π); replaces any task."""

@@ -8,10 +8,20 @@ the robot explores alone with stage 1, and takes the server's goals again when t
 
 from __future__ import annotations
 
+from enum import StrEnum
+
 import numpy as np
 
 from shared.exploration.goal_set import GoalSet
 from shared.geometry import Pose2D
+
+
+class GoalSource(StrEnum):
+    """Where a goal comes from, in the multiplexer's order of precedence; the values are the wire strings."""
+
+    MANUAL = "manual"
+    SERVER = "server"
+    LOCAL = "local"
 
 
 class ClientModule:
@@ -45,11 +55,11 @@ class ClientModule:
         """Return True while goals messages keep arriving within the timeout."""
         return self.last_goals_s is not None and now_s - self.last_goals_s <= self.server_timeout_s
 
-    def multiplex(self, now_s: float) -> tuple[str, np.ndarray | None]:
-        """Return (source, goal): a manual or server goal while the server has one, else ("local", None)."""
+    def multiplex(self, now_s: float) -> tuple[GoalSource, np.ndarray | None]:
+        """Return (source, goal): a manual or server goal while the server has one, else (LOCAL, None)."""
         if self.server_goal is not None and self.server_alive(now_s):
-            return ("manual" if self.goal_is_manual else "server"), self.server_goal
-        return "local", None
+            return (GoalSource.MANUAL if self.goal_is_manual else GoalSource.SERVER), self.server_goal
+        return GoalSource.LOCAL, None
 
     def reject(self, goal: np.ndarray) -> None:
         """Stop taking ``goal`` from the server while it keeps sending it (it has been reported)."""

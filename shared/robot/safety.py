@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import enum
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -114,3 +115,43 @@ def robot_in_corridor(
         if 0.0 < ahead < length_m + clearance_m and abs(side) < clearance_m and ahead < best_ahead:
             best, best_ahead = k, ahead
     return best
+
+
+@dataclass(frozen=True)
+class CorridorSettings:
+    """The corridor a body sweeps, relative to its radius; metres."""
+
+    side_margin_m: float = 0.02  # half-width beyond the radius: a little slack on either side
+    start_inset_m: float = 0.05  # it begins this far inside the body's front edge, leaving no gap
+
+
+class CorridorProbe:
+    """The corridor ahead of (or behind) a body of ``radius_m``, sampled and classified on the robot's
+    voxel map, swept floor and obstacle memory within the height band ``band_m`` (lo, hi)."""
+
+    def __init__(
+        self,
+        vmap: VoxelMap,
+        swept: SweptArea,
+        memory: ObstacleMemory,
+        band_m: tuple[float, float],
+        radius_m: float,
+        settings: CorridorSettings = CorridorSettings(),
+    ) -> None:
+        self.vmap, self.swept, self.memory = vmap, swept, memory
+        self.band_m = band_m
+        self.radius_m = radius_m
+        self.settings = settings
+
+    def points(self, pose: Pose2D, direction: int, length_m: float) -> np.ndarray:
+        """Return sample points of the corridor out to ``length_m`` from the body's centre."""
+        r, s = self.radius_m, self.settings
+        return corridor_points(pose, direction, r + s.side_margin_m, r - s.start_inset_m, length_m)
+
+    def state(self, pts: np.ndarray) -> Corridor:
+        """Classify the corridor sampled by ``pts``."""
+        return check_corridor(self.vmap, self.swept, self.memory, pts, self.band_m[0], self.band_m[1])
+
+    def is_clear(self, pose: Pose2D, direction: int, travel_m: float) -> bool:
+        """Return True when the straight corridor the body sweeps moving ``travel_m`` is known free."""
+        return self.state(self.points(pose, direction, self.radius_m + travel_m)) is Corridor.CLEAR

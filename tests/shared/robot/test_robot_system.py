@@ -305,7 +305,7 @@ def test_a_server_goal_outside_the_area_widens_the_boundary(runs):
     # The robot accepts the goal (it is not reported unreachable) and drives there.
     run.run_until(run.now + SCAN_S + 1.5, _mode_is("server"))
     assert run.robot.mode == "server"
-    assert not run.robot.unreachable_reports
+    assert not run.robot.pursuit.unreachable_reports
     run.run_until(run.now + 60.0, lambda r: r.sim.truth(NAME).pose.distance_to(*goal_world) < 0.4)
     assert run.sim.truth(NAME).pose.distance_to(*goal_world) < 0.4
     assert run.sim.truth(NAME).collisions == 0

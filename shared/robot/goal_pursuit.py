@@ -1,0 +1,195 @@
+"""Algorithm 5 on the robot: which goal to pursue, and the route to it.
+
+The client module's multiplexer gives a manual or a server goal while the server has one; without a live
+server the strategy's own candidates are tried, best first. A goal is planned to over the robot's maps
+(MapPlanner); a blocked start backs out first (shared/planning/escape.py); a goal with no path is given up,
+locally by telling the strategy, or by reporting it to the server. Each step returns what the robot does
+next, a phase and maybe a route; RobotSystem's phase machine carries it out.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from shared.control.pose_fusion import PoseFusion
+from shared.control.waypoint_follower import Route
+from shared.exploration.goal_set import GoalSet
+from shared.planning.escape import back_out_move
+from shared.robot.client_module import ClientModule, GoalSource
+from shared.robot.map_planner import MapPlanner
+from shared.robot.neighbours import NeighbourTable
+from shared.robot.phase import Phase
+from shared.strategies.base import ExplorationContext, ExplorationStrategy
+
+# What the robot does next: the phase to enter and the route to follow in it (None: keep the follower's
+# task, or clear it in phases that stop); a step that changes nothing returns None.
+Outcome = tuple[Phase, Route | None] | None
+
+
+class RobotBoxedInError(Exception):
+    """The robot's own cell is blocked and no free cell is near: replanning cannot help right now."""
+
+
+@dataclass
+class ActiveGoal:
+    """The goal being pursued and where it came from."""
+
+    source: GoalSource
+    goal: np.ndarray
+    target: tuple[float, float] | None = None
+
+
+class GoalPursuit:
+    """The active goal, its planning and giving up; the goals to report to the server as unreachable."""
+
+    def __init__(
+        self,
+        strategy: ExplorationStrategy,
+        client: ClientModule,
+        maps: MapPlanner,
+        fusion: PoseFusion,
+        neighbours: NeighbourTable,
+        unreachable: GoalSet,
+        rng: np.random.Generator,
+        max_goal_tries: int,
+        min_escape_m: float,
+    ) -> None:
+        self.strategy, self.client, self.maps = strategy, client, maps
+        self.fusion, self.neighbours = fusion, neighbours
+        self.unreachable, self.rng = unreachable, rng
+        self.max_goal_tries = max_goal_tries
+        self.min_escape_m = min_escape_m
+        self.active: ActiveGoal | None = None
+        self.last_plan_s = -math.inf
+        self._last_reconsider_s = -math.inf
+        self.unreachable_reports: list[np.ndarray] = []
+        self.finished_goals = 0
+
+    def context(self, now_s: float) -> ExplorationContext:
+        """Return what the strategy may look at now."""
+        m = self.maps
+        return ExplorationContext(m.vmap, self.fusion.fused(), m.boundary, self.unreachable, now_s, self.rng)
+
+    def step(self, now_s: float, following: bool) -> Outcome:
+        """Run one planning step (the multiplexer's goal, else the strategy's); ``following``: the robot
+        is in its FOLLOW phase. Raises RobotBoxedInError when the robot's own cell is boxed in."""
+        self.last_plan_s = now_s
+        source, goal = self.client.multiplex(now_s)
+        if source is not GoalSource.LOCAL:
+            return self._pursue_external(now_s, source, goal, following)
+        if self.client.server_alive(now_s):
+            self._drop_local_if_any()
+            return (Phase.DONE if self.client.server_done else Phase.WAIT), None
+        return self._pursue_local(now_s)
+
+    def replan(self, now_s: float) -> Outcome:
+        """Plan to the active goal again; give it up (and select anew) when there is no path."""
+        route = self._route_to_active(now_s)
+        if route is not None:
+            return route
+        a, self.active = self.active, None
+        if a is None:
+            return None
+        self.give_up(a, now_s)
+        return Phase.SELECT, None
+
+    def replan_now(self, now_s: float) -> Outcome:
+        """Replan at once (the stuck watch's retry) and count it as this period's planning step."""
+        self.last_plan_s = now_s
+        return self.replan(now_s)
+
+    def abandon(self, now_s: float) -> None:
+        """Give the active goal up, if there is one, and pursue none."""
+        if self.active is not None:
+            self.give_up(self.active, now_s)
+            self.active = None
+
+    def give_up(self, a: ActiveGoal, now_s: float) -> None:
+        """Never pursue goal ``a`` again: locally, or by reporting it to the server."""
+        if a.source is GoalSource.LOCAL:
+            self.strategy.on_unreachable(a.goal, self.context(now_s))
+        else:
+            self._give_up_external(a.goal)
+
+    def finish(self) -> None:
+        """The active goal is reached (and scanned): tell the strategy, or never take it from the server
+        again."""
+        a, self.active = self.active, None
+        if a is None:
+            return
+        self.finished_goals += 1
+        if a.source is GoalSource.LOCAL:
+            self.strategy.on_finished(a.goal, self.context(0.0))
+        else:
+            self._give_up_external(a.goal)  # reached and scanned: the server must not resend it
+
+    def take_unreachable_reports(self) -> list[np.ndarray]:
+        """Return and clear the server goals this robot will not pursue again."""
+        out, self.unreachable_reports = self.unreachable_reports, []
+        return out
+
+    def _give_up_external(self, goal: np.ndarray) -> None:
+        self.unreachable_reports.append(goal)
+        self.client.reject(goal)
+
+    def _drop_local_if_any(self) -> None:
+        if self.active is not None and self.active.source is GoalSource.LOCAL:
+            self.active = None
+
+    def _pursue_external(
+        self, now_s: float, source: GoalSource, goal: np.ndarray, following: bool
+    ) -> Outcome:
+        """Keep following the same manual or server goal, else plan to the new one (reporting it if there
+        is no path)."""
+        a = self.active
+        if a is not None and a.source is source and np.allclose(a.goal, goal) and following:
+            return self.replan(now_s)
+        self.active = ActiveGoal(source, np.asarray(goal, dtype=float))
+        route = self._route_to_active(now_s)
+        if route is not None:
+            return route
+        self._give_up_external(self.active.goal)
+        self.active = None
+        return Phase.WAIT, None
+
+    def _pursue_local(self, now_s: float) -> Outcome:
+        """Keep the strategy's goal while it is still useful, else try its candidates, best first."""
+        ctx = self.context(now_s)
+        if self.active is not None and self.active.source is GoalSource.LOCAL:
+            if now_s - self._last_reconsider_s >= self.strategy.reconsider_period_s:
+                self._last_reconsider_s = now_s
+                if not self.strategy.still_useful(self.active.goal, ctx):
+                    self.active = None
+            if self.active is not None:
+                return self.replan(now_s)
+        self.active = None
+        for goal in self.strategy.candidates(ctx)[: self.max_goal_tries]:
+            self.active = ActiveGoal(GoalSource.LOCAL, np.asarray(goal, dtype=float))
+            route = self._route_to_active(now_s)
+            if route is not None:
+                self._last_reconsider_s = now_s
+                return route
+            self.strategy.on_unreachable(self.active.goal, ctx)
+            self.active = None
+        return (Phase.DONE if len(self.strategy.candidates(ctx)) == 0 else Phase.SELECT), None
+
+    def _route_to_active(self, now_s: float) -> Outcome:
+        """Return the route to the active goal (or the back-out from a blocked start), None with no path.
+
+        Raises RobotBoxedInError when the robot's own cell is blocked with no free cell nearby: that is no
+        fault of the goal, which must not be marked unreachable."""
+        p = self.fusion.fused()
+        goal = (self.active.goal[0], self.active.goal[1])
+        result = self.maps.plan((p.x, p.y), goal, self.neighbours.xy(now_s))
+        if result.escape is not None:
+            target, behind = back_out_move(p, result.escape, self.min_escape_m)
+            return Phase.BACKOUT, Route([target], reverse=behind)
+        if result.start_blocked:
+            raise RobotBoxedInError(result.reason)
+        if result.waypoints is None:
+            return None
+        self.active.target = result.target
+        return Phase.FOLLOW, Route(result.waypoints)

@@ -1,0 +1,122 @@
+"""Making way for another robot (the right of way of right_of_way.py, carried out): when a robot has waited
+on this one long enough, this one drives to the nearest spot clear of that robot's predicted path, holds it
+until the robot has passed, and looks for a better spot if it still waits."""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from shared.control.waypoint_follower import Route
+from shared.geometry import Pose2D
+from shared.robot.map_planner import MapPlanner
+from shared.robot.neighbours import Neighbour, NeighbourTable
+from shared.robot.right_of_way import RightOfWaySettings, must_yield, polyline_points, yield_spot
+
+
+@dataclass
+class Yielding:
+    """This robot makes way for ``other`` since ``since_s``; it last chose a spot at ``moved_s``."""
+
+    other: str
+    since_s: float
+    moved_s: float
+
+
+class HoldVerdict(enum.Enum):
+    """What a yielding robot does next."""
+
+    HOLD = "hold"  # stay (or keep driving to the spot)
+    RETRY = "retry"  # the other robot still waits: choose a spot again from here
+    END = "end"  # it has passed, left, or the hold took too long
+
+
+class Yielder:
+    """The yield in progress, if any, and the choice of where to make way."""
+
+    def __init__(
+        self,
+        me: str,
+        settings: RightOfWaySettings,
+        resolution_m: float,
+        maps: MapPlanner,
+        neighbours: NeighbourTable,
+    ) -> None:
+        self.me = me
+        self.settings = settings
+        self.resolution_m = resolution_m
+        self.maps = maps
+        self.neighbours = neighbours
+        self.current: Yielding | None = None
+
+    def asked_by(self, now_s: float, my_waiting_on: str) -> tuple[str, Neighbour] | None:
+        """Return the first live robot (by name) that has waited on this one for ``yield_after_s`` and
+        has the right of way, None if there is none."""
+        for name, n in self.neighbours.live(now_s):
+            if n.waiting_since_s is None or now_s - n.waiting_since_s < self.settings.yield_after_s:
+                continue
+            if must_yield(self.me, my_waiting_on, name, n.waiting_on):
+                return name, n
+        return None
+
+    def begin(
+        self, now_s: float, name: str, n: Neighbour, pose: Pose2D, since_s: float | None = None
+    ) -> Route | None:
+        """Start (or, with ``since_s``, renew) making way for robot ``name``; return the route to the spot
+        clear of its way, None to stay put (no such spot, or no path to it)."""
+        p = pose
+        others = self.neighbours.xy(now_s)
+        grid = self.maps.grid([(p.x, p.y), n.xy])
+        blocked = self.maps.blocked(grid, others)
+        spot = yield_spot(grid, blocked, (p.x, p.y), n.xy, self.predicted_path(n), self.settings)
+        self.current = Yielding(name, now_s if since_s is None else since_s, now_s)
+        if spot is None:
+            return None
+        plan = self.maps.plan((p.x, p.y), spot, others)
+        if not plan.waypoints:
+            return None
+        first = plan.waypoints[0]
+        behind = math.cos(math.atan2(first[1] - p.y, first[0] - p.x) - p.yaw) < 0.0
+        return Route(plan.waypoints, reverse=behind)
+
+    def predicted_path(self, n: Neighbour) -> np.ndarray:
+        """Return points along the ways robot ``n`` may go: straight along its heading (the corridor its
+        look-ahead watches), and its path to its goal as planned on this robot's map."""
+        row, res = self.settings, self.resolution_m
+        end = (n.xy[0] + row.path_horizon_m * math.cos(n.yaw), n.xy[1] + row.path_horizon_m * math.sin(n.yaw))
+        ahead = polyline_points([n.xy, end], res, row.path_horizon_m)
+        if n.goal_xy is None:
+            return ahead
+        plan = self.maps.plan(n.xy, n.goal_xy, [])
+        if not plan.waypoints:
+            return ahead
+        return np.vstack([ahead, polyline_points([n.xy, *plan.waypoints], res, row.path_horizon_m)])
+
+    def hold(self, now_s: float, pose: Pose2D, arrived: bool) -> HoldVerdict:
+        """Judge the yield in progress; ``arrived``: the robot has reached its spot (or stays put).
+
+        It ends once the other robot has passed or gone (or after ``hold_max_s``); if that robot still waits
+        on this one ``yield_after_s`` after the spot was chosen, a better spot is chosen from here."""
+        y, row = self.current, self.settings
+        n = self.neighbours.get(y.other) if y is not None else None
+        gone = self.neighbours.is_gone(n, now_s)
+        if y is None or now_s - y.since_s >= row.hold_max_s or (arrived and gone):
+            return HoldVerdict.END
+        if arrived and n.waiting_on == self.me:
+            late = now_s - max(y.moved_s, n.waiting_since_s or 0.0) >= row.yield_after_s
+            return HoldVerdict.RETRY if late else HoldVerdict.HOLD
+        if arrived and pose.distance_to(*n.xy) >= row.pass_distance_m:
+            return HoldVerdict.END
+        return HoldVerdict.HOLD
+
+    def retry(self, now_s: float, pose: Pose2D) -> Route | None:
+        """Choose a spot again for the robot being yielded to, keeping when the yield began."""
+        y = self.current
+        return self.begin(now_s, y.other, self.neighbours.get(y.other), pose, since_s=y.since_s)
+
+    def end(self) -> None:
+        """Stop yielding."""
+        self.current = None
