@@ -38,3 +38,6 @@ class RobotBody:
     def memory_filter_radius_m(self) -> float:
         """Return the radius around another robot within which returns never enter the sticky memory."""
         return self.radius_m + self.memory_radius_margin_m
+
+
+DEFAULT_BODY = RobotBody()  # the one place the configs take their default geometry from

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 import pybullet as p
 
+from shared.body import DEFAULT_BODY, RobotBody
 from shared.geometry import Pose2D, wrap_angle
 from shared.sensor import SensorSpec, ray_directions
 from shared.world import Box, Cylinder, Sphere, World
@@ -37,15 +38,18 @@ RAYCASTERS = ("open3d", "pybullet")
 
 @dataclass(frozen=True)
 class SimSettings:
-    """Physics, robot limits and noise of the simulation (units in the names)."""
+    """Physics, robot limits and noise of the simulation (units in the names).
+
+    The robot's radius and height are stored flat (tests and callers set and read them by name), with the
+    defaults of the one RobotBody; ``body`` returns them as a RobotBody."""
 
     physics_dt_s: float = 1.0 / 120.0
     max_speed_mps: float = 0.4
     max_yaw_rate_radps: float = 1.2
     max_accel_mps2: float = 0.6
     max_yaw_accel_radps2: float = 2.5
-    robot_radius_m: float = 0.18
-    robot_height_m: float = 0.45
+    robot_radius_m: float = DEFAULT_BODY.radius_m
+    robot_height_m: float = DEFAULT_BODY.height_m
     # Odometry random walk: 1 sigma after 1 m (1 rad), growing with the square root of distance (angle).
     odom_trans_noise_frac: float = 0.02
     odom_yaw_noise_frac: float = 0.02
@@ -88,6 +92,11 @@ class SimSettings:
             raise ValueError("SimSettings.sensor must be a SensorSpec")
         if self.raycaster not in RAYCASTERS:
             raise ValueError(f"SimSettings.raycaster must be one of {RAYCASTERS}, got {self.raycaster!r}")
+
+    @property
+    def body(self) -> RobotBody:
+        """Return the simulated robots' body."""
+        return RobotBody(radius_m=self.robot_radius_m, height_m=self.robot_height_m)
 
 
 class _Robot:

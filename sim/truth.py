@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 from scipy import ndimage
 
+from shared.body import DEFAULT_BODY, RobotBody
 from shared.evaluation import ExplorableVolume
 from shared.mapping.voxel_map import VoxelMap
 from shared.sensor import SensorSpec, ray_directions
@@ -30,16 +31,29 @@ TRUTH_VERSION = 1
 
 @dataclass(frozen=True)
 class TruthSettings:
-    """How densely to sweep; lengths in metres."""
+    """How densely to sweep; lengths in metres.
+
+    The robot's radius (the footprint's clearance) and height are stored flat, as the cache key has always
+    held them, with the defaults of the one RobotBody; ``of_body`` builds the settings from a body."""
 
     sensor: SensorSpec = SensorSpec()
-    robot_radius_m: float = 0.18
-    robot_height_m: float = 0.45
+    robot_radius_m: float = DEFAULT_BODY.radius_m
+    robot_height_m: float = DEFAULT_BODY.height_m
     resolution_m: float = 0.05
     floor_cell_m: float = 0.05
     pose_spacing_m: float = 0.3
     headings: int = 8
     poses_per_batch: int = 40
+
+    @classmethod
+    def of_body(cls, body: RobotBody, **kwargs) -> TruthSettings:
+        """Return the settings for robots of ``body`` (the other fields from ``kwargs`` or defaults)."""
+        return cls(robot_radius_m=body.radius_m, robot_height_m=body.height_m, **kwargs)
+
+    @property
+    def body(self) -> RobotBody:
+        """Return the body whose footprint and height the truth assumes."""
+        return RobotBody(radius_m=self.robot_radius_m, height_m=self.robot_height_m)
 
 
 def reachable_floor(world: World, s: TruthSettings) -> tuple[np.ndarray, np.ndarray]:

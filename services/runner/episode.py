@@ -70,7 +70,7 @@ def build_episode(cfg: EpisodeConfig) -> Episode:
     strategy_settings = STRATEGIES.settings(cfg.strategy, cfg.overrides.strategy)
     knowledge = TrueWorldKnowledge(cfg.world) if strat.needs_world else None
     truth = cached_explorable_volume(
-        cfg.world, TruthSettings(sensor=cfg.sim.sensor, robot_radius_m=cfg.sim.robot_radius_m)
+        cfg.world, TruthSettings.of_body(cfg.sim.body, sensor=cfg.sim.sensor)
     )
     net = InMemoryNetwork()
     backend = PyBulletSim(cfg.world, cfg.sim, seed=cfg.seed)
