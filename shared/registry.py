@@ -1,9 +1,9 @@
 """Registries by name with settings dataclasses (LeRobot's pattern), for strategies and coordinators alike.
 
 A registered class names itself (``name``) and its settings (``Settings``, a frozen dataclass whose fields
-carry units in their names). ``Registry.make(name, overrides)`` builds the settings from their defaults and
-``key=value`` overrides, refusing unknown keys, and instantiates the class with them. Modules listed in
-``modules`` are imported on first use, so that registering a class is defining it in one of those files.
+carry units in their names). ``Registry.settings(name, overrides)`` builds the settings from their defaults
+and ``key=value`` overrides, refusing unknown keys, and ``Registry.make`` instantiates the class with them.
+Every module of the registry's package is imported on first use, so that adding a class is adding a file.
 """
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import math
+import pkgutil
 import types
 import typing
 from collections.abc import Mapping
@@ -39,11 +40,11 @@ class NoSettings:
 
 
 class Registry(Generic[T]):
-    """Classes of one role (strategy, coordinator) by name, loaded lazily from ``modules``."""
+    """Classes of one role (strategy, coordinator) by name, loaded lazily from the modules of ``package``."""
 
-    def __init__(self, role: str, modules: list[str]) -> None:
+    def __init__(self, role: str, package: str) -> None:
         self.role = role
-        self.modules = modules
+        self.package = package
         self._classes: dict[str, type[T]] = {}
         self._loaded = False
 
@@ -61,12 +62,9 @@ class Registry(Generic[T]):
     def _load(self) -> None:
         if self._loaded:
             return
-        for module in self.modules:
-            try:
-                importlib.import_module(module)
-            except ModuleNotFoundError as exc:
-                if exc.name != module:
-                    raise
+        root = importlib.import_module(self.package)
+        for info in sorted(pkgutil.iter_modules(root.__path__), key=lambda m: m.name):
+            importlib.import_module(f"{self.package}.{info.name}")
         self._loaded = True
 
     def names(self) -> list[str]:

@@ -1,7 +1,7 @@
 """The Coordinator interface (server side: who explores which goal) and its registry by name.
 
-Adding a coordinator is adding a file that subclasses ``Coordinator``, gives it a ``Settings`` dataclass,
-decorates it with ``@register`` and is named in ``COORDINATOR_MODULES``.
+Adding a coordinator is adding a file to shared/coordination that subclasses ``Coordinator``, gives it a
+``Settings`` dataclass and decorates it with ``@register``.
 """
 
 from __future__ import annotations
@@ -13,11 +13,6 @@ from typing import Any, ClassVar
 import numpy as np
 
 from shared.registry import NoSettings, Registry
-
-COORDINATOR_MODULES = [
-    "shared.coordination.voronoi_coordinator",
-    "shared.coordination.burgard_coordinator",
-]
 
 
 class Coordinator(ABC):
@@ -36,7 +31,8 @@ class Coordinator(ABC):
         """Return one goal (3,) or None for every robot named in ``robots``."""
 
 
-COORDINATORS: Registry[Coordinator] = Registry("coordinator", COORDINATOR_MODULES)
+# Every module of shared/coordination is imported on first use; each registers its classes.
+COORDINATORS: Registry[Coordinator] = Registry("coordinator", "shared.coordination")
 register = COORDINATORS.register
 
 

@@ -2,8 +2,8 @@
 
 A strategy decides *where to go next* on a robot; everything else (mapping, planning, control, the client)
 is shared, so that strategies differ only in goal selection. Adding a strategy is adding a file here that
-subclasses ``ExplorationStrategy`` with a ``name`` and decorates it with ``@register``, and naming the
-module in ``STRATEGY_MODULES``.
+subclasses ``ExplorationStrategy`` with a ``name`` and a ``Settings`` dataclass and decorates it with
+``@register``: every module here is imported when a strategy is first looked up.
 """
 
 from shared.strategies.base import (

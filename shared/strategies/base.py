@@ -15,15 +15,6 @@ from shared.geometry import Pose2D
 from shared.mapping.voxel_map import VoxelMap
 from shared.registry import NoSettings, Registry
 
-# Modules that hold strategies; each registers its classes on import.
-STRATEGY_MODULES = [
-    "shared.strategies.oens",
-    "shared.strategies.random_walk",
-    "shared.strategies.explore_lite",
-    "shared.strategies.burgard",
-    "shared.strategies.oracle",
-]
-
 
 @dataclass
 class ExplorationContext:
@@ -74,7 +65,8 @@ class ExplorationStrategy(ABC):
         return None
 
 
-STRATEGIES: Registry[ExplorationStrategy] = Registry("strategy", STRATEGY_MODULES)
+# Every module of shared/strategies is imported on first use; each registers its classes.
+STRATEGIES: Registry[ExplorationStrategy] = Registry("strategy", "shared.strategies")
 register = STRATEGIES.register
 
 
