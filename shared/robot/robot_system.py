@@ -24,14 +24,14 @@ import numpy as np
 from shared.body import RobotBody
 from shared.boundary import Boundary
 from shared.control.pose_fusion import PoseFusion
-from shared.control.waypoint_follower import ControlLimits, Mode, WaypointFollower
+from shared.control.waypoint_follower import ControlLimits, Mode, Route, WaypointFollower
 from shared.exploration.goal_set import GoalSet
 from shared.geometry import Aabb, Pose2D
 from shared.mapping.voxel_map import VoxelMap
 from shared.merging import CloudFrame, near_robots, split_robot_hits
 from shared.planning.planning_module import PlanningModule, PlanningSettings
 from shared.robot.client_module import ClientModule, GoalSource
-from shared.robot.goal_pursuit import GoalPursuit, Outcome, RobotBoxedInError
+from shared.robot.goal_pursuit import GoalPursuit, RobotBoxedInError
 from shared.robot.look_ahead import LookAhead, LookAheadSettings
 from shared.robot.map_planner import MapPlanner
 from shared.robot.neighbours import NeighbourTable
@@ -103,8 +103,8 @@ class RobotMode(StrEnum):
 class RobotSystem:
     """One robot's exploration stack, with no I/O: the phase machine over its collaborators.
 
-    Over 20 methods: 13 are the service's inputs and outputs (mostly one-line delegations); the others
-    are the phase machine's transitions, each carrying out one collaborator's decision."""
+    Over 20 methods: 12 are the service's inputs and outputs (mostly one-line delegations); the others are
+    the constructor and the phase machine, whose methods each carry out one collaborator's decision."""
 
     def __init__(self, cfg: RobotConfig, strategy: ExplorationStrategy, seed: int = 0) -> None:
         self.cfg = cfg
@@ -133,8 +133,7 @@ class RobotSystem:
         self.stall_watch = StallWatch(cfg.stall_s, cfg.stall)
         self.stuck_watch = StuckWatch(cfg.stuck_replan_s, cfg.stuck_abandon_s, cfg.robot_wait_abandon_s)
         self.phase = Phase.START
-        self.frames_integrated = 0
-        self._seq = 0
+        self.frames_integrated = 0  # also the sequence number of the last cloud frame
         self.stalls = self.peeks = self.boxed_in = self.yields = 0
         self.waiting_on = ""  # the robot that stops this one's look-ahead right now
 
@@ -144,11 +143,6 @@ class RobotSystem:
     def pose(self) -> Pose2D:
         """Return the fused pose (Algorithm 6) in the robot's own frame."""
         return self.fusion.fused()
-
-    @property
-    def boundary(self) -> Boundary:
-        """Return the exploration boundary in the robot's own frame."""
-        return self.maps.boundary
 
     def on_odometry(self, pose: Pose2D) -> None:
         """Take a high-rate odometry pose."""
@@ -171,10 +165,8 @@ class RobotSystem:
         self.map.insert_scan(origin, hits, ends)
         self.memory.add_hits(hits[~near_robots(hits, others, body.memory_filter_radius_m(), height)])
         self.frames_integrated += 1
-        self._seq += 1
-        return CloudFrame(
-            self.cfg.name, self._seq, stamp_s, origin, hits.astype(np.float32), ends.astype(np.float32), p
-        )
+        seq, hits, ends = self.frames_integrated, hits.astype(np.float32), ends.astype(np.float32)
+        return CloudFrame(self.cfg.name, seq, stamp_s, origin, hits, ends, p)
 
     def on_goals(self, now_s: float, goals: dict, manual: list[str], done: bool) -> None:
         """Take the server's goals message; widen the boundary so this robot's goal fits (Fig. 4.15)."""
@@ -183,13 +175,8 @@ class RobotSystem:
             self.maps.boundary = self.maps.boundary.widened_to(goal[0], goal[1], self.cfg.boundary_margin_m)
 
     def on_neighbour(
-        self,
-        name: str,
-        initial_pose_fleet: Pose2D,
-        pose_own: Pose2D,
-        stamp_s: float,
-        goal_own: tuple | None = None,
-        waiting_on: str = "",
+        self, name: str, initial_pose_fleet: Pose2D, pose_own: Pose2D, stamp_s: float,
+        goal_own: tuple | None = None, waiting_on: str = "",
     ) -> None:
         """Take another robot's report (pose and goal in its own frame, the robot it waits on)."""
         self.neighbours.report(name, initial_pose_fleet, pose_own, stamp_s, goal_own, waiting_on)
@@ -246,49 +233,37 @@ class RobotSystem:
     def _advance(self, now_s: float) -> None:
         """Move the exploration loop on by one step of its current phase."""
         if self.phase is Phase.START:
-            self._begin_scan() if self.cfg.scan_at_start else self._set_phase(Phase.SELECT)
+            self._enter(Phase.SCAN if self.cfg.scan_at_start else Phase.SELECT)
         elif self.phase in (Phase.SCAN, Phase.BACKOUT):
             if self.follower.done:
-                self._after_motion(now_s)
+                self._motion_done(now_s)
         elif self.phase is Phase.FOLLOW and self.follower.done:
-            self._arrived(now_s)
+            self._motion_done(now_s)
         elif now_s - self.pursuit.last_plan_s >= self.cfg.replan_period_s or self.phase is Phase.SELECT:
             self._plan_step_safely(now_s)
 
-    def _set_phase(self, phase: Phase) -> None:
-        """Enter ``phase``; the phases in which the robot stands still drop the follower's task."""
+    def _enter(self, phase: Phase, route: Route | None = None) -> None:
+        """Enter ``phase``, following ``route`` if one is given. Entry actions: SCAN turns a full circle in
+        place; WAIT, DONE and SELECT stand still, so they drop the follower's task."""
+        if route is not None:
+            self.follower.follow(route)
+        elif phase is Phase.SCAN:
+            self.follower.rotate_by(FULL_TURN_RAD)
         self.phase = phase
         if phase in (Phase.WAIT, Phase.DONE, Phase.SELECT):
             self.follower.clear()
 
-    def _apply(self, outcome: Outcome) -> None:
-        """Carry out a collaborator's decision: follow its route, if any, and enter its phase."""
-        if outcome is None:
-            return
-        phase, route = outcome
-        if route is not None:
-            self.follower.follow(route)
-        self._set_phase(phase)
-
-    def _begin_scan(self) -> None:
-        self.follower.rotate_by(FULL_TURN_RAD)
-        self._set_phase(Phase.SCAN)
-
-    def _after_motion(self, now_s: float) -> None:
-        """A scan or a back-out is over: a scan finishes the goal; then select the next one."""
-        if self.phase is Phase.SCAN:
-            self.pursuit.finish()
-        self._set_phase(Phase.SELECT)
-        self._plan_step_safely(now_s)
-
-    def _arrived(self, now_s: float) -> None:
-        """The path is driven: scan at a server goal (or when the strategy scans), else select the next."""
+    def _motion_done(self, now_s: float) -> None:
+        """The follower's task is over. At the end of a path, scan at a server goal (or when the strategy
+        scans) or finish the goal; a scan finishes its goal; then select the next one."""
         a = self.pursuit.active
-        if a is not None and (a.source is GoalSource.SERVER or self.strategy.scan_on_arrival):
-            self._begin_scan()
+        scans = a is not None and (a.source is GoalSource.SERVER or self.strategy.scan_on_arrival)
+        if self.phase is Phase.FOLLOW and scans:
+            self._enter(Phase.SCAN)
             return
-        self.pursuit.finish()
-        self._set_phase(Phase.SELECT)
+        if self.phase in (Phase.FOLLOW, Phase.SCAN):
+            self.pursuit.finish()
+        self._enter(Phase.SELECT)
         self._plan_step_safely(now_s)
 
     def _plan_step_safely(self, now_s: float) -> None:
@@ -297,9 +272,10 @@ class RobotSystem:
             outcome = self.pursuit.step(now_s, following=self.phase is Phase.FOLLOW)
         except RobotBoxedInError:
             self.boxed_in += 1
-            self._begin_scan()
+            self._enter(Phase.SCAN)
             return
-        self._apply(outcome)
+        if outcome is not None:
+            self._enter(*outcome)
 
     # --- right of way and the motion guards ---------------------------------------------------------
 
@@ -310,10 +286,10 @@ class RobotSystem:
             verdict = self.yielder.hold(now_s, self.pose, arrived=self.follower.done)
             if verdict is HoldVerdict.END:
                 self.yielder.end()
-                self._set_phase(Phase.SELECT)
+                self._enter(Phase.SELECT)
                 self._plan_step_safely(now_s)
             elif verdict is HoldVerdict.RETRY:
-                self._apply((Phase.YIELD, self.yielder.retry(now_s, self.pose)))
+                self._enter(Phase.YIELD, self.yielder.retry(now_s, self.pose))
             return True
         if self.phase in (Phase.START, Phase.SCAN, Phase.BACKOUT):
             return False
@@ -321,7 +297,7 @@ class RobotSystem:
         if asked is None:
             return False
         self.yields += 1
-        self._apply((Phase.YIELD, self.yielder.begin(now_s, *asked, self.pose)))
+        self._enter(Phase.YIELD, self.yielder.begin(now_s, *asked, self.pose))
         return True
 
     def _look_ahead(self, now_s: float) -> bool:
@@ -345,7 +321,7 @@ class RobotSystem:
             if route is None:
                 return False
             self.peeks += 1
-            self._apply((Phase.YIELD if self.phase is Phase.YIELD else Phase.BACKOUT, route))
+            self._enter(Phase.YIELD if self.phase is Phase.YIELD else Phase.BACKOUT, route)
             return True
         return verdict.state is Corridor.BLOCKED
 
@@ -359,20 +335,17 @@ class RobotSystem:
         if self.phase is not Phase.YIELD:
             self.pursuit.abandon(now_s)
         self.yielder.end()
-        self._apply((Phase.BACKOUT, self.stall_watch.back_off(p, cmd[0])))
+        self._enter(Phase.BACKOUT, self.stall_watch.back_off(p, cmd[0]))
 
     def _watch_stuck(self, now_s: float, blocked: bool) -> None:
         """Replan, then give the goal up, when the look-ahead keeps the robot stopped (a yielding robot
         just holds: its hold ends by itself)."""
-        action = self.stuck_watch.update(
-            now_s,
-            held=blocked and self.phase is not Phase.YIELD,
-            by_robot=bool(self.waiting_on),
-            has_goal=self.pursuit.active is not None,
-            last_plan_s=self.pursuit.last_plan_s,
-        )
+        held, goal = blocked and self.phase is not Phase.YIELD, self.pursuit.active is not None
+        action = self.stuck_watch.update(now_s, held, bool(self.waiting_on), goal, self.pursuit.last_plan_s)
         if action is StuckAction.ABANDON:
             self.pursuit.abandon(now_s)
-            self._set_phase(Phase.SELECT)
+            self._enter(Phase.SELECT)
         elif action is StuckAction.REPLAN:
-            self._apply(self.pursuit.replan_now(now_s))
+            outcome = self.pursuit.replan_now(now_s)
+            if outcome is not None:
+                self._enter(*outcome)

@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from shared.body import RobotBody
 from shared.boundary import Boundary
 from shared.coordination.coordinator import Coordinator
 from shared.exploration.goal_set import GoalSet
@@ -33,8 +34,7 @@ class ServerConfig:
     map_resolution_m: float = 0.05
     clusters: ClusterGoalSettings = ClusterGoalSettings()  # Algorithm 1 on the merged map
     unreachable_tolerance_m: float = 0.15
-    robot_radius_m: float = 0.18
-    robot_height_m: float = 0.45
+    body: RobotBody = RobotBody()  # the robots' bodies, cut out of each other's frames
     max_frames_per_cycle: int = 400
     robot_timeout_s: float = 10.0
     # Several robots pass near a goal, so a goal that none of them explored goes stale sooner than alone.
@@ -212,7 +212,7 @@ class ServerCore:
         f = frame.transformed(rec.T_root_robot)
         others = [(r.pose_root.x, r.pose_root.y) for r in self.robots.values() if r.name != frame.robot]
         hits, free_ends = split_robot_hits(
-            f.origin, f.hits, others, self.cfg.robot_radius_m + 0.12, self.cfg.robot_height_m + 0.1
+            f.origin, f.hits, others, self.cfg.body.filter_radius_m(), self.cfg.body.filter_height_m()
         )
         ends = np.concatenate([f.ends, free_ends]) if len(free_ends) else f.ends
         self.map.insert_scan(f.origin, hits, ends)

@@ -2,7 +2,7 @@ import math
 
 import pytest
 
-from shared.control.waypoint_follower import ControlLimits, Mode, WaypointFollower
+from shared.control.waypoint_follower import ControlLimits, Mode, Route, WaypointFollower
 from shared.geometry import Pose2D, wrap_angle
 
 DT = 0.05
@@ -146,3 +146,15 @@ def test_clear_brakes_to_idle():
     assert f.done
     v, _ = f.update(pose, DT)
     assert v == pytest.approx(v_before - f.limits.max_accel_mps2 * DT) and f.mode == Mode.IDLE
+
+
+def test_mode_direction_is_the_sign_of_the_drive():
+    assert [m.direction for m in (Mode.FORWARD, Mode.BACKWARD, Mode.ROTATE, Mode.IDLE)] == [1, -1, 0, 0]
+
+
+def test_following_a_route_is_setting_its_path():
+    f = WaypointFollower()
+    f.follow(Route([(-1.0, 0.0)], reverse=True))
+    assert f.remaining_waypoints == [(-1.0, 0.0)]
+    v, _ = f.update(Pose2D(), DT)
+    assert v < 0.0 and f.mode is Mode.BACKWARD

@@ -7,6 +7,8 @@ import math
 import numpy as np
 
 from shared.mapping.voxel_map import VoxelMap
+from shared.robot.obstacle_memory import ObstacleMemory
+from shared.robot.safety import CorridorProbe, SweptArea
 
 RES = 0.05
 
@@ -38,3 +40,16 @@ def wall_y(vmap: VoxelMap, y: float, x0: float, x1: float, from_y: float, z0=0.0
         for x in centres(x0, x1):
             for z in centres(z0, z1):
                 vmap.insert_scan(np.array([x, from_y, z]), np.array([[x, y, z]]), np.zeros((0, 3)))
+
+
+BAND_M = (0.08, 0.55)  # the planner's default height band
+RADIUS_M = 0.18
+
+
+def corridor_probe(
+    vmap: VoxelMap, swept: SweptArea | None = None, memory: ObstacleMemory | None = None
+) -> CorridorProbe:
+    """Return a CorridorProbe for a 0.18 m body on ``vmap`` (an empty swept area and memory by default)."""
+    swept = swept if swept is not None else SweptArea(RES, RADIUS_M)
+    memory = memory if memory is not None else ObstacleMemory(RES, *BAND_M)
+    return CorridorProbe(vmap, swept, memory, BAND_M, RADIUS_M)

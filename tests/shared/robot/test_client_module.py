@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from shared.geometry import Pose2D
-from shared.robot.client_module import ClientModule
+from shared.robot.client_module import ClientModule, GoalSource
 
 TIMEOUT_S = 5.0
 
@@ -40,7 +40,7 @@ def test_multiplexer_server_goal_beats_local():
     c = _client()
     c.on_goals(1.0, {"r2": (2.0, 0.0, 0.2)}, [], False)
     source, goal = c.multiplex(1.5)
-    assert source == "server"
+    assert source is GoalSource.SERVER and source == "server"  # the wire string
     np.testing.assert_allclose(goal, [2.0, 0.0, 0.2])
 
 
@@ -50,7 +50,7 @@ def test_multiplexer_manual_goal_beats_server_goal():
     assert c.multiplex(1.0)[0] == "server"
     c.on_goals(1.2, {"r2": (-3.0, 1.0, 0.0)}, ["r2"], False)
     source, goal = c.multiplex(1.3)
-    assert source == "manual"
+    assert source is GoalSource.MANUAL and source == "manual"
     np.testing.assert_allclose(goal, [-3.0, 1.0, 0.0])
     # Manual status applies only to the robot named in ``manual``.
     other = _client("r3")

@@ -289,13 +289,13 @@ def test_a_server_goal_outside_the_area_widens_the_boundary(runs):
     world = World(base.name, "", base.arena, Aabb((0.0, 0.0, 0.0), (2.0, 2.0, 0.5)), (), base.starts)
     run = runs(world)
     run.run_until(8.0)
-    before = run.robot.boundary
+    before = run.robot.maps.boundary
     goal_world = (3.2, 3.0)
     gx, gy = run.start.inverse().transform_point(*goal_world)
     assert not before.contains_xy(np.array([[gx, gy]]))[0]
     run.goals_msg = lambda now: {NAME: (gx, gy, 0.25)}
     run.run_until(run.now + 0.1)
-    after = run.robot.boundary
+    after = run.robot.maps.boundary
     margin = run.robot.cfg.boundary_margin_m
     assert after is not before
     assert after.contains_xy(np.array([[gx, gy]]))[0]
