@@ -205,3 +205,24 @@ def test_python_dash_m_services_cli_bad_input_exits_2(cache_dir):
         command=[sys.executable, "-m", "services.cli"],
     )
     assert r.returncode == 2, r.stderr
+
+
+def test_strategy_and_coordinator_settings_reach_the_robots_and_the_server(cache_dir, world_file):
+    from services.runner.episode import _close, build_episode
+    from services.strategy_settings import StrategyOverrides
+    from shared.world import parse_world
+
+    world = parse_world(world_file.read_text(), str(world_file))
+    overrides = StrategyOverrides(
+        strategy={"unknown_fraction": "0.7", "min_goal_distance_m": "0.6"},
+        coordinator={"exclusive_m": "2.5"},
+    )
+    ep = build_episode(EpisodeConfig(world, 2, "oens", 3, overrides=overrides))
+    try:
+        for robot in ep.robots:
+            strategy = robot.system.strategy
+            assert strategy.clusters.unknown_fraction == 0.7 and strategy.min_goal_distance_m == 0.6
+        assert ep.server.core.coordinator.exclusive_m == 2.5
+        assert ep.server.core.cfg.clusters.unknown_fraction == 0.7  # Algorithm 1 on the merged map too
+    finally:
+        _close(ep)
