@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from shared.geometry import Aabb, Pose2D
 from shared.boundary import Boundary
+from shared.geometry import Aabb, Pose2D
 
 BOX = Aabb((0.0, 0.0, 0.0), (2.0, 1.0, 0.5))
 

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from shared.boundary import Boundary
 from shared.exploration.frontier_search import Frontier
 from shared.exploration.goal_set import GoalSet
 from shared.geometry import Aabb, Pose2D
 from shared.mapping import FREE
 from shared.mapping.voxel_map import VoxelMap
-from shared.boundary import Boundary
 from shared.strategies import ExplorationContext, make_strategy
 
 
