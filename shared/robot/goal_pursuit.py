@@ -122,7 +122,7 @@ class GoalPursuit:
             return
         self.finished_goals += 1
         if a.source is GoalSource.LOCAL:
-            self.strategy.on_finished(a.goal, self.context(0.0))
+            self.strategy.on_finished(a.goal, self.context(0.0))  # finishing reads no clock: time 0 s
         else:
             self._give_up_external(a.goal)  # reached and scanned: the server must not resend it
 
