@@ -97,8 +97,11 @@ class GoalPursuit:
         return Phase.SELECT, None
 
     def replan_now(self, now_s: float) -> Outcome:
-        """Replan at once (the stuck watch's retry) and count it as this period's planning step."""
+        """Replan at once (the stuck watch's retry) and count it as this period's planning step. Held up
+        with no goal (e.g. backing off after a stall), there is nothing to replan: stop and select anew."""
         self.last_plan_s = now_s
+        if self.active is None:
+            return Phase.SELECT, None
         return self.replan(now_s)
 
     def abandon(self, now_s: float) -> None:

@@ -346,6 +346,10 @@ class RobotSystem:
             self.pursuit.abandon(now_s)
             self._enter(Phase.SELECT)
         elif action is StuckAction.REPLAN:
-            outcome = self.pursuit.replan_now(now_s)
+            try:
+                outcome = self.pursuit.replan_now(now_s)
+            except RobotBoxedInError:  # as in a planning step: refresh the map, it is no fault of the goal
+                self.boxed_in += 1
+                outcome = Phase.SCAN, None
             if outcome is not None:
                 self._enter(*outcome)

@@ -53,3 +53,30 @@ def test_without_a_goal_there_is_nothing_to_abandon():
     w = watch()
     held(w, 0.0, has_goal=False)
     assert held(w, 100.0, has_goal=False, last_plan_s=100.0) is StuckAction.NONE
+
+
+# ---- on a RobotSystem with no goal ------------------------------------------------------------------
+
+DT_S = 0.05
+
+
+def test_held_up_backing_off_with_no_goal_selects_anew_instead_of_crashing():
+    """A robot backing off with no goal (as after a stall gives its goal up), held by another robot behind
+    it past the replan time: the stuck watch's replan has nothing to plan to. It used to raise
+    AttributeError ('NoneType' object has no attribute 'goal') from the planner; now it stops and selects."""
+    from shared.geometry import Aabb, Pose2D
+    from shared.robot.robot_system import Phase, RobotConfig, RobotSystem
+    from shared.strategies.oens import Oens
+
+    r = RobotSystem(RobotConfig("r1", Pose2D(), Aabb((-3.0, -3.0, 0.0), (3.0, 3.0, 0.5))), Oens())
+    r.on_odometry(Pose2D())
+    r.phase = Phase.BACKOUT
+    r.follower.set_path([(-1.0, 0.0)], reverse=True)
+    assert r.pursuit.active is None
+    phases = []
+    for k in range(int((REPLAN_S + 1.0) / DT_S)):
+        r.on_neighbour("r2", Pose2D(), Pose2D(-0.6, 0.0), k * DT_S)  # stays right behind
+        r.tick(k * DT_S, DT_S)
+        phases.append(r.phase)
+    assert phases[0] is Phase.BACKOUT
+    assert Phase.BACKOUT not in phases[-5:]  # it gave the blocked back-off up
