@@ -94,3 +94,31 @@ class ServiceShell:
             self.rejects.record(sample.key, "robot name does not match key", f"{named!r} on {sample.key}")
             return
         self.inbox.append((kind, msg))
+
+
+class FaultBarrier:
+    """Keeps a service alive through a fault in its logic: the exception is logged with its traceback (each
+    distinct fault in full once, then one line) and counted, and the caller's recovery runs."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self.faults = 0
+        self.by_kind: dict[str, int] = {}
+
+    def run(self, what: str, fn: Callable[[], object], recover: Callable[[], object] | None = None) -> bool:
+        """Run ``fn``; on an exception count it, log it, run ``recover`` and return False."""
+        try:
+            fn()
+            return True
+        except Exception as exc:
+            kind = f"{what}: {type(exc).__name__}"
+            self.faults += 1
+            first = kind not in self.by_kind
+            self.by_kind[kind] = self.by_kind.get(kind, 0) + 1
+            if first:
+                log.exception("%s: fault in %s (recovered; counted in faults)", self.name, what)
+            else:
+                log.error("%s: fault in %s again (%d so far): %s", self.name, what, self.by_kind[kind], exc)
+        if recover is not None:
+            recover()
+        return False

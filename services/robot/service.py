@@ -6,7 +6,7 @@ from collections import deque
 
 import numpy as np
 
-from services.common import ServiceShell
+from services.common import FaultBarrier, ServiceShell
 from services.robot.settings import RobotSettings
 from shared.bus.base import Bus
 from shared.bus.keys import Keys
@@ -86,17 +86,21 @@ class RobotService:
         self._server_was_alive = False
         self._last_goals_s: float | None = None  # the server's last goals while it was alive
         self.resynced_frames = 0
+        self.barrier = FaultBarrier(f"robot-{settings.name}")
 
     def step(self, now_s: float) -> None:
         """Handle what arrived, and run one control period when it is due (sim time ``now_s``)."""
         self.now_s = now_s
         for kind, msg in self.shell.drain():
-            self._handle(kind, msg)
+            self.barrier.run(f"handling {kind}", lambda k=kind, m=msg: self._handle(k, m))
         self._resync(now_s)
         if now_s + 1e-9 >= self._next_control_s:
             dt = 1.0 / self.settings.control_hz
             self._next_control_s = now_s + dt
-            v, w = self.system.tick(now_s, dt)
+            cmd = [0.0, 0.0]  # a faulted tick stops the robot
+            self.barrier.run("tick", lambda: cmd.__setitem__(slice(None), self.system.tick(now_s, dt)),
+                             recover=self.system.recover)
+            v, w = cmd
             self.shell.put(
                 self.keys.robot_cmd_vel(self.settings.name), CmdVelMsg(self.settings.name, now_s, v, w)
             )

@@ -9,7 +9,7 @@ import time
 import msgpack
 import numpy as np
 
-from services.common import ServiceShell
+from services.common import FaultBarrier, ServiceShell
 from services.server.settings import ServerSettings
 from services.server.snapshot import Snapshotter
 from shared.bus.base import Bus
@@ -61,6 +61,7 @@ class ServerService:
         self.shell.alive(k.alive_server)
         self._next_cycle_s = 0.0
         self.now_s = 0.0
+        self.barrier = FaultBarrier("server")
         self.seq = 0
         self.last_goals: GoalsMsg | None = None
 
@@ -70,11 +71,11 @@ class ServerService:
         if self.snapshots is not None:
             self.snapshots.step(now_s)
         for kind, msg in self.shell.drain():
-            self._handle(kind, msg)
+            self.barrier.run(f"handling {kind}", lambda k=kind, m=msg: self._handle(k, m))
         self._drop_silent_robots(now_s)
         if now_s + 1e-9 >= self._next_cycle_s:
             self._next_cycle_s = now_s + 1.0 / self.settings.cycle_hz
-            self._run_cycle(now_s)
+            self.barrier.run("cycle", lambda: self._run_cycle(now_s))  # a faulted cycle sends no goals
 
     def _run_cycle(self, now_s: float) -> None:
         out = self.core.cycle(now_s)
@@ -159,6 +160,7 @@ class ServerService:
             "rejected": self.shell.rejects.snapshot(),
             "known_voxels": c.map.count_known(),
             "snapshot": None if self.snapshots is None else self.snapshots.status(),
+            "faults": {"total": self.barrier.faults, "by_kind": dict(self.barrier.by_kind)},
         }
 
     def map2d(self) -> bytes | None:

@@ -103,8 +103,9 @@ class RobotMode(StrEnum):
 class RobotSystem:
     """One robot's exploration stack, with no I/O: the phase machine over its collaborators.
 
-    Over 20 methods: 12 are the service's inputs and outputs (mostly one-line delegations); the others are
-    the constructor and the phase machine, whose methods each carry out one collaborator's decision."""
+    Size: over 20 methods and 250 lines, since 12 methods are the service's inputs and outputs (mostly
+    one-line delegations); the others are the constructor, the fault recovery and the phase machine, whose
+    methods each carry out one collaborator's decision."""
 
     def __init__(self, cfg: RobotConfig, strategy: ExplorationStrategy, seed: int = 0) -> None:
         self.cfg = cfg
@@ -229,6 +230,12 @@ class RobotSystem:
         )
         self._watch_stall(now_s, cmd)
         return cmd
+
+    def recover(self) -> None:
+        """Return to a safe state after a fault in the logic: stop, keep no goal, and select one again."""
+        self.pursuit.active = None
+        self.yielder.end()
+        self._enter(Phase.SELECT)
 
     def _advance(self, now_s: float) -> None:
         """Move the exploration loop on by one step of its current phase."""
