@@ -12,6 +12,7 @@ from services.errors import EXIT_BAD_INPUT, CliError
 # Command modules, in help order. Each module's register() adds its subparser(s).
 COMMANDS = [
     "world", "run", "bench", "up", "sim", "server", "robot", "evaluator", "health", "serve", "dashboard",
+    "score", "replay",
 ]
 
 __all__ = ["EXIT_BAD_INPUT", "CliError", "build_parser", "main"]

@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 
 from services.errors import CliError
+from services.recording.paths import check_record_path
 from services.strategy_settings import add_strategy_settings_flags, effective_settings, overrides_from_args
 from services.worlds import load_world
 from shared.strategies import available_strategies
@@ -24,6 +25,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--max-sim-s", type=float, default=1800.0, help="sim-time limit in seconds (default 1800)")
     p.add_argument("--stop-at-percent", type=float, default=None, help="end once this explored %% is reached")
     p.add_argument("--out", type=Path, default=None, help="folder for summary.json and timeline.csv")
+    p.add_argument("--record", type=Path, default=None, metavar="FILE.mcap",
+                   help="record every bus message (and Foxglove channels) to this MCAP file")
     add_strategy_settings_flags(p)
     p.set_defaults(func=run_command)
 
@@ -43,6 +46,7 @@ def run_command(args: argparse.Namespace) -> int:
         max_sim_s=_positive(args.max_sim_s, "--max-sim-s"),
         stop_at_percent=None if args.stop_at_percent is None else _percent(args.stop_at_percent),
         overrides=overrides,
+        record=None if args.record is None else check_record_path(args.record),
     )
     summary = run_episode(cfg, args.out)
     print(json.dumps(summary, sort_keys=False), flush=True)

@@ -43,6 +43,7 @@ class EpisodeConfig:
     timeline_hz: float = 2.0
     sim: SimSettings = field(default_factory=SimSettings)
     overrides: StrategyOverrides = field(default_factory=StrategyOverrides)  # strategy/coordinator settings
+    record: Path | None = None  # an MCAP file to record the bus to (services/recording)
 
 
 @dataclass
@@ -55,6 +56,7 @@ class Episode:
     server: ServerService | None
     evaluator: EvaluatorService
     timeline: list[dict] = field(default_factory=list)
+    observers: list = field(default_factory=list)  # stepped after the services; they only watch (recorder)
 
     def services(self) -> list:
         """Return the services stepped after the sim, in a fixed order."""
@@ -121,10 +123,16 @@ def run_episode(cfg: EpisodeConfig, out_dir: Path | None = None) -> dict:
     wall0 = time.perf_counter()
     ep = build_episode(cfg)
     try:
+        if cfg.record is not None:
+            from services.recording.episode_tap import EpisodeRecorder
+
+            ep.observers.append(EpisodeRecorder(ep, cfg.record))
         reason = _run(ep)
         ep.evaluator.step(ep.sim.time_s)
         ep.evaluator.refresh()
         summary = _summary(ep, reason, time.perf_counter() - wall0)
+        for obs in ep.observers:
+            obs.finish(summary)
     finally:
         _close(ep)
     if out_dir is not None:
@@ -141,6 +149,8 @@ def _run(ep: Episode) -> str:
         now = ep.sim.time_s
         for svc in ep.services():
             svc.step(now)
+        for obs in ep.observers:
+            obs.step(now)
         if now + 1e-9 >= next_sample_s:
             next_sample_s = now + 1.0 / cfg.timeline_hz
             _sample(ep, now)
@@ -231,6 +241,8 @@ def write_outputs(out_dir: Path, summary: dict, timeline: list[dict]) -> None:
 
 
 def _close(ep: Episode) -> None:
+    for obs in ep.observers:
+        obs.close()
     for svc in ep.services():
         svc.close()
     ep.sim.close()
