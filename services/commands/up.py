@@ -8,6 +8,7 @@ from pathlib import Path
 
 from services.errors import CliError
 from services.process import check_fleet, check_world, setup_logging
+from services.recording.paths import check_port, check_record_path
 from services.strategy_settings import add_strategy_settings_flags, effective_settings, overrides_from_args
 from shared.strategies import available_strategies, strategy_class
 
@@ -31,6 +32,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="where <fleet>/endpoint is written (default runs)")
     p.add_argument("--stop-timeout-s", type=float, default=10.0,
                    help="wall seconds between SIGTERM and SIGKILL at shutdown (default 10)")
+    p.add_argument("--record", type=Path, default=None, metavar="FILE.mcap",
+                   help="record every bus message (and Foxglove channels) to this MCAP file")
+    p.add_argument("--foxglove-port", type=int, default=None, metavar="PORT",
+                   help="serve the Foxglove channels live on ws://127.0.0.1:PORT (e.g. 8765)")
     add_strategy_settings_flags(p)
     p.set_defaults(func=up_command)
 
@@ -69,6 +74,9 @@ def up_command(args: argparse.Namespace) -> int:
         coordinator=strategy_class(args.strategy).coordinator,
         overrides=overrides,
         strategy_settings=settings,
+        record=None if args.record is None else check_record_path(args.record),
+        foxglove_port=None if args.foxglove_port is None else check_port(args.foxglove_port,
+                                                                         "--foxglove-port"),
     )
     setup_logging()
     return main(cfg)

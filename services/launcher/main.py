@@ -15,6 +15,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -55,6 +56,8 @@ class UpConfig:
     coordinator: str | None = "voronoi"  # the server's; None: no server (robots work alone)
     overrides: StrategyOverrides = field(default_factory=StrategyOverrides)
     strategy_settings: dict | None = None  # the effective settings, for the summary
+    record: Path | None = None  # record the bus to this MCAP file (services/recording/live.py)
+    foxglove_port: int | None = None  # serve Foxglove channels live on this port
 
 
 @dataclass
@@ -217,8 +220,10 @@ def stop_children(children: list[Child], timeout_s: float) -> None:
         c.pump.join(timeout=2.0)
 
 
-def launch(cfg: UpConfig, state: FleetState, hub: str, port: int, stop: StopFlag) -> bool:
-    """Start the sim, wait for its listener, then start the others; False if the sim did not come up."""
+def launch(cfg: UpConfig, state: FleetState, hub: str, port: int, stop: StopFlag,
+           on_listening: Callable[[], None] | None = None) -> bool:
+    """Start the sim, wait for its listener, then start the others; False if the sim did not come up.
+    ``on_listening`` runs once the sim listens, before the others start (the recorder's tap)."""
     commands = child_commands(cfg, hub)
     name, args = commands[0]
     state.children.append(spawn(name, args))
@@ -226,6 +231,8 @@ def launch(cfg: UpConfig, state: FleetState, hub: str, port: int, stop: StopFlag
         if not stop.stopped:
             state.failure = "the sim did not start listening on " + hub
         return False
+    if on_listening is not None:
+        on_listening()
     for name, args in commands[1:]:
         state.children.append(spawn(name, args))
     return True
@@ -246,14 +253,19 @@ def main(cfg: UpConfig) -> int:
     endpoint_file.unlink(missing_ok=True)
     state = FleetState()
     reason = metrics = None
+    from services.recording.live import open_tap
+
+    tap = open_tap(cfg)  # None without --record / --foxglove-port
     try:
-        if launch(cfg, state, hub, port, stop):
+        if launch(cfg, state, hub, port, stop, on_listening=None if tap is None else lambda: tap.start(hub)):
             announce(cfg, state, hub)
             with ZenohBus(ZenohBusSettings(connect=(hub,), lease_s=cfg.lease_s)) as bus:
                 reason = monitor(cfg, state, bus, stop)
                 metrics = final_metrics(state, bus, Keys(cfg.fleet)) if reason else None
     finally:
         endpoint_file.unlink(missing_ok=True)
+        if tap is not None:
+            tap.close({"sim_s": metrics["sim_s"], "done_reason": reason} if reason and metrics else None)
         stop_children(state.children, cfg.stop_timeout_s)
     if state.failure:
         say(f"octofleet up: error: {state.failure}", sys.stderr)
@@ -276,3 +288,5 @@ def announce(cfg: UpConfig, state: FleetState, hub: str) -> None:
         f"octofleet robot --name r{cfg.robots + 1} --fleet {cfg.fleet} --connect {hub}")
     if any(c.name == "dashboard" for c in state.children):
         say(f"dashboard: http://127.0.0.1:{cfg.dashboard_port}/")
+    if cfg.foxglove_port is not None:
+        say(f"foxglove: ws://127.0.0.1:{cfg.foxglove_port}")

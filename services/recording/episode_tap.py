@@ -40,13 +40,13 @@ def sample_replies(bus, keys: Keys, timeout_s: float = 1.0) -> dict[str, bytes |
 
 
 def record_replies(
-    rec: McapRecording, view: FoxgloveView, replies: dict[str, bytes | None], t_ns: int
+    rec: McapRecording | None, view: FoxgloveView, replies: dict[str, bytes | None], t_ns: int
 ) -> None:
-    """Write the sampled replies to the reply channels and hand them to the Foxglove view."""
+    """Write the sampled replies to the reply channels (when recording) and hand them to the Foxglove view."""
     if all(v is None for v in replies.values()):
         return
     for attr, payload in replies.items():
-        if payload is not None:
+        if payload is not None and rec is not None:
             rec.reply(attr, payload, t_ns)
     view.on_replies(t_ns, replies["server_status"], replies["server_map2d"], replies["server_map_bt"])
 
