@@ -96,7 +96,7 @@ class EpisodeRecorder:
 
     def finish(self, summary: dict) -> None:
         """Remember where the run ended, for the end record."""
-        self._end = {"sim_s": summary["sim_s"], "done_reason": summary["done_reason"],
+        self._end = {"sim_s": self.ep.sim.time_s, "done_reason": summary["done_reason"],
                      "messages": self.rec.messages}
 
     def close(self) -> None:
