@@ -97,7 +97,7 @@ class _Robot:
 class FoxgloveView:
     """Turns the fleet's state messages and the server's map replies into Foxglove messages for ``sink``."""
 
-    def __init__(self, fleet: str, sink: Sink, path_period_s: float = 2.0, path_step_m: float = 0.05,
+    def __init__(self, fleet: str, sink: Sink, path_period_s: float = 2.0, path_step_m: float = 0.1,
                  body: RobotBody | None = None) -> None:
         self.keys = Keys(fleet)
         self.sink = sink
