@@ -13,13 +13,13 @@ import zlib
 from dataclasses import dataclass, field, fields
 
 import numpy as np
-import pybullet as p
 
 from shared.body import DEFAULT_BODY, RobotBody
 from shared.geometry import Pose2D, wrap_angle
 from shared.sensor import SensorSpec, ray_directions
 from shared.world import Box, Cylinder, Sphere, World
 from sim.backend import DepthFrame, Odometry, RobotTruth, SimBackend, SlamPose
+from sim.bullet import p
 from sim.raycast import Open3dRaycaster, PyBulletRaycaster, RobotCylinder, wall_boxes
 
 # The body's collision shape floats this far above the floor so it never touches it, in metres.

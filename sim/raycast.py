@@ -12,9 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import open3d as o3d
-import pybullet as p
 
 from shared.world import Box, Cylinder, Obstacle, Sphere, World
+from sim.bullet import p
 
 # pybullet's rayTestBatch silently returns nothing for batches above this many rays.
 PYBULLET_MAX_RAYS_PER_BATCH = 16383
@@ -202,10 +202,16 @@ class Open3dRaycaster:
         rays = np.empty((len(dirs), 6), dtype=np.float32)
         rays[:, :3] = origins
         rays[:, 3:] = dirs
-        t = self._scene.cast_rays(o3d.core.Tensor(rays))["t_hit"].numpy().astype(np.float64)
+        t = self.cast_packed(rays).astype(np.float64)
         for cyl in robots:
             np.minimum(t, ray_cylinder_distance(origins, dirs, cyl), out=t)
         return t
+
+    def cast_packed(self, rays: np.ndarray) -> np.ndarray:
+        """Return (N,) float32 distances for (N, 6) float32 rays (origin, unit direction); inf for no hit.
+
+        The static world only, without conversions: for callers that cast millions of rays."""
+        return self._scene.cast_rays(o3d.core.Tensor.from_numpy(rays))["t_hit"].numpy()
 
 
 class PyBulletRaycaster:

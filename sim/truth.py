@@ -13,6 +13,8 @@ import hashlib
 import json
 import math
 import os
+import time
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -21,12 +23,15 @@ from scipy import ndimage
 
 from shared.body import DEFAULT_BODY, RobotBody
 from shared.evaluation import ExplorableVolume
+from shared.mapping.observed_kernels import mark_scans, pack_rays
 from shared.mapping.voxel_map import VoxelMap
 from shared.sensor import SensorSpec, ray_directions
 from shared.world import World, obstacle_aabb, obstacle_footprint_contains
 from sim.raycast import Open3dRaycaster
 
 TRUTH_VERSION = 1
+# Threads marking a batch's frames while the next batch is cast (at most this many, at most one per core).
+SWEEP_THREADS = 4
 
 
 @dataclass(frozen=True)
@@ -100,16 +105,66 @@ def sweep_poses(world: World, s: TruthSettings) -> np.ndarray:
     return np.array([(x, y, yaw) for x, y in xy for yaw in yaws])
 
 
-def explorable_volume(world: World, s: TruthSettings = TruthSettings()) -> ExplorableVolume:
-    """Compute the explorable volume by sweeping the noise-free sensor over every reachable pose."""
-    vmap = VoxelMap(resolution_m=s.resolution_m)
+class TruthReport:
+    """What ``cached_explorable_volume`` tells its caller; this base says nothing (sim/ prints nothing).
+
+    services/ passes one that writes to stderr (``services/truth_report.py``)."""
+
+    def cached(self, world: World, path: Path) -> None:
+        """The volume was read from the cache file ``path``."""
+
+    def started(self, world: World, poses: int) -> None:
+        """The sweep over ``poses`` poses begins."""
+
+    def advanced(self, poses: int) -> None:
+        """``poses`` more poses were swept."""
+
+    def finished(self, world: World, volume: ExplorableVolume, seconds: float) -> None:
+        """The sweep ended after ``seconds`` (wall time)."""
+
+
+def explorable_volume(
+    world: World, s: TruthSettings = TruthSettings(), report: TruthReport | None = None
+) -> ExplorableVolume:
+    """Compute the explorable volume by sweeping the noise-free sensor over every reachable pose.
+
+    A voxel is explorable when some ray of the sweep observes it as a robot's map would (a hit or a miss,
+    ``VoxelMap.insert_scan``'s walk); only whether it is observed matters, so the rays of ``poses_per_batch``
+    poses are cast in one call and marked in one kernel call (``mark_scans``), inside the evaluation box
+    and the map's height range only."""
+    report = report or TruthReport()
+    t0 = time.perf_counter()
     caster = Open3dRaycaster(world)
     dirs = ray_directions(s.sensor)
     poses = sweep_poses(world, s)
-    for b in range(0, len(poses), s.poses_per_batch):
-        _integrate_batch(vmap, caster, dirs, poses[b : b + s.poses_per_batch], s.sensor)
     lo_index, shape = evaluation_index_box(world, s.resolution_m)
-    return ExplorableVolume(tuple(lo_index), vmap.known_mask(tuple(lo_index), tuple(shape)), s.resolution_m)
+    (_, _, z_lo), (_, _, z_hi) = VoxelMap(resolution_m=s.resolution_m).extent()  # the map's z range
+    box_lo = lo_index.copy()
+    box_hi = lo_index + shape
+    box_lo[2], box_hi[2] = max(box_lo[2], z_lo), min(box_hi[2], z_hi)
+    known = np.zeros(np.maximum(box_hi - box_lo, 0), dtype=bool)
+    report.started(world, len(poses))
+    workers = max(1, min(SWEEP_THREADS, os.cpu_count() or 1))
+    with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="truth") as pool:
+        marking: list[Future] = []
+        for b in range(0, len(poses), s.poses_per_batch):
+            batch = poses[b : b + s.poses_per_batch]
+            frames = _cast_batch(caster, dirs, batch, s.sensor) if known.size else None
+            _wait(marking)  # the previous batch's marking ran while this one was cast
+            if frames is not None:
+                marking = [
+                    pool.submit(_mark_frames, known, box_lo, box_hi, dirs, frames, part, s)
+                    for part in np.array_split(np.arange(len(batch)), workers)
+                    if len(part)
+                ]
+            report.advanced(len(batch))
+        _wait(marking)
+    mask = np.zeros(tuple(int(v) for v in shape), dtype=bool)
+    z0 = box_lo[2] - lo_index[2]
+    mask[:, :, z0 : z0 + known.shape[2]] = known
+    volume = ExplorableVolume(tuple(int(v) for v in lo_index), mask, s.resolution_m)
+    report.finished(world, volume, time.perf_counter() - t0)
+    return volume
 
 
 def evaluation_index_box(world: World, resolution_m: float) -> tuple[np.ndarray, np.ndarray]:
@@ -119,11 +174,10 @@ def evaluation_index_box(world: World, resolution_m: float) -> tuple[np.ndarray,
     return lo, np.maximum(hi - lo + 1, 0)
 
 
-def _integrate_batch(
-    vmap: VoxelMap, caster: Open3dRaycaster, dirs: np.ndarray, poses: np.ndarray, sensor: SensorSpec
-) -> None:
-    """Cast all rays of a batch of poses in one call, then integrate pose by pose."""
-    n = len(dirs)
+def _cast_batch(
+    caster: Open3dRaycaster, dirs: np.ndarray, poses: np.ndarray, sensor: SensorSpec
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Cast the rays of a batch of poses in one call; return (origins, cos yaw, sin yaw, t_hit (P, n))."""
     c, sn = np.cos(poses[:, 2]), np.sin(poses[:, 2])
     origins = np.stack(
         [
@@ -133,19 +187,30 @@ def _integrate_batch(
         ],
         axis=1,
     )
-    wd = np.empty((len(poses), n, 3))
-    wd[:, :, 0] = c[:, None] * dirs[None, :, 0] - sn[:, None] * dirs[None, :, 1]
-    wd[:, :, 1] = sn[:, None] * dirs[None, :, 0] + c[:, None] * dirs[None, :, 1]
-    wd[:, :, 2] = dirs[None, :, 2]
-    o = np.repeat(origins, n, axis=0)
-    t = caster.cast(o, wd.reshape(-1, 3)).reshape(len(poses), n)
-    for k in range(len(poses)):
-        r = t[k]
-        hit = (r >= sensor.min_range_m) & (r < sensor.max_range_m)
-        miss = r >= sensor.max_range_m
-        vmap.insert_scan(
-            origins[k], origins[k] + wd[k, hit] * r[hit, None], origins[k] + wd[k, miss] * sensor.max_range_m
-        )
+    rays = np.empty((len(poses) * len(dirs), 6), dtype=np.float32)
+    pack_rays(origins, c, sn, dirs, rays)
+    return origins, c, sn, caster.cast_packed(rays).reshape(len(poses), len(dirs))
+
+
+def _mark_frames(
+    known: np.ndarray,
+    box_lo: np.ndarray,
+    box_hi: np.ndarray,
+    dirs: np.ndarray,
+    frames: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    part: np.ndarray,
+    s: TruthSettings,
+) -> None:
+    """Mark what the frames of poses ``part`` observe (a Numba kernel without the GIL, so threads share)."""
+    origins, c, sn, t = (a[part] for a in frames)
+    mark_scans(known, box_lo, box_hi, s.resolution_m, origins, c, sn, dirs, t, s.sensor.min_range_m,
+               s.sensor.max_range_m)
+
+
+def _wait(futures: list[Future]) -> None:
+    """Wait for every future; raise the first error."""
+    for f in futures:
+        f.result()
 
 
 def cache_dir() -> Path:
@@ -153,8 +218,29 @@ def cache_dir() -> Path:
     return Path(os.environ.get("OCTOFLEET_CACHE", Path.home() / ".cache" / "octofleet")) / "truth"
 
 
-def cached_explorable_volume(world: World, s: TruthSettings = TruthSettings()) -> ExplorableVolume:
-    """Return the explorable volume from the cache, computing and storing it when absent."""
+def cached_explorable_volume(
+    world: World, s: TruthSettings = TruthSettings(), report: TruthReport | None = None
+) -> ExplorableVolume:
+    """Return the explorable volume from the cache, computing and storing it when absent.
+
+    ``report`` hears which of the two happened, and the sweep's progress."""
+    report = report or TruthReport()
+    path = cache_path(world, s)
+    if path.exists():
+        with np.load(path) as z:
+            vol = ExplorableVolume(tuple(int(v) for v in z["lo_index"]), z["mask"], float(z["resolution_m"]))
+        report.cached(world, path)
+        return vol
+    vol = explorable_volume(world, s, report)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp.npz")
+    np.savez_compressed(tmp, lo_index=np.array(vol.lo_index), mask=vol.mask, resolution_m=vol.resolution_m)
+    tmp.replace(path)
+    return vol
+
+
+def cache_path(world: World, s: TruthSettings) -> Path:
+    """Return the cache file of ``world``'s explorable volume with settings ``s``."""
     key = hashlib.sha256(
         json.dumps(
             {
@@ -166,13 +252,4 @@ def cached_explorable_volume(world: World, s: TruthSettings = TruthSettings()) -
             default=str,
         ).encode()
     ).hexdigest()[:20]
-    path = cache_dir() / f"{world.name}-{key}.npz"
-    if path.exists():
-        with np.load(path) as z:
-            return ExplorableVolume(tuple(int(v) for v in z["lo_index"]), z["mask"], float(z["resolution_m"]))
-    vol = explorable_volume(world, s)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.npz")
-    np.savez_compressed(tmp, lo_index=np.array(vol.lo_index), mask=vol.mask, resolution_m=vol.resolution_m)
-    tmp.replace(path)
-    return vol
+    return cache_dir() / f"{world.name}-{key}.npz"

@@ -89,13 +89,16 @@ def run_job(job: Job, out_root: str) -> dict:
 def prepare_truth(worlds: set[str]) -> None:
     """Compute (or load) each world's explorable volume once, before the workers race to cache it."""
     from services.runner.episode import EpisodeConfig
+    from services.truth_report import StderrTruthReport
     from services.worlds import load_world
     from sim.truth import TruthSettings, cached_explorable_volume
 
     sim = EpisodeConfig(load_world(THESIS_SINGLE), 1, "oens", 0).sim
     for w in sorted(worlds):
         cached_explorable_volume(
-            load_world(w), TruthSettings(sensor=sim.sensor, robot_radius_m=sim.robot_radius_m)
+            load_world(w),
+            TruthSettings(sensor=sim.sensor, robot_radius_m=sim.robot_radius_m),
+            StderrTruthReport(),
         )
 
 

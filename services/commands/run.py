@@ -34,6 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run_command(args: argparse.Namespace) -> int:
     """Validate the arguments, run the episode and print the summary."""
     from services.runner.episode import EpisodeConfig, run_episode
+    from services.truth_report import StderrTruthReport
 
     strategy = _strategy(args.strategy)
     overrides = overrides_from_args(args)
@@ -48,7 +49,7 @@ def run_command(args: argparse.Namespace) -> int:
         overrides=overrides,
         record=None if args.record is None else check_record_path(args.record),
     )
-    summary = run_episode(cfg, args.out)
+    summary = run_episode(cfg, args.out, truth_report=StderrTruthReport())
     print(json.dumps(summary, sort_keys=False), flush=True)
     return 0
 

@@ -10,6 +10,7 @@ from services.bus.zenoh_bus import ZenohBus, ZenohBusSettings
 from services.evaluator.service import EvaluatorService
 from services.evaluator.settings import EvaluatorSettings
 from services.process import SimClock, StopFlag, run_on_clock, step_locked
+from services.truth_report import StderrTruthReport
 from services.worlds import load_world
 from sim.pybullet_sim import SimSettings
 from sim.truth import TruthSettings, cached_explorable_volume
@@ -34,7 +35,7 @@ def truth_for(world_name: str):
     sim = SimSettings()
     world = load_world(world_name)
     settings = TruthSettings(sensor=sim.sensor, robot_radius_m=sim.robot_radius_m)
-    return cached_explorable_volume(world, settings)
+    return cached_explorable_volume(world, settings, StderrTruthReport())
 
 
 def main(config: EvaluatorProcessConfig) -> int:

@@ -24,7 +24,7 @@ from shared.strategies import strategy_class
 from shared.strategies.base import STRATEGIES
 from shared.world import World, check_robot_count
 from sim.pybullet_sim import PyBulletSim, SimSettings
-from sim.truth import TruthSettings, cached_explorable_volume
+from sim.truth import TruthReport, TruthSettings, cached_explorable_volume
 from sim.world_knowledge import TrueWorldKnowledge
 
 FLEET = "episode"
@@ -63,16 +63,17 @@ class Episode:
         return [*self.robots, *([self.server] if self.server else []), self.evaluator]
 
 
-def build_episode(cfg: EpisodeConfig) -> Episode:
+def build_episode(cfg: EpisodeConfig, truth_report: TruthReport | None = None) -> Episode:
     """Compose sim, robots, server (when the strategy coordinates several robots) and evaluator.
 
-    Raises ValueError/KeyError (WorldError, unknown strategy) for bad input."""
+    ``truth_report`` hears about the explorable volume (cached, or swept now). Raises ValueError/KeyError
+    (WorldError, unknown strategy) for bad input."""
     check_robot_count(cfg.world, cfg.robots)
     strat = strategy_class(cfg.strategy)
     strategy_settings = STRATEGIES.settings(cfg.strategy, cfg.overrides.strategy)
     knowledge = TrueWorldKnowledge(cfg.world) if strat.needs_world else None
     truth = cached_explorable_volume(
-        cfg.world, TruthSettings.of_body(cfg.sim.body, sensor=cfg.sim.sensor)
+        cfg.world, TruthSettings.of_body(cfg.sim.body, sensor=cfg.sim.sensor), truth_report
     )
     net = InMemoryNetwork()
     backend = PyBulletSim(cfg.world, cfg.sim, seed=cfg.seed)
@@ -118,10 +119,12 @@ def build_episode(cfg: EpisodeConfig) -> Episode:
     return Episode(cfg, sim, robots, server, evaluator)
 
 
-def run_episode(cfg: EpisodeConfig, out_dir: Path | None = None) -> dict:
+def run_episode(
+    cfg: EpisodeConfig, out_dir: Path | None = None, truth_report: TruthReport | None = None
+) -> dict:
     """Run one episode to its end and return the summary (also written to ``out_dir`` when given)."""
     wall0 = time.perf_counter()
-    ep = build_episode(cfg)
+    ep = build_episode(cfg, truth_report)
     try:
         if cfg.record is not None:
             from services.recording.episode_tap import EpisodeRecorder
