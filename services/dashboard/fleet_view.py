@@ -39,6 +39,8 @@ log = logging.getLogger("octofleet.dashboard")
 TRAIL_STEP_M = 0.02  # a new trail point once the robot moved this far
 MAX_HISTORY = 20_000
 MAX_MAP_CELLS = 16_000_000
+MAX_VOXELS = 16_000_000  # occupied voxels in one map_voxels reply
+MAX_VOXEL_INDEX = 2**31  # |global voxel index|: 100 km at 5 cm
 
 
 @dataclass
@@ -61,6 +63,15 @@ class Map2D:
 
     cells: np.ndarray
     origin: tuple[float, float]
+    res: float
+
+
+@dataclass(frozen=True)
+class Voxels:
+    """Occupied voxels of the merged map: global indices (N, 3) int64 on OctoMap's key grid, root frame;
+    voxel i has its centre at (i + 0.5) · res metres."""
+
+    index: np.ndarray
     res: float
 
 
@@ -305,6 +316,18 @@ class FleetView:
             self.rejects.record(key, "map2d: malformed", str(exc)[:80])
             return None
 
+    def map_voxels(self) -> Voxels | None:
+        """Query the merged map's occupied voxels; None when the server does not answer properly."""
+        key = self.keys.server_map_voxels
+        raw = self._query(key)
+        if raw is None:
+            return None
+        try:
+            return _decode_voxels(raw)
+        except (ValueError, KeyError, TypeError, OverflowError, msgpack.UnpackException) as exc:
+            self.rejects.record(key, "map_voxels: malformed", str(exc)[:80])
+            return None
+
     # --- writes ---------------------------------------------------------------------------------------
 
     def send_goal(self, name: str, goal: tuple[float, float, float] | None) -> bool:
@@ -344,3 +367,25 @@ def _decode_map2d(raw: bytes) -> Map2D:
     if not (res > 0 and all(math.isfinite(v) for v in (res, *origin))):
         raise ValueError("map2d resolution or origin not finite")
     return Map2D(cells.reshape(nx, ny), origin, res)
+
+
+def _decode_voxels(raw: bytes) -> Voxels:
+    """Decode and check the server's map_voxels reply. Raises ValueError/KeyError/TypeError/OverflowError."""
+    d = msgpack.unpackb(raw, raw=False)
+    if d["v"] != 1:
+        raise ValueError(f"map_voxels version {d['v']!r}")
+    shape, lo = [int(v) for v in d["shape"]], [int(v) for v in d["lo"]]
+    if len(shape) != 3 or len(lo) != 3 or min(shape) < 0 or math.prod(shape) >= 2**32:
+        raise ValueError(f"map_voxels box shape {shape}")
+    if max(abs(v) for v in lo) > MAX_VOXEL_INDEX:
+        raise ValueError(f"map_voxels box corner {lo}")
+    if not isinstance(d["idx"], bytes):
+        raise TypeError("map_voxels indices are not bytes")
+    flat = np.frombuffer(d["idx"], dtype="<u4")
+    if flat.size > MAX_VOXELS or (flat.size and int(flat.max()) >= math.prod(shape)):
+        raise ValueError("map_voxels indices outside the box")
+    res = float(d["res"])
+    if not (math.isfinite(res) and res > 0):
+        raise ValueError("map_voxels resolution not finite and positive")
+    index = np.stack(np.unravel_index(flat, shape), axis=1).astype(np.int64) + np.array(lo, dtype=np.int64)
+    return Voxels(index.reshape(-1, 3), res)

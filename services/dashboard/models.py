@@ -47,3 +47,18 @@ class BoundaryOut(BaseModel):
     min: list[float]
     max: list[float]
     published: bool = True
+
+
+class VoxelsOut(BaseModel):
+    """The merged map's occupied voxels (``GET /api/map/voxels?format=json``), root frame, metres.
+
+    ``centres`` is flat: x0, y0, z0, x1, ... (3 × ``count`` numbers); each voxel is a cube of edge
+    ``resolution_m``. Past the requested maximum the map is decimated: ``decimation`` × ``decimation`` ×
+    ``decimation`` blocks of map voxels merge into one, so ``resolution_m`` is the map's times ``decimation``.
+    """
+
+    resolution_m: float
+    count: int
+    total: int = Field(description="occupied voxels in the map before decimation")
+    decimation: int
+    centres: list[float]

@@ -17,6 +17,7 @@ from shared.bus.keys import Keys
 from shared.coordination.coordinator import make_coordinator
 from shared.exploration.unexplored_clusters import ClusterGoalSettings
 from shared.geometry import Aabb, Pose2D
+from shared.mapping import OCCUPIED
 from shared.merging import CloudFrame
 from shared.messages import BoundaryMsg, CloudMsg, GoalsMsg, ManualGoalMsg, StateMsg, UnreachableMsg
 from shared.planning.planning_module import PlanningSettings
@@ -58,6 +59,7 @@ class ServerService:
         self.shell.serve(k.server_status, lambda key, p: json.dumps(self.status()).encode())
         self.shell.serve(k.server_map_bt, lambda key, p: self.core.map.to_bt_bytes())
         self.shell.serve(k.server_map2d, lambda key, p: self.map2d())
+        self.shell.serve(k.server_map_voxels, lambda key, p: self.map_voxels())
         self.shell.alive(k.alive_server)
         self._next_cycle_s = 0.0
         self.now_s = 0.0
@@ -179,6 +181,19 @@ class ServerService:
                 "cells": np.ascontiguousarray(cells, dtype=np.int8).tobytes(),
             }
         )
+
+    def map_voxels(self) -> bytes:
+        """Return the merged map's occupied voxels (root frame), msgpack: their flat indices (C order,
+        uint32) in a box of ``shape`` voxels whose voxel [0, 0, 0] has global index ``lo``; a voxel of global
+        index i has its centre at (i + 0.5) * res."""
+        m = self.core.map
+        (lo, hi), res = m.extent(), m.resolution_m
+        states, _ = m.states_box(tuple((v + 0.5) * res for v in lo), tuple((v - 0.5) * res for v in hi))
+        if states.size >= 2**32:
+            raise ValueError(f"map of {states.size} voxels: too big for uint32 indices")
+        idx = np.flatnonzero(states == OCCUPIED).astype("<u4")
+        body = {"v": 1, "res": res, "lo": list(lo), "shape": list(states.shape), "idx": idx.tobytes()}
+        return msgpack.packb(body)
 
     def close(self) -> None:
         """Withdraw from the bus (and write a last snapshot, when snapshots are on)."""

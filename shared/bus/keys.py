@@ -157,6 +157,11 @@ class Keys:
         return self._k("server", "map2d")
 
     @property
+    def server_map_voxels(self) -> str:
+        """Queryable: the merged map's occupied voxels for the dashboard's 3D view (msgpack)."""
+        return self._k("server", "map_voxels")
+
+    @property
     def server_boundary(self) -> str:
         """The boundary in force, re-published by the server for the robots (BoundaryMsg, frame_pose set)."""
         return self._k("server", "boundary")

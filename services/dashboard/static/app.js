@@ -417,8 +417,42 @@ $("forget-token").addEventListener("click", () => {
 
 window.addEventListener("resize", render);
 
+// --- the 3D view (static/view3d.js and the vendored three.js, loaded on the first click on "3D") -----------
+
+async function setView(three) {
+  let view3d = null;
+  if (three) {
+    try {
+      view3d = await import("/static/view3d.js");
+    } catch (err) {
+      toast(`the 3D view did not load: ${err.message}`, false);
+      return;
+    }
+  }
+  $("map-stack").classList.toggle("three", three);
+  ["map3d", "labels3d", "legend3d", "hint3d"].forEach((id) => { $(id).hidden = !three; });
+  $("hint2d").hidden = three;
+  $("view-2d").setAttribute("aria-pressed", String(!three));
+  $("view-3d").setAttribute("aria-pressed", String(three));
+  if (three) {
+    try {
+      view3d.show({ canvas: $("map3d"), labels: $("labels3d"), legend: $("legend3d") });
+    } catch (err) {
+      toast(`no 3D view: ${err.message} (it needs WebGL)`, false);
+      setView(false);
+    }
+  } else if (window.dashboard3d) {
+    (await import("/static/view3d.js")).hide();
+  }
+}
+
+$("view-2d").addEventListener("click", () => setView(false));
+$("view-3d").addEventListener("click", () => setView(true));
+
 // For tests and the console: the page's state and its world <-> canvas transforms.
-window.dashboard = { state, toCanvas, toWorld, select: (name) => { state.selected = name; render(); } };
+window.dashboard = {
+  state, toCanvas, toWorld, colourOf, select: (name) => { state.selected = name; render(); },
+};
 
 render();
 connect();

@@ -15,6 +15,7 @@ READ_PATHS = {
     "/api/robots/{name}",
     "/api/map.png",
     "/api/map.bt",
+    "/api/map/voxels",
     "/api/metrics",
 }
 WRITE_PATHS = {"/api/robots/{name}/goal", "/api/boundary"}
