@@ -36,6 +36,8 @@ class Pusher:
             "robots": v.robots(trail=WS_TRAIL),
             "boundary": v.boundary(),
             "explored_percent": metrics.get("explored_percent"),
+            "fleet_done": metrics.get("fleet_done"),  # the evaluator's: no goals left
+            "done_at_s": metrics.get("done_at_s"),  # the first sim time it was done
             "history": v.history(max_points=HISTORY_POINTS),
             "alive": v.alive(),
         }

@@ -38,6 +38,7 @@ class EvaluatorService:
         self.history: list[tuple[float, float]] = []  # (sim s, explored %)
         self.modes: dict[str, str] = {}
         self.server_done = False
+        self.done_at_s: float | None = None  # the first sim time the fleet was done
         self.now_s = 0.0
         self._next_metrics_s = 0.0
         self._explored_pct = 0.0
@@ -47,6 +48,8 @@ class EvaluatorService:
         self.now_s = now_s
         for kind, msg in self.shell.drain():
             self._handle(kind, msg)
+        if self.done_at_s is None and self.fleet_done():
+            self.done_at_s = now_s
         if now_s + 1e-9 >= self._next_metrics_s:
             self._next_metrics_s = now_s + 1.0 / self.settings.metrics_hz
             self.refresh()
@@ -76,6 +79,7 @@ class EvaluatorService:
             "explored_volume_m3": round(t.explored_voxels() * t.truth.resolution_m**3, 6),
             "explorable_volume_m3": round(t.truth.volume_m3, 6),
             "fleet_done": self.fleet_done(),
+            "done_at_s": self.done_at_s,
             "modes": dict(sorted(self.modes.items())),
             "rejected": self.shell.rejects.snapshot(),
         }

@@ -78,6 +78,7 @@ class FleetState:
     children: list[Child] = field(default_factory=list)
     metrics: dict | None = None
     failure: str | None = None
+    done_at_s: float | None = None  # the first sim time the evaluator's metrics said the fleet was done
 
 
 def octofleet_argv() -> list[str]:
@@ -188,8 +189,41 @@ def done_reason(cfg: UpConfig, m: dict | None) -> str | None:
     return None
 
 
+def note_done(state: FleetState, m: dict | None) -> bool:
+    """Record when the fleet was first done (the evaluator's ``done_at_s``, else the metrics' sim time).
+
+    Return True the one time it is recorded."""
+    if m is None or not m.get("fleet_done") or state.done_at_s is not None:
+        return False
+    at = m.get("done_at_s")
+    state.done_at_s = float(at if at is not None else m.get("sim_s", 0.0))
+    return True
+
+
+def end_reason(reason: str, state: FleetState) -> str:
+    """Return the summary's done reason: a fleet that was done says ``no_goals``, however it was stopped
+    (Ctrl-C, or --max-sim-s later on); otherwise ``reason`` (``interrupted``, ``timeout``)."""
+    return "no_goals" if state.done_at_s is not None else reason
+
+
+def run_summary(cfg: UpConfig, state: FleetState, reason: str, metrics: dict, wall_s: float) -> dict:
+    """Return the run summary: done at ``state.done_at_s`` if the fleet was done, else at the metrics' time.
+
+    ``sim_s`` is the sim time at the end (the last metrics); ``time_to_explore_s`` is when it was done, or
+    the end for a fleet that was not."""
+    reason = end_reason(reason, state)
+    end_s = float(metrics["sim_s"])
+    explore_s = state.done_at_s if reason == "no_goals" and state.done_at_s is not None else end_s
+    robots = max(cfg.robots, len(metrics.get("per_robot", [])))
+    return summary_from_metrics(cfg.world_name or cfg.world, robots, cfg.strategy, cfg.seed, reason, end_s,
+                                wall_s, metrics, cfg.strategy_settings, time_to_explore_s=explore_s)
+
+
 def monitor(cfg: UpConfig, state: FleetState, bus: Bus, stop: StopFlag) -> str | None:
-    """Poll the children and the evaluator until done, a failure or a stop; return the done reason."""
+    """Poll the children and the evaluator until done, a failure or a stop; return the done reason.
+
+    Without --exit-when-done a fleet that is done runs on until stopped: the first time it is done is
+    recorded (``state.done_at_s``) and said on stderr."""
     keys = Keys(cfg.fleet)
     while not stop.wait(cfg.poll_period_s):
         check_children(state)
@@ -198,6 +232,10 @@ def monitor(cfg: UpConfig, state: FleetState, bus: Bus, stop: StopFlag) -> str |
         m = query_metrics(bus, keys)
         if m is not None:
             state.metrics = m
+        if note_done(state, m):
+            rest = "" if cfg.exit_when_done else "; it keeps running until Ctrl-C"
+            say(f"octofleet up: the fleet is done (no goals left) at {state.done_at_s:.1f} sim s{rest}",
+                sys.stderr)
         reason = done_reason(cfg, m)
         if reason:
             return reason
@@ -262,6 +300,9 @@ def main(cfg: UpConfig) -> int:
             with ZenohBus(ZenohBusSettings(connect=(hub,), lease_s=cfg.lease_s)) as bus:
                 reason = monitor(cfg, state, bus, stop)
                 metrics = final_metrics(state, bus, Keys(cfg.fleet)) if reason else None
+                if reason:
+                    note_done(state, metrics)
+                    reason = end_reason(reason, state)
     finally:
         endpoint_file.unlink(missing_ok=True)
         if tap is not None:
@@ -273,10 +314,7 @@ def main(cfg: UpConfig) -> int:
     if reason is None or metrics is None:
         say("octofleet up: stopped before the evaluator reported", sys.stderr)
         return 0 if stop.stopped else 1
-    robots = max(cfg.robots, len(metrics.get("per_robot", [])))
-    summary = summary_from_metrics(cfg.world_name or cfg.world, robots, cfg.strategy, cfg.seed, reason,
-                                   float(metrics["sim_s"]), time.perf_counter() - wall0, metrics,
-                                   cfg.strategy_settings)
+    summary = run_summary(cfg, state, reason, metrics, time.perf_counter() - wall0)
     say(json.dumps(summary, sort_keys=False))
     return 0
 

@@ -72,9 +72,11 @@ def score_recording(path: str) -> dict:
         evaluator.close()
         player.close()
     robots = max(int(meta.get("robots") or 0), len(metrics.get("per_robot", [])))
+    # up: a fleet that was done explored until then, however long it ran on (services/launcher/main.py).
+    explore_s = evaluator.done_at_s if meta.get("origin") == "up" and reason == "no_goals" else None
     return summary_from_metrics(str(meta.get("world") or world.name), robots, str(meta.get("strategy")),
                                 int(meta.get("seed") or 0), reason, sim_s, time.perf_counter() - wall0,
-                                metrics, meta.get("strategy_settings"))
+                                metrics, meta.get("strategy_settings"), time_to_explore_s=explore_s)
 
 
 def _end_s(rec: RecordingReader) -> float | None:
@@ -89,7 +91,7 @@ def _done_reason(meta: dict, evaluator: EvaluatorService, sim_s: float) -> str:
     """Return the done reason by the rules of the command that made the recording."""
     max_s = meta.get("max_sim_s")
     if meta.get("origin") == "up":
-        if meta.get("exit_when_done") and evaluator.fleet_done():
+        if evaluator.done_at_s is not None:  # done at some point: up says no_goals however it stopped
             return "no_goals"
         return "timeout" if max_s is not None and sim_s >= float(max_s) else "interrupted"
     stop = meta.get("stop_at_percent")

@@ -207,15 +207,19 @@ def summary_from_metrics(
     wall_s: float,
     m: dict,
     strategy_settings: dict | None = None,
+    time_to_explore_s: float | None = None,
 ) -> dict:
-    """Return the run summary (the ``octofleet run`` and ``up`` contract) from evaluator metrics."""
+    """Return the run summary (the ``octofleet run`` and ``up`` contract) from evaluator metrics.
+
+    ``time_to_explore_s`` defaults to ``sim_s`` (the run ended when it was done); ``octofleet up`` passes the
+    sim time at which the fleet was done when it was stopped later."""
     return {
         "world": world,
         "robots": robots,
         "strategy": strategy,
         "seed": seed,
         "done_reason": reason,
-        "time_to_explore_s": round(sim_s, 4),
+        "time_to_explore_s": round(sim_s if time_to_explore_s is None else time_to_explore_s, 4),
         "explored_percent": m["explored_percent"],
         "explored_volume_m3": m["explored_volume_m3"],
         "explorable_volume_m3": m["explorable_volume_m3"],

@@ -24,6 +24,8 @@ def status(view: ViewDep, settings: SettingsDep) -> dict:
         "root": view.root_name(),
         "robots": view.robot_names(),
         "sim_s": found.get("sim_s", metrics.get("sim_s")),
+        "fleet_done": metrics.get("fleet_done"),
+        "done_at_s": metrics.get("done_at_s"),
         "boundary": found.get("boundary"),
         "boundary_published": view.boundary(),
         "cycle_timing": found.get("cycle_timing"),

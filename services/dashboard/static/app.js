@@ -286,6 +286,9 @@ function renderHeader() {
   const s = state.snap || {};
   $("sim-s").textContent = fmt(s.sim_s, 1);
   $("explored").textContent = fmt(s.explored_percent, 1);
+  const done = $("done");  // the evaluator says no goals are left
+  done.hidden = !s.fleet_done;
+  done.textContent = s.fleet_done ? `done at ${fmt(s.done_at_s ?? s.sim_s, 1)} s` : "";
   $("server").textContent = s.alive ? (s.alive.server ? "alive" : "gone") : "–";
   $("root").textContent = s.root || "–";
 }

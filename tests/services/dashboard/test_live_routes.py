@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Iterator
 
@@ -9,7 +10,7 @@ import pytest
 
 from services.dashboard.fleet_view import FleetView
 from shared.bus.memory import InMemoryNetwork
-from shared.messages import StateMsg
+from shared.messages import MetricsMsg, StateMsg
 
 from .conftest import make_client
 
@@ -37,6 +38,22 @@ def test_websocket_pushes_snapshots(net):
     assert all(s["type"] == "snapshot" for s in snaps)
     assert snaps[-1]["robots"][0]["name"] == "r1" and snaps[-1]["robots"][0]["trail"] == [[0.5, 0.0]]
     assert set(snaps[-1]) >= {"sim_s", "root", "boundary", "history", "alive", "explored_percent"}
+
+
+def test_the_snapshot_says_when_the_fleet_was_done(net):
+    view, bus = net
+    with make_client(view) as client, client.websocket_connect("/ws") as ws:
+        first = ws.receive_json()
+        body = {"explored_percent": 97.5, "sim_s": 230.0, "fleet_done": True, "done_at_s": 200.0}
+        bus.put(f"{P}/evaluator/metrics", MetricsMsg(230.0, json.dumps(body)).encode())
+        done = [ws.receive_json() for _ in range(SNAPSHOTS)][-1]
+    assert first["fleet_done"] is None and first["done_at_s"] is None  # no metrics yet
+    assert done["fleet_done"] is True and done["done_at_s"] == 200.0 and done["sim_s"] == 230.0
+    # The page's header shows it: a badge that app.js fills from these two fields.
+    with make_client(view) as client:
+        assert '<span id="done" class="badge done" hidden>' in client.get("/").text
+        script = client.get("/static/app.js").text
+    assert "s.fleet_done" in script and "s.done_at_s" in script and '$("done")' in script
 
 
 def test_websocket_clients_are_dropped_on_disconnect(net):

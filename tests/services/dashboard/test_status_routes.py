@@ -3,9 +3,13 @@ open reads and invalid input."""
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
-from .conftest import ROBOTS, bare_view, make_client
+from shared.messages import MetricsMsg
+
+from .conftest import BARE_FLEET, ROBOTS, bare_view, make_client
 
 READS = ["/api/status", "/api/metrics"]
 
@@ -32,6 +36,18 @@ def test_status_without_a_server_says_unreachable():
     status = r.json()
     assert status["server_reachable"] is False and status["server"] is None
     assert status["robots"] == ["r1"] and status["cycle_timing"] is None
+    bus.close()
+
+
+def test_status_says_whether_and_since_when_the_fleet_is_done():
+    view, bus = bare_view()
+    with make_client(view) as c:
+        assert {k: c.get("/api/status").json()[k] for k in ("fleet_done", "done_at_s")} == {
+            "fleet_done": None, "done_at_s": None}
+        body = {"explored_percent": 97.5, "sim_s": 230.0, "fleet_done": True, "done_at_s": 200.0}
+        bus.put(f"octofleet/{BARE_FLEET}/evaluator/metrics", MetricsMsg(230.0, json.dumps(body)).encode())
+        status = c.get("/api/status").json()
+    assert status["fleet_done"] is True and status["done_at_s"] == 200.0
     bus.close()
 
 

@@ -1,4 +1,5 @@
-"""The evaluator service: frames of a robot that never reports its state are bounded and counted."""
+"""The evaluator service: frames of a robot that never reports its state are bounded and counted; the
+first sim time the fleet is done is kept."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from services.evaluator.settings import EvaluatorSettings
 from shared.bus.keys import Keys, key_kind
 from shared.bus.memory import InMemoryNetwork
 from shared.evaluation import ExplorableVolume
-from shared.messages import CloudMsg, StateMsg
+from shared.messages import CloudMsg, GoalsMsg, StateMsg
 
 K = Keys("ev")
 
@@ -46,3 +47,17 @@ def test_queued_frames_are_merged_once_the_robots_state_arrives():
     svc.step(1.0)
     assert svc.tracker.queued("r1") == 0
     assert svc.tracker.explored_voxels() > 0
+
+
+def test_the_first_time_the_fleet_is_done_is_kept():
+    svc, bus = _service()
+    svc.step(100.0)
+    assert svc.metrics()["done_at_s"] is None and not svc.metrics()["fleet_done"]
+    bus.put(K.server_goals, GoalsMsg(1, 199.0, {"r1": None}, done=True).encode())
+    svc.step(200.0)
+    assert svc.metrics()["fleet_done"] and svc.metrics()["done_at_s"] == 200.0
+    bus.put(K.server_goals, GoalsMsg(2, 249.0, {"r1": (1.0, 1.0, 0.2)}).encode())  # new goals (a boundary)
+    svc.step(250.0)
+    bus.put(K.server_goals, GoalsMsg(3, 299.0, {"r1": None}, done=True).encode())
+    svc.step(300.0)
+    assert svc.metrics()["done_at_s"] == 200.0
