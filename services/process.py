@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import re
 import signal
 import sys
 import threading
@@ -44,19 +45,39 @@ def add_bus_flags(p: argparse.ArgumentParser) -> None:
     g.add_argument("--mode", choices=("peer", "client"), default="peer", help="zenoh mode (default peer)")
     g.add_argument("--lease-s", type=float, default=10.0, help="zenoh link lease in seconds (default 10)")
     g.add_argument("--zenoh-user", default=None,
-                   help="user for a router with usrpwd authentication; the password is read from the "
-                   "OCTOFLEET_ZENOH_PASSWORD environment variable")
+                   help="user for a router with usrpwd authentication ({name}: the robot's name); the "
+                   "password is read from OCTOFLEET_ZENOH_PASSWORD_<USER> (upper case, other characters "
+                   "as _), else OCTOFLEET_ZENOH_PASSWORD")
 
 
-def bus_settings(args: argparse.Namespace) -> ZenohBusSettings:
-    """Return the ZenohBusSettings the flags ask for; raise CliError when they are invalid."""
+def password_variable(user: str) -> str:
+    """Return the environment variable that holds ``user``'s own password (OCTOFLEET_ZENOH_PASSWORD_R3)."""
+    return "OCTOFLEET_ZENOH_PASSWORD_" + re.sub(r"[^A-Z0-9]", "_", user.upper())
+
+
+def zenoh_login(user: str | None, name: str | None = None) -> tuple[str | None, str | None]:
+    """Return (user, password) for ``--zenoh-user``: ``{name}`` becomes the robot's name, and the password
+    comes from the user's own variable, else OCTOFLEET_ZENOH_PASSWORD. Raise CliError when one is missing."""
+    if not user:
+        return None, None
+    if "{name}" in user:
+        if name is None:
+            raise CliError("--zenoh-user {name} needs the robot's name (--name or --name-from-replica)")
+        user = user.replace("{name}", name)
+    password = os.environ.get(password_variable(user)) or os.environ.get("OCTOFLEET_ZENOH_PASSWORD")
+    if not password:
+        raise CliError(f"--zenoh-user {user} needs the password in {password_variable(user)} or "
+                       "OCTOFLEET_ZENOH_PASSWORD")
+    return user, password
+
+
+def bus_settings(args: argparse.Namespace, name: str | None = None) -> ZenohBusSettings:
+    """Return the ZenohBusSettings the flags ask for (``name``: the robot's, for ``--zenoh-user {name}``);
+    raise CliError when they are invalid."""
     listen = args.listen or ([] if args.mode == "client" else [LOOPBACK_LISTEN])
     listen = [e for e in listen if e != "none"]
     try:
-        user = getattr(args, "zenoh_user", None)
-        password = os.environ.get("OCTOFLEET_ZENOH_PASSWORD") if user else None
-        if user and not password:
-            raise CliError("--zenoh-user needs the password in OCTOFLEET_ZENOH_PASSWORD")
+        user, password = zenoh_login(getattr(args, "zenoh_user", None), name)
         return ZenohBusSettings(
             mode=args.mode, listen=tuple(listen), connect=tuple(args.connect or ()), lease_s=args.lease_s,
             user=user, password=password,

@@ -22,6 +22,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--dashboard-port", type=int, default=None, help="HTTP port (default 8000)")
     p.add_argument("--host", default=None, help="address to bind (default 127.0.0.1)")
     p.add_argument("--config", default=None, help="settings file (YAML or JSON)")
+    p.add_argument("--zenoh-user", default=None,
+                   help="user for a router with usrpwd authentication; the password is read from "
+                   "OCTOFLEET_ZENOH_PASSWORD_<USER>, else OCTOFLEET_ZENOH_PASSWORD")
     p.set_defaults(func=dashboard_command)
 
 
@@ -29,7 +32,9 @@ def dashboard_command(args: argparse.Namespace) -> int:
     """Load the settings (writes need OCTOFLEET_TOKEN) and run the dashboard."""
     from services.dashboard.main import main
     from services.dashboard.settings import DashboardSettings
+    from services.process import zenoh_login
 
+    user, password = zenoh_login(args.zenoh_user)
     try:
         settings = DashboardSettings.load(
             args.config,
@@ -37,6 +42,8 @@ def dashboard_command(args: argparse.Namespace) -> int:
             connect=tuple(args.connect) if args.connect else None,
             port=args.dashboard_port,
             host=args.host,
+            zenoh_user=user,
+            zenoh_password=password,
         )
     except SettingsError as exc:
         raise CliError(str(exc)) from None

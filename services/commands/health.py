@@ -4,10 +4,9 @@
 from __future__ import annotations
 
 import argparse
-import socket
 import threading
 
-from services.commands.robot import hostname_robot_name
+from services.commands.robot import derived_robot_name
 from services.errors import CliError
 from services.process import add_bus_flags, bus_settings, check_fleet
 from shared.bus.keys import Keys, is_valid_name
@@ -24,6 +23,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--name", default=None, help="the robot's name (with --service robot; default any)")
     p.add_argument("--name-from-hostname", action="store_true",
                    help="the robot is named after this host (as with octofleet robot --name-from-hostname)")
+    p.add_argument("--name-from-replica", action="store_true",
+                   help="the robot is named after its docker-compose replica (octofleet robot "
+                   "--name-from-replica)")
     p.add_argument("--timeout-s", type=float, default=3.0, help="how long to wait (default 3 s)")
     p.set_defaults(func=run)
 
@@ -33,12 +35,12 @@ def run(args: argparse.Namespace) -> int:
     from services.bus.zenoh_bus import ZenohBus
 
     keys = Keys(check_fleet(args.fleet))
-    name = hostname_robot_name(socket.gethostname()) if args.name_from_hostname else args.name
+    name = args.name or derived_robot_name(args)
     key = liveliness_key(keys, args.service, name)
     if not args.timeout_s > 0:
         raise CliError(f"--timeout-s must be positive, got {args.timeout_s}")
     seen = threading.Event()
-    with ZenohBus(bus_settings(args)) as bus:
+    with ZenohBus(bus_settings(args, name)) as bus:
         bus.subscribe_liveliness(key, lambda k, alive: alive and seen.set())
         ok = seen.wait(args.timeout_s)
     print(f"{args.service}: {'alive' if ok else 'not seen'} ({key})")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import re
 import socket
+from collections.abc import Callable
 
 from services.errors import CliError
 from services.process import (
@@ -15,6 +16,7 @@ from services.process import (
     load_settings,
     setup_logging,
 )
+from services.replica import ReplicaError, replica_number
 from services.robot.settings import RobotSettings
 from services.strategy_settings import (
     StrategyOverrides,
@@ -31,8 +33,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_bus_flags(p)
     add_settings_flags(p, RobotSettings, skip=("strategy_settings",))
     add_strategy_settings_flags(p)
-    p.add_argument("--name-from-hostname", action="store_true",
-                   help="name the robot after this host (for scaled containers)")
+    names = p.add_mutually_exclusive_group()
+    names.add_argument("--name-from-hostname", action="store_true",
+                       help="name the robot after this host")
+    names.add_argument("--name-from-replica", action="store_true",
+                       help="name the robot rN after its docker-compose replica number N (docker-compose up "
+                       "--scale robot=N; the names the router's access rules know, see docs/fleet.md)")
     p.set_defaults(func=run)
 
 
@@ -40,7 +46,7 @@ def run(args: argparse.Namespace) -> int:
     """Validate the flags and run the robot process."""
     from services.robot.main import RobotProcessConfig, main
 
-    name = hostname_robot_name(socket.gethostname()) if args.name_from_hostname else None
+    name = derived_robot_name(args)
     overrides = overrides_from_args(args)
     own = overrides.strategy or None
     settings = load_settings(RobotSettings, args, name=args.name or name, strategy_settings=own)
@@ -50,9 +56,27 @@ def run(args: argparse.Namespace) -> int:
     if overrides.coordinator:
         raise CliError("a robot takes no coordinator settings (coordinator.KEY goes to the server)")
     effective_settings(settings.strategy, StrategyOverrides(settings.strategy_settings), False)
-    config = RobotProcessConfig(settings, bus_settings(args))
+    config = RobotProcessConfig(settings, bus_settings(args, settings.name))
     setup_logging()
     return main(config)
+
+
+def derived_robot_name(args: argparse.Namespace) -> str | None:
+    """Return the name --name-from-hostname or --name-from-replica gives (None without either)."""
+    if getattr(args, "name_from_hostname", False):
+        return hostname_robot_name(socket.gethostname())
+    if getattr(args, "name_from_replica", False):
+        return replica_robot_name()
+    return None
+
+
+def replica_robot_name(number: Callable[[], int] | None = None) -> str:
+    """Return ``r<N>`` for docker-compose replica N (``number``: replica_number); raise CliError outside a
+    scaled Compose service."""
+    try:
+        return f"r{(number or replica_number)()}"
+    except (ReplicaError, OSError) as exc:
+        raise CliError(f"--name-from-replica: {exc}") from None
 
 
 def hostname_robot_name(hostname: str) -> str:

@@ -15,7 +15,9 @@ from services.dashboard.settings import DashboardSettings
 
 def main(config: DashboardSettings) -> int:
     """Join the fleet over Zenoh and serve the dashboard until interrupted; return the exit code."""
-    bus = ZenohBus(ZenohBusSettings(connect=config.connect, listen=(LOOPBACK_LISTEN,)))
+    password = config.zenoh_password.get_secret_value() if config.zenoh_password is not None else None
+    bus = ZenohBus(ZenohBusSettings(connect=config.connect, listen=(LOOPBACK_LISTEN,), user=config.zenoh_user,
+                                    password=password if config.zenoh_user else None))
     view = FleetView(bus, config.fleet, config.trail_len, config.query_timeout_s)
     # uvicorn shuts down on SIGTERM and then re-raises it to the handler that was there before it; make
     # that handler a clean exit, so the finally below closes the Zenoh session and the exit code is 0.

@@ -26,6 +26,8 @@ class DashboardSettings(ServiceSettings):
     trail_len: int = Field(300, ge=1, le=10_000)
     query_timeout_s: float = Field(1.0, gt=0, le=30)
     status_period_s: float = Field(2.0, gt=0, le=60)
+    zenoh_user: str | None = None  # for a router with usrpwd authentication (docker-compose.yml)
+    zenoh_password: SecretStr | None = None  # OCTOFLEET_ZENOH_PASSWORD_<USER>, else OCTOFLEET_ZENOH_PASSWORD
 
     @classmethod
     def load(

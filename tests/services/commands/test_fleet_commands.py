@@ -112,3 +112,49 @@ def test_up_config(started: list) -> None:
 )
 def test_hostname_robot_name(host: str, name: str) -> None:
     assert hostname_robot_name(host) == name
+
+
+def test_a_replica_robot_is_named_after_its_number_and_logs_in_as_it(started: list, monkeypatch) -> None:
+    import services.commands.robot as robot_command
+
+    monkeypatch.setattr(robot_command, "replica_number", lambda: 3)
+    monkeypatch.setenv("OCTOFLEET_ZENOH_PASSWORD_R3", "pw-r3")
+    monkeypatch.setenv("OCTOFLEET_ZENOH_PASSWORD_R2", "pw-r2")
+    monkeypatch.setenv("OCTOFLEET_ZENOH_PASSWORD", "pw-shared")
+    argv = ["robot", "--name-from-replica", "--zenoh-user", "{name}", "--mode", "client", "--connect",
+            "tcp/router:7447"]
+    assert cli.main(argv) == 0
+    cfg = started[-1]
+    assert cfg.settings.name == "r3" and (cfg.bus.user, cfg.bus.password) == ("r3", "pw-r3")
+    monkeypatch.delenv("OCTOFLEET_ZENOH_PASSWORD_R3")
+    assert cli.main(argv) == 0  # no password of its own: the shared variable
+    assert (started[-1].bus.user, started[-1].bus.password) == ("r3", "pw-shared")
+
+
+def test_replica_name_errors_exit_2(started: list, monkeypatch, capsys) -> None:
+    import services.commands.robot as robot_command
+    from services.replica import ReplicaError
+
+    def no_compose() -> int:
+        raise ReplicaError("10.0.0.5 resolves to no name")
+
+    monkeypatch.setattr(robot_command, "replica_number", no_compose)
+    assert _exit_code(["robot", "--name-from-replica"]) == 2
+    assert "--name-from-replica: 10.0.0.5 resolves to no name" in capsys.readouterr().err
+    monkeypatch.delenv("OCTOFLEET_ZENOH_PASSWORD", raising=False)
+    monkeypatch.delenv("OCTOFLEET_ZENOH_PASSWORD_R1", raising=False)
+    assert _exit_code(["robot", "--name", "r1", "--zenoh-user", "{name}"]) == 2
+    assert "OCTOFLEET_ZENOH_PASSWORD_R1" in capsys.readouterr().err
+    assert _exit_code(["robot", "--name-from-replica", "--name-from-hostname"]) == 2
+    assert started == []
+
+
+def test_health_of_a_replica_robot_looks_for_its_name(monkeypatch) -> None:
+    import services.commands.robot as robot_command
+    from services.commands.health import liveliness_key
+    from shared.bus.keys import Keys
+
+    monkeypatch.setattr(robot_command, "replica_number", lambda: 2)
+    args = cli.build_parser().parse_args(["health", "--service", "robot", "--name-from-replica"])
+    name = args.name or robot_command.derived_robot_name(args)
+    assert name == "r2" and liveliness_key(Keys("demo"), "robot", name) == Keys("demo").alive_robot("r2")

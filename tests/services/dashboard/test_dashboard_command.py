@@ -36,6 +36,22 @@ def test_bad_flags_exit_2(capsys):
     assert "port" in capsys.readouterr().err
 
 
+def test_the_dashboard_logs_in_with_its_user_and_password(monkeypatch, capsys):
+    import services.dashboard.main as dashboard_main
+
+    monkeypatch.delenv("OCTOFLEET_ZENOH_PASSWORD", raising=False)
+    monkeypatch.delenv("OCTOFLEET_ZENOH_PASSWORD_DASHBOARD", raising=False)
+    assert cli_main(["dashboard", "--zenoh-user", "dashboard"]) == 2
+    assert "OCTOFLEET_ZENOH_PASSWORD" in capsys.readouterr().err
+    seen = []
+    monkeypatch.setattr(dashboard_main, "main", lambda settings: seen.append(settings) or 0)
+    monkeypatch.setenv("OCTOFLEET_ZENOH_PASSWORD", "pw-dash")
+    assert cli_main(["dashboard", "--zenoh-user", "dashboard", "--connect", "tcp/router:7447"]) == 0
+    settings = seen[-1]
+    assert settings.zenoh_user == "dashboard" and settings.zenoh_password.get_secret_value() == "pw-dash"
+    assert "pw-dash" not in repr(settings)
+
+
 def test_dashboard_process_over_zenoh(tmp_path):
     hub_port, http_port = free_tcp_port(), free_tcp_port()
     hub = ZenohBus(ZenohBusSettings(listen=(fleet_endpoint(hub_port),)))
