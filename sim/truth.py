@@ -30,7 +30,8 @@ from shared.world import World, obstacle_aabb, obstacle_footprint_contains
 from sim.raycast import Open3dRaycaster
 
 TRUTH_VERSION = 1
-# Threads marking a batch's frames while the next batch is cast (at most this many, at most one per core).
+# Threads that mark a batch's frames, a share of its poses each (at most this many, one per core). Casting
+# and marking take turns: Open3D casts on every core itself, and overlapping the two only crowds them.
 SWEEP_THREADS = 4
 
 
@@ -130,8 +131,8 @@ def explorable_volume(
 
     A voxel is explorable when some ray of the sweep observes it as a robot's map would (a hit or a miss,
     ``VoxelMap.insert_scan``'s walk); only whether it is observed matters, so the rays of ``poses_per_batch``
-    poses are cast in one call and marked in one kernel call (``mark_scans``), inside the evaluation box
-    and the map's height range only."""
+    poses are cast in one call and marked by a kernel (``mark_scans``, a share of the poses per thread),
+    inside the evaluation box and the map's height range only."""
     report = report or TruthReport()
     t0 = time.perf_counter()
     caster = Open3dRaycaster(world)
@@ -146,19 +147,13 @@ def explorable_volume(
     report.started(world, len(poses))
     workers = max(1, min(SWEEP_THREADS, os.cpu_count() or 1))
     with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="truth") as pool:
-        marking: list[Future] = []
         for b in range(0, len(poses), s.poses_per_batch):
             batch = poses[b : b + s.poses_per_batch]
-            frames = _cast_batch(caster, dirs, batch, s.sensor) if known.size else None
-            _wait(marking)  # the previous batch's marking ran while this one was cast
-            if frames is not None:
-                marking = [
-                    pool.submit(_mark_frames, known, box_lo, box_hi, dirs, frames, part, s)
-                    for part in np.array_split(np.arange(len(batch)), workers)
-                    if len(part)
-                ]
+            if known.size:
+                frames = _cast_batch(caster, dirs, batch, s.sensor)  # Open3D casts on every core
+                parts = [p for p in np.array_split(np.arange(len(batch)), workers) if len(p)]
+                _wait([pool.submit(_mark_frames, known, box_lo, box_hi, dirs, frames, p, s) for p in parts])
             report.advanced(len(batch))
-        _wait(marking)
     mask = np.zeros(tuple(int(v) for v in shape), dtype=bool)
     z0 = box_lo[2] - lo_index[2]
     mask[:, :, z0 : z0 + known.shape[2]] = known

@@ -45,10 +45,12 @@ def _mark_ray(known, lo, hi, res, start, end):
     that one ends (at the end voxel, or once past the segment's length), or earlier, once the walk has left
     the box for good. Cheaper checks, each exact:
 
-    * per axis, a count of the steps left before the index leaves the box (indices move one way only);
+    * per axis, a count of the steps left before the index leaves the box (indices move one way only), so a
+      walk that starts inside the box needs no test of the box on each voxel;
     * the end voxel can only be reached after exactly |dx| + |dy| + |dz| steps (index differences), since
       every step moves one index by one, each in a fixed direction; it is compared only then;
-    * the length test is made on the next step's border, which the axis choice finds anyway.
+    * past the length means every axis's next border is past it; each axis's border moves one way, so a
+      count of the axes past it is kept (the stepped axis's border was the nearest, so not past it).
 
     ``lo`` and ``hi`` are the box's (x, y, z) index bounds as tuples: the per-voxel work stays inline and
     takes no arrays but ``known`` (an array argument costs reference counting on every call)."""
@@ -71,12 +73,63 @@ def _mark_ray(known, lo, hi, res, start, end):
     left_z = _steps_inside(kz, step_z, lz, hz)
     if left_x == 0 or left_y == 0 or left_z == 0:
         return
+    inside = lx <= kx < hx and ly <= ky < hy and lz <= kz < hz
+    over = (t_x > length) + (t_y > length) + (t_z > length)
+    if over == 3:  # the first step already ends the walk: only the start voxel
+        if inside:
+            known[kx - lx, ky - ly, kz - lz] = True
+        return
     to_end = abs(end_x - kx) + abs(end_y - ky) + abs(end_z - kz)
-    steps = 0
+    if not inside:
+        _walk_into_box(known, lo, hi, kx, ky, kz, end_x, end_y, end_z, length, to_end,
+                       step_x, t_x, dt_x, step_y, t_y, dt_y, step_z, t_z, dt_z, left_x, left_y, left_z)
+        return
+    # Inside, and the walk stops as soon as it leaves: every voxel it visits lies in the box.
+    ox, oy, oz = kx - lx, ky - ly, kz - lz
+    ex, ey, ez = end_x - lx, end_y - ly, end_z - lz
+    while True:
+        known[ox, oy, oz] = True
+        # _nearest_border_axis, spelt out: ties go to the later axis.
+        if t_x < t_y and t_x < t_z:
+            ox += step_x
+            t_x += dt_x
+            left_x -= 1
+            if left_x == 0:
+                return
+            if t_x > length:
+                over += 1
+        elif not t_x < t_y and t_y < t_z:
+            oy += step_y
+            t_y += dt_y
+            left_y -= 1
+            if left_y == 0:
+                return
+            if t_y > length:
+                over += 1
+        else:
+            oz += step_z
+            t_z += dt_z
+            left_z -= 1
+            if left_z == 0:
+                return
+            if t_z > length:
+                over += 1
+        to_end -= 1
+        if to_end == 0 and ox == ex and oy == ey and oz == ez:
+            return
+        if over == 3:
+            return
+
+
+@numba.njit(cache=True)
+def _walk_into_box(known, lo, hi, kx, ky, kz, end_x, end_y, end_z, length, to_end,
+                   step_x, t_x, dt_x, step_y, t_y, dt_y, step_z, t_z, dt_z, left_x, left_y, left_z):
+    """``_mark_ray``'s walk for a segment that starts outside the box: each voxel is tested against it."""
+    lx, ly, lz = lo
+    hx, hy, hz = hi
     while True:
         if lx <= kx < hx and ly <= ky < hy and lz <= kz < hz:
             known[kx - lx, ky - ly, kz - lz] = True
-        # _nearest_border_axis, spelt out: ties go to the later axis.
         if t_x < t_y and t_x < t_z:
             kx += step_x
             t_x += dt_x
@@ -95,8 +148,8 @@ def _mark_ray(known, lo, hi, res, start, end):
             left_z -= 1
             if left_z == 0:
                 return
-        steps += 1
-        if steps == to_end and kx == end_x and ky == end_y and kz == end_z:
+        to_end -= 1
+        if to_end == 0 and kx == end_x and ky == end_y and kz == end_z:
             return
         if min(t_x, t_y, t_z) > length:
             return
