@@ -19,7 +19,7 @@ from shared.bus.keys import Keys
 
 log = logging.getLogger("octofleet.record")
 
-REPLY_ATTRS = ("server_status", "server_map2d", "server_map_bt")
+REPLY_ATTRS = ("server_status", "server_map2d", "server_map_bt", "server_map_voxels")
 
 
 def world_text(source: str) -> str | None:

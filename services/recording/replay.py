@@ -51,8 +51,8 @@ class RecordedServer:
     def __init__(self, bus: Bus, keys: Keys) -> None:
         self._latest: dict[str, bytes] = {}
         self._lock = threading.Lock()
-        self._handles = [bus.queryable(k, self._answer)
-                         for k in (keys.server_status, keys.server_map2d, keys.server_map_bt)]
+        served = (keys.server_status, keys.server_map2d, keys.server_map_bt, keys.server_map_voxels)
+        self._handles = [bus.queryable(k, self._answer) for k in served]
 
     def _answer(self, key: str, payload: bytes) -> bytes | None:
         with self._lock:

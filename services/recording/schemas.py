@@ -100,4 +100,5 @@ REPLY_KINDS = {
     "server_status": ("octofleet.server_status/1", "", "json"),
     "server_map2d": ("octofleet.map2d/1", "", "msgpack"),
     "server_map_bt": ("octofleet.octomap_bt/1", "", "octomap.bt"),
+    "server_map_voxels": ("octofleet.map_voxels/1", "", "msgpack"),
 }
