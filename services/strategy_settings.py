@@ -9,16 +9,14 @@ or a bad value is a CliError (exit 2) that names it.
 from __future__ import annotations
 
 import argparse
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from services.errors import CliError
 from shared.coordination.coordinator import COORDINATORS
 from shared.registry import SettingsKeyError, settings_dict
+from shared.settings import SettingsError, read_settings_file
 from shared.strategies.base import STRATEGIES
 
 COORDINATOR_PREFIX = "coordinator."
@@ -99,16 +97,9 @@ def check_coordinator_settings(coordinator: str, overrides: dict[str, Any]) -> N
 def _read_file(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
     """Return (strategy, coordinator) overrides from a settings file."""
     try:
-        text = path.read_text()
-    except OSError as exc:
-        raise CliError(f"{path}: cannot read strategy settings: {exc.strerror}") from None
-    try:
-        data = json.loads(text) if path.suffix == ".json" else yaml.safe_load(text)
-    except (ValueError, yaml.YAMLError) as exc:
-        raise CliError(f"{path}: not valid {'JSON' if path.suffix == '.json' else 'YAML'}: {exc}") from None
-    data = {} if data is None else data
-    if not isinstance(data, dict):
-        raise CliError(f"{path}: strategy settings must be a mapping of keys to values")
+        data = read_settings_file(path, "strategy settings")
+    except SettingsError as exc:
+        raise CliError(str(exc)) from None
     coordinator = data.pop(COORDINATOR_SECTION, None) or {}
     if not isinstance(coordinator, dict):
         raise CliError(f"{path}: '{COORDINATOR_SECTION}' must be a mapping of keys to values")

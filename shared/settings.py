@@ -36,7 +36,7 @@ class ServiceSettings(BaseModel):
         Raises SettingsError naming the offending field."""
         data: dict[str, Any] = {}
         if file is not None:
-            data.update(_read_file(Path(file)))
+            data.update(read_settings_file(Path(file)))
         data.update(_from_env(cls, os.environ if env is None else env))
         data.update({k: v for k, v in flags.items() if v is not None})
         try:
@@ -45,11 +45,13 @@ class ServiceSettings(BaseModel):
             raise SettingsError(_describe(cls, exc)) from None
 
 
-def _read_file(path: Path) -> dict[str, Any]:
+def read_settings_file(path: Path, what: str = "settings") -> dict[str, Any]:
+    """Return a YAML or JSON file's mapping ({} when empty); raise SettingsError naming the file and ``what``
+    it should hold."""
     try:
         text = path.read_text()
     except OSError as exc:
-        raise SettingsError(f"{path}: cannot read settings: {exc.strerror}") from None
+        raise SettingsError(f"{path}: cannot read {what}: {exc.strerror}") from None
     try:
         data = json.loads(text) if path.suffix == ".json" else yaml.safe_load(text)
     except (ValueError, yaml.YAMLError) as exc:
@@ -59,7 +61,7 @@ def _read_file(path: Path) -> dict[str, Any]:
     if data is None:
         return {}
     if not isinstance(data, dict):
-        raise SettingsError(f"{path}: settings must be a mapping of field names to values")
+        raise SettingsError(f"{path}: {what} must be a mapping of keys to values")
     return data
 
 
