@@ -299,18 +299,25 @@ def test_canvas_draws_the_map_cells_where_they_are(page, kind, colour):
     print(drawn)
 
 
-def test_canvas_draws_every_robot_where_it_is(page):
-    f = _frame(page)
-    rgb, dpr = f["canvas"], f["dpr"]
-    assert [r["name"] for r in f["robots"]] == ROBOTS
+def marker_fractions(frame: dict, colours: dict[str, tuple[int, int, int]]) -> dict[str, float]:
+    """Return per robot the fraction of the disc around where the page drew it that is in its colour."""
+    rgb, dpr = frame["canvas"], frame["dpr"]
     rows, cols = np.indices(rgb.shape[:2])
-    for robot in f["robots"]:
+    out = {}
+    for robot in frame["robots"]:
         x, y = (v * dpr for v in robot["at"])
         disc = (cols + 0.5 - x) ** 2 + (rows + 0.5 - y) ** 2 <= (MARKER_RADIUS_PX * dpr) ** 2
-        marked = _is(rgb, MARKER_RGB[robot["name"]]) & disc
-        fraction = marked.sum() / disc.sum()
-        assert fraction >= MIN_MARKER_FRACTION, f"{robot['name']} at {robot['at']}: {fraction:.0%} its colour"
-        print(f"{robot['name']}: {fraction:.0%} of the disc in its colour")
+        out[robot["name"]] = (_is(rgb, colours[robot["name"]]) & disc).sum() / disc.sum()
+    return out
+
+
+def test_canvas_draws_every_robot_where_it_is(page):
+    f = _frame(page)
+    assert [r["name"] for r in f["robots"]] == ROBOTS
+    at = {r["name"]: r["at"] for r in f["robots"]}
+    for name, fraction in marker_fractions(f, MARKER_RGB).items():
+        assert fraction >= MIN_MARKER_FRACTION, f"{name} at {at[name]}: {fraction:.0%} its colour"
+        print(f"{name}: {fraction:.0%} of the disc in its colour")
 
 
 def test_table_has_one_row_per_robot(page, dashboard):

@@ -11,7 +11,6 @@ import sys
 import urllib.request
 from pathlib import Path
 
-import numpy as np
 import pytest
 from mcap.reader import make_reader
 
@@ -24,11 +23,10 @@ from ..dashboard.test_browser import (
     CHROMIUM,
     CHROMIUM_ARGS,
     LAUNCH_TIMEOUT_MS,
-    MARKER_RADIUS_PX,
     MIN_MARKER_FRACTION,
     PAGE_TIMEOUT_MS,
     _frame,
-    _is,
+    marker_fractions,
 )
 from ..fleet_helpers import kill_group, wait_for
 from .conftest import without_wall
@@ -117,14 +115,10 @@ def _names(base: str) -> list[str]:
 
 def _assert_markers_drawn(frame: dict) -> None:
     """Each robot's marker colour fills its disc on the map canvas where the page placed it."""
-    rgb, dpr = frame["canvas"], frame["dpr"]
     assert [r["name"] for r in frame["robots"]] == ROBOTS
-    rows, cols = np.indices(rgb.shape[:2])
-    for robot in frame["robots"]:
-        x, y = (v * dpr for v in robot["at"])
-        disc = (cols + 0.5 - x) ** 2 + (rows + 0.5 - y) ** 2 <= (MARKER_RADIUS_PX * dpr) ** 2
-        fraction = (_is(rgb, MARKER_RGB[robot["name"]]) & disc).sum() / disc.sum()
-        assert fraction >= MIN_MARKER_FRACTION, f"{robot['name']} at {robot['at']}: {fraction:.0%} its colour"
+    at = {r["name"]: r["at"] for r in frame["robots"]}
+    for name, fraction in marker_fractions(frame, MARKER_RGB).items():
+        assert fraction >= MIN_MARKER_FRACTION, f"{name} at {at[name]}: {fraction:.0%} its colour"
 
 
 def test_the_fixture_is_what_the_tests_say(recording):
