@@ -30,11 +30,11 @@ import msgpack
 import numpy as np
 from foxglove import messages as fm
 
-from services.recording.bt_reader import BtError, occupied_centres
 from shared.body import RobotBody
 from shared.bus.keys import Keys
 from shared.geometry import Pose2D
 from shared.mapping import FREE, OCCUPIED
+from shared.mapping.octomap_read import BtError, occupied_centres
 from shared.messages import MessageError, StateMsg
 
 WORLD, MAP = "world", "map"

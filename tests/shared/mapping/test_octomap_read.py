@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from services.recording.bt_reader import BtError, occupied_centres
 from shared.mapping import FREE, OCCUPIED, UNKNOWN
 from shared.mapping.octomap_io import states_to_bt_bytes
+from shared.mapping.octomap_read import BtError, occupied_centres
 
 
 def test_occupied_voxels_round_trip_through_the_bt_writer() -> None:
