@@ -1,4 +1,4 @@
-"""The occupied voxels of an OctoMap ``.bt`` file (the reader beside octomap_io.py's writer; the recordings use it).
+"""The occupied voxels of an OctoMap ``.bt`` file: the reader beside octomap_io.py's writer.
 
 It walks ``writeBinaryNode``'s pre-order stream the way ``shared/mapping/octomap_io.py`` writes it: two
 bytes per inner node, two bits per child (00 unknown, 01 free leaf, 10 occupied leaf, 11 inner node), child
