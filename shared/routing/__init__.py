@@ -1,0 +1,1 @@
+"""Routing: open asymmetric TSP and min-makespan vehicle routing over travel-time matrices (OR-Tools)."""

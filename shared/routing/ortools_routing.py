@@ -1,0 +1,230 @@
+"""Open asymmetric TSP and min-makespan vehicle routing over travel-time matrices, with OR-Tools.
+
+OR-Tools (Apache-2.0) is the well-kept solver here; LKH-based packages carry a non-commercial licence.
+Costs are seconds (any non-negative unit works); they are scaled to integer milliseconds for the solver.
+Both solvers are deterministic for the same input: first solution by cheapest arc, then guided local
+search until the time limit, and small instances (where the limit could cut the search short) are
+solved exactly instead.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from ortools.constraint_solver import pywrapcp, routing_enums_pb2
+
+# Costs are scaled to integers: one solver unit is a millisecond of travel.
+COST_SCALE = 1000.0
+# Arcs costlier than this (s) are "no path": the solver avoids them when it can.
+UNREACHABLE_COST_S = 1e6
+# Exhaustive search below this many nodes (open TSP: (n-1)! orders; 7! = 5040 is instant).
+EXACT_TSP_MAX_NODES = 8
+# Exhaustive makespan search below this many (assignment, order) pairs: R^V * V!.
+EXACT_VRP_MAX_ASSIGNMENTS = 5000
+# Costs compared to this many decimals (s) when ranking exhaustive solutions, so float noise is no tie-break.
+COST_DIGITS = 9
+
+
+@dataclass(frozen=True)
+class RoutingSettings:
+    """Solver budget: wall time per solve (s) and whether small instances are solved exactly."""
+
+    time_limit_s: float = 0.05
+    exact_small: bool = True
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.time_limit_s) and self.time_limit_s > 0):
+            raise ValueError(f"time_limit_s must be > 0, got {self.time_limit_s}")
+
+
+def _check_square(cost: np.ndarray) -> np.ndarray:
+    """Return ``cost`` as float (n, n) with inf/NaN set to UNREACHABLE_COST_S; raise on a bad shape."""
+    c = np.asarray(cost, dtype=float)
+    if c.ndim != 2 or c.shape[0] != c.shape[1]:
+        raise ValueError(f"cost must be a square matrix, got shape {c.shape}")
+    if np.any(c < 0):
+        raise ValueError("cost must be non-negative")
+    return np.where(np.isfinite(c), np.minimum(c, UNREACHABLE_COST_S), UNREACHABLE_COST_S)
+
+
+def _int_costs(c: np.ndarray) -> list[list[int]]:
+    return np.rint(c * COST_SCALE).astype(np.int64).tolist()
+
+
+def _search_parameters(time_limit_s: float) -> pywrapcp.DefaultRoutingSearchParameters:
+    p = pywrapcp.DefaultRoutingSearchParameters()
+    p.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
+    p.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
+    p.time_limit.FromMilliseconds(max(1, int(round(time_limit_s * 1000))))
+    return p
+
+
+def open_path_cost(order: list[int], cost: np.ndarray) -> float:
+    """Return the cost of the open path visiting ``order``."""
+    c = np.asarray(cost, dtype=float)
+    return float(sum(c[a, b] for a, b in itertools.pairwise(order)))
+
+
+def _exact_open_tsp(c: np.ndarray, start: int) -> list[int]:
+    rest = [i for i in range(len(c)) if i != start]
+    best, best_cost = [start, *rest], math.inf
+    for perm in itertools.permutations(rest):
+        order = [start, *perm]
+        cost = open_path_cost(order, c)
+        if round(cost, COST_DIGITS) < round(best_cost, COST_DIGITS):
+            best, best_cost = order, cost
+    return best
+
+
+def open_tsp_order(cost: np.ndarray, start: int = 0, settings: RoutingSettings | None = None) -> list[int]:
+    """Return the order (starting at ``start``) that visits every node once with least open-path cost.
+
+    ``cost[i, j]`` is the (asymmetric) travel time from i to j; the path ends anywhere."""
+    s = settings or RoutingSettings()
+    c = _check_square(cost)
+    n = len(c)
+    if not 0 <= start < max(n, 1):
+        raise ValueError(f"start {start} is not a node of a {n}-node matrix")
+    if n <= 2:
+        return [start] + [i for i in range(n) if i != start]
+    if s.exact_small and n <= EXACT_TSP_MAX_NODES:
+        return _exact_open_tsp(c, start)
+    # Open path: a dummy end node, free to reach from anywhere and free to leave to the start.
+    ext = np.zeros((n + 1, n + 1))
+    ext[:n, :n] = c
+    manager = pywrapcp.RoutingIndexManager(n + 1, 1, [start], [n])
+    routing = pywrapcp.RoutingModel(manager)
+    ints = _int_costs(ext)
+    cb = routing.RegisterTransitCallback(
+        lambda i, j: ints[manager.IndexToNode(i)][manager.IndexToNode(j)]
+    )
+    routing.SetArcCostEvaluatorOfAllVehicles(cb)
+    sol = routing.SolveWithParameters(_search_parameters(s.time_limit_s))
+    if sol is None:
+        return [start] + [i for i in range(n) if i != start]
+    order, idx = [], routing.Start(0)
+    while not routing.IsEnd(idx):
+        order.append(manager.IndexToNode(idx))
+        idx = sol.Value(routing.NextVar(idx))
+    return order
+
+
+@dataclass(frozen=True)
+class Routes:
+    """Per-robot routes: ``routes[r]`` lists viewpoint indices in visiting order; costs in seconds."""
+
+    routes: list[list[int]]
+    route_costs_s: list[float]
+
+    @property
+    def makespan_s(self) -> float:
+        """Return the longest route's cost."""
+        return max(self.route_costs_s, default=0.0)
+
+
+def route_costs(routes: list[list[int]], start_cost: np.ndarray, cost: np.ndarray) -> list[float]:
+    """Return each robot's open-route cost: start to first viewpoint, then along the route."""
+    out = []
+    for r, route in enumerate(routes):
+        if not route:
+            out.append(0.0)
+            continue
+        out.append(float(start_cost[r, route[0]]) + open_path_cost(route, cost))
+    return out
+
+
+def _exact_min_makespan(start_cost: np.ndarray, cost: np.ndarray) -> list[list[int]]:
+    n_r, n_v = start_cost.shape
+    best_key, best_routes = (math.inf, math.inf), [[] for _ in range(n_r)]
+    for assign in itertools.product(range(n_r), repeat=n_v):
+        routes = []
+        for r in range(n_r):
+            mine = [v for v in range(n_v) if assign[v] == r]
+            best_r, best_c = [], 0.0
+            if mine:
+                best_c = math.inf
+                for perm in itertools.permutations(mine):
+                    cst = float(start_cost[r, perm[0]]) + open_path_cost(list(perm), cost)
+                    if round(cst, COST_DIGITS) < round(best_c, COST_DIGITS):
+                        best_r, best_c = list(perm), cst
+            routes.append((best_r, best_c))
+        key = (round(max(c for _, c in routes), COST_DIGITS), round(sum(c for _, c in routes), COST_DIGITS))
+        if key < best_key:
+            best_key, best_routes = key, [r for r, _ in routes]
+    return best_routes
+
+
+def min_makespan_routes(
+    start_cost: np.ndarray, cost: np.ndarray, settings: RoutingSettings | None = None
+) -> Routes:
+    """Split viewpoints among robots as open routes that minimise the longest route (the makespan).
+
+    ``start_cost[r, v]`` is robot r's travel time from its pose to viewpoint v; ``cost[u, v]`` between
+    viewpoints. Ties in makespan go to the least total time. Every viewpoint is on exactly one route."""
+    s = settings or RoutingSettings()
+    sc = np.asarray(start_cost, dtype=float)
+    if sc.ndim != 2:
+        raise ValueError(f"start_cost must be (robots, viewpoints), got shape {sc.shape}")
+    c = _check_square(cost) if sc.shape[1] else np.zeros((0, 0))
+    n_r, n_v = sc.shape
+    if c.shape != (n_v, n_v):
+        raise ValueError(f"cost must be ({n_v}, {n_v}), got {c.shape}")
+    if np.any(sc < 0):
+        raise ValueError("start_cost must be non-negative")
+    sc = np.where(np.isfinite(sc), np.minimum(sc, UNREACHABLE_COST_S), UNREACHABLE_COST_S)
+    if n_r == 0 or n_v == 0:
+        return Routes([[] for _ in range(n_r)], [0.0] * n_r)
+    if n_r == 1:
+        full = np.zeros((n_v + 1, n_v + 1))
+        full[0, 1:] = sc[0]
+        full[1:, 1:] = c
+        full[1:, 0] = UNREACHABLE_COST_S
+        order = [v - 1 for v in open_tsp_order(full, 0, s)[1:]]
+        return Routes([order], route_costs([order], sc, c))
+    if s.exact_small and _assignments(n_r, n_v) <= EXACT_VRP_MAX_ASSIGNMENTS:
+        routes = _exact_min_makespan(sc, c)
+        return Routes(routes, route_costs(routes, sc, c))
+    routes = _solve_vrp(sc, c, s)
+    return Routes(routes, route_costs(routes, sc, c))
+
+
+def _assignments(n_r: int, n_v: int) -> float:
+    return float(n_r) ** n_v * math.factorial(n_v)
+
+
+def _solve_vrp(sc: np.ndarray, c: np.ndarray, s: RoutingSettings) -> list[list[int]]:
+    """Nodes: robots' starts 0..R-1, viewpoints R..R+V-1, one shared free end R+V."""
+    n_r, n_v = sc.shape
+    n = n_r + n_v + 1
+    end = n - 1
+    full = np.full((n, n), UNREACHABLE_COST_S)
+    full[:n_r, n_r:end] = sc
+    full[n_r:end, n_r:end] = c
+    full[:, end] = 0.0
+    np.fill_diagonal(full, 0.0)
+    ints = _int_costs(full)
+    manager = pywrapcp.RoutingIndexManager(n, n_r, list(range(n_r)), [end] * n_r)
+    routing = pywrapcp.RoutingModel(manager)
+    cb = routing.RegisterTransitCallback(
+        lambda i, j: ints[manager.IndexToNode(i)][manager.IndexToNode(j)]
+    )
+    routing.SetArcCostEvaluatorOfAllVehicles(cb)
+    horizon = int(min(np.sum(np.minimum(full, UNREACHABLE_COST_S)) * COST_SCALE, 2**62))
+    routing.AddDimension(cb, 0, max(horizon, 1), True, "time")
+    # The makespan term dominates the sum of arc costs (the tie-break toward less total travel).
+    routing.GetDimensionOrDie("time").SetGlobalSpanCostCoefficient(100)
+    sol = routing.SolveWithParameters(_search_parameters(s.time_limit_s))
+    if sol is None:  # no solution in the budget: nearest robot per viewpoint, in index order
+        owner = np.argmin(sc, axis=0)
+        return [[int(v) for v in range(n_v) if owner[v] == r] for r in range(n_r)]
+    routes = []
+    for r in range(n_r):
+        idx, route = sol.Value(routing.NextVar(routing.Start(r))), []
+        while not routing.IsEnd(idx):
+            route.append(manager.IndexToNode(idx) - n_r)
+            idx = sol.Value(routing.NextVar(idx))
+        routes.append(route)
+    return routes
