@@ -51,9 +51,15 @@ def unexplored_clusters(
     if states.size == 0:
         return np.zeros((0, 3))
     inside = boundary.column_mask(origin, vmap.resolution_m, states.shape[:2])
+    # The frontier is found with the voxels outside the area as no free space (as beyond the edge of an
+    # axis-aligned area, where the block ends): set free, they would make every unknown voxel along a rotated
+    # edge look like a frontier voxel.
+    if settings.frontier_only:
+        frontier = frontier_voxels(np.where(inside[:, :, None], states, np.int8(OCCUPIED)))
+    else:
+        frontier = None
     # Voxels outside the real area count as known, so they never make a cluster look unexplored.
     states = np.where(inside[:, :, None], states, np.int8(FREE))
-    frontier = frontier_voxels(states) if settings.frontier_only else None
     if settings.skip_obstacle_columns:
         states = known_inside_obstacles(states, origin, vmap.resolution_m)
     goals = cluster_goals(

@@ -168,17 +168,21 @@ def test_voxels_outside_a_rotated_boundary_count_as_known():
     assert _as_set(goals) == expected
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG (unexplored_clusters.py): columns outside a rotated boundary are set FREE before "
-    "frontier_voxels runs, so unknown voxels along the area's rotated edge look like frontier voxels "
-    "and a wholly unknown map yields goals with frontier_only=True",
-)
 def test_fully_unknown_map_in_a_rotated_boundary_has_no_frontier_so_no_goal():
     vmap = VoxelMap()
     boundary = _box(0.0, 1.0, 0.0, 1.0, pose=Pose2D(0.0, 0.0, YAW_345))
     goals = unexplored_clusters(vmap, boundary, _none_unreachable(), ClusterGoalSettings())
-    assert len(goals) == 0, goals  # today: 9 goals along the rotated edges
+    assert len(goals) == 0, goals  # before the fix: 9 goals along the rotated edges
+
+
+def test_a_known_patch_in_a_rotated_boundary_gives_goals_only_at_its_rim():
+    """The fix must keep real frontiers: free space inside a rotated area still makes goals next to it."""
+    vmap = VoxelMap()
+    free_box(vmap, 0.3, 0.725, 0.4, 0.8, 0.0, 0.25)
+    boundary = _box(0.0, 1.0, 0.0, 1.0, pose=Pose2D(0.0, 0.0, YAW_345))
+    goals = unexplored_clusters(vmap, boundary, _none_unreachable(), ClusterGoalSettings())
+    assert len(goals) > 0
+    assert np.all((goals[:, 0] > 0.0) & (goals[:, 0] < 1.0) & (goals[:, 1] > 0.1) & (goals[:, 1] < 1.1))
 
 
 def _obstacle_column_map(hit_z: float) -> VoxelMap:
