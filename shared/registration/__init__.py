@@ -1,0 +1,1 @@
+"""Planar registration of robots maps (issue 15)."""
