@@ -140,7 +140,7 @@ class RobotService:
         elif kind == "depth":
             self._on_depth(msg)
         elif kind == "goals":
-            s.on_goals(self.now_s, msg.goals, list(msg.manual), msg.done)
+            s.on_goals(self.now_s, msg.goals, list(msg.manual), msg.done, msg.goal_yaw_rad)
         elif kind == "peer" and msg.robot != self.settings.name:
             s.on_neighbour(
                 msg.robot, Pose2D(*msg.initial_pose), Pose2D(*msg.pose), self.now_s, msg.goal, msg.waiting_on

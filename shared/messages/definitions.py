@@ -1,7 +1,8 @@
 """The wire messages: one frozen dataclass per kind, each field declared with its spec from ``spec``.
 
 ``ALL_MESSAGES`` lists every kind. Field order is the wire order, so reordering fields changes the
-encoding; add new fields last, with a default.
+encoding; add new fields last, declared optional (``_f(spec, optional=True)``): absent on the wire reads
+as None, so payloads without the field stay valid.
 """
 
 from __future__ import annotations
@@ -166,11 +167,15 @@ class GoalsMsg(Message):
     goals: dict[str, Vec3 | None] = _f(_NameMap(_OPT_VEC3))
     manual: tuple[str, ...] = _f(_NameList(), default=())
     done: bool = _f(_Bool(), default=False)
+    # Optional: the yaw (rad, the robot's own frame) to face at the goal, for robots whose goal has one.
+    goal_yaw_rad: dict[str, float] | None = _f(_NameMap(_NUM), optional=True)
 
     def _validate(self) -> None:
-        """Manual robots must be among the goals."""
+        """Manual robots must be among the goals; a goal yaw belongs to a robot with a goal."""
         if not set(self.manual) <= set(self.goals):
             raise MessageError("goals.manual: robot without a goal entry")
+        if self.goal_yaw_rad is not None and any(self.goals.get(n) is None for n in self.goal_yaw_rad):
+            raise MessageError("goals.goal_yaw_rad: robot without a goal")
 
 
 @dataclass(frozen=True, eq=False)

@@ -8,7 +8,9 @@ short lists: poses are ``(x, y, yaw)`` in metres/radians, goals ``(x, y, z)`` in
 ``decode`` raises ``MessageError`` (a ValueError) and nothing else for any bad input: not msgpack or
 truncated, not a map, missing or wrong schema version or kind, unknown or missing fields, wrong types
 (a bool is never a number), non-finite numbers, wrong array shapes, sizes over the limits, invalid robot
-names. The same checks run when a message is constructed, so an encoded message is always decodable.
+names. A field declared optional (``_f(spec, optional=True)``) may be absent: it reads as None, and it is
+left out of the payload while None. The same checks run when a message is constructed, so an encoded
+message is always decodable.
 ``MessageError.reason`` is a short stable category (safe to count by); ``detail`` carries specifics.
 
 The messages themselves are declared in ``definitions``; this module knows nothing of any one of them.
@@ -333,9 +335,18 @@ class _Truth(_Spec):
         return obj
 
 
-def _f(spec: _Spec, **kwargs: Any) -> Any:
-    """Declare a dataclass field with its wire spec."""
+def _f(spec: _Spec, optional: bool = False, **kwargs: Any) -> Any:
+    """Declare a dataclass field with its wire spec. An ``optional`` field defaults to None, may be absent
+    from a payload (it then reads as None) and is left out of the payload while None, so a message that
+    does not use it keeps the bytes it had before the field existed."""
+    if optional:
+        return field(default=None, metadata={"spec": _Optional(spec), "optional": True}, **kwargs)
     return field(metadata={"spec": spec}, **kwargs)
+
+
+def _is_optional(f: Any) -> bool:
+    """Return True for a field declared with ``_f(..., optional=True)``."""
+    return bool(f.metadata.get("optional", False))
 
 
 _NAME = _Name()
@@ -377,7 +388,10 @@ class Message:
         """Return the msgpack payload."""
         body: dict[str, Any] = {"v": SCHEMA_VERSION, "k": self.KIND}
         for f in fields(self):  # type: ignore[arg-type]
-            body[f.name] = f.metadata["spec"].to_wire(getattr(self, f.name))
+            value = getattr(self, f.name)
+            if value is None and _is_optional(f):
+                continue  # absent reads as None: old payloads and old decoders stay valid
+            body[f.name] = f.metadata["spec"].to_wire(value)
         return msgpack.packb(body, use_bin_type=True)
 
     @classmethod
@@ -388,14 +402,17 @@ class Message:
             raise MessageError("not a map", type(obj).__name__)
         cls._check_header(obj)
         specs = {f.name: f.metadata["spec"] for f in fields(cls)}  # type: ignore[arg-type]
+        optional = {f.name for f in fields(cls) if _is_optional(f)}  # type: ignore[arg-type]
         unknown = set(obj) - set(specs) - {"v", "k"}
         if unknown:
             raise MessageError(f"{cls.KIND}: unknown field", repr(sorted(map(str, unknown)))[:80])
-        missing = set(specs) - set(obj)
+        missing = set(specs) - set(obj) - optional
         if missing:
             raise MessageError(f"{cls.KIND}: missing field", repr(sorted(missing)))
         path = f"{cls.KIND}."
-        return cls(**{name: spec.from_wire(obj[name], path + name) for name, spec in specs.items()})
+        return cls(
+            **{name: spec.from_wire(obj[name], path + name) for name, spec in specs.items() if name in obj}
+        )
 
     @classmethod
     def _check_header(cls, obj: dict[str, Any]) -> None:

@@ -32,14 +32,18 @@ class ClientModule:
         self.initial_pose_fleet = initial_pose_fleet
         self.server_timeout_s = server_timeout_s
         self.server_goal: np.ndarray | None = None
+        self.server_goal_yaw_rad: float | None = None  # the yaw to face at the server goal (own frame)
         self.goal_is_manual = False
         self.server_done = False
         self.last_goals_s: float | None = None
         self.goals_received = 0
         self._rejected = GoalSet(0.05)
 
-    def on_goals(self, now_s: float, goals: dict, manual: list[str], done: bool) -> np.ndarray | None:
-        """Take a goals message; return this robot's goal (own frame) or None."""
+    def on_goals(
+        self, now_s: float, goals: dict, manual: list[str], done: bool, yaws: dict | None = None
+    ) -> np.ndarray | None:
+        """Take a goals message (``yaws``: the optional goal yaws by robot); return this robot's goal (own
+        frame) or None."""
         self.last_goals_s = now_s
         self.goals_received += 1
         self.server_done = bool(done)
@@ -49,6 +53,7 @@ class ClientModule:
             self.server_goal = None
         else:
             self.server_goal = np.asarray(g, dtype=float)
+        self.server_goal_yaw_rad = None if self.server_goal is None else (yaws or {}).get(self.name)
         return self.server_goal
 
     def server_alive(self, now_s: float) -> bool:

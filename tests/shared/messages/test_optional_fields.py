@@ -1,0 +1,78 @@
+"""Optional wire fields: the goals' yaw. Old payloads without it decode, new ones round-trip, and a bad
+yaw is rejected and counted."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from shared.bus.base import Sample
+from shared.bus.keys import Keys
+from shared.geometry import Pose2D
+from shared.messages import GoalsMsg, MessageError, RejectCounter, decode_or_count
+from shared.robot.client_module import ClientModule
+
+from .samples import SAMPLES, mutated, pack, raw, reject
+
+OLD_GOALS = SAMPLES[10]  # a goals message as it was before the yaw existed
+
+
+def test_old_message_without_yaw_decodes_and_keeps_its_bytes():
+    wire = raw(OLD_GOALS)
+    assert "goal_yaw_rad" not in wire  # None is left off the wire: old decoders still accept it
+    msg = GoalsMsg.decode(pack(wire))
+    assert msg.goal_yaw_rad is None
+    assert msg == OLD_GOALS
+
+
+def test_new_message_with_yaw_round_trips():
+    msg = GoalsMsg(4, 6.0, {"r1": (1.0, 2.0, 0.3), "r2": None}, goal_yaw_rad={"r1": -1.25})
+    back = GoalsMsg.decode(msg.encode())
+    assert back == msg
+    assert back.goal_yaw_rad == {"r1": -1.25}
+    assert GoalsMsg.decode(pack(mutated(OLD_GOALS, goal_yaw_rad=None))).goal_yaw_rad is None
+
+
+@pytest.mark.parametrize(
+    ("yaws", "reason"),
+    [
+        ({"r1": math.nan}, "not finite"),
+        ({"r1": math.inf}, "not finite"),
+        ({"r1": "north"}, "not a number"),
+        ({"r1": True}, "not a number"),
+        ([1.0], "not a map"),
+        (1.0, "not a map"),
+        ({"R1": 1.0}, "robot name"),
+        ({"r2": 1.0}, "robot without a goal"),  # r2's goal is None
+        ({"r9": 1.0}, "robot without a goal"),
+    ],
+)
+def test_bad_yaw_is_rejected(yaws, reason):
+    reject(GoalsMsg, mutated(OLD_GOALS, goal_yaw_rad=yaws), reason)
+    with pytest.raises(MessageError):
+        GoalsMsg(3, 5.0, {"r1": (1.0, 2.0, 0.0), "r2": None}, goal_yaw_rad=yaws)
+
+
+def test_bad_yaw_is_counted():
+    counter = RejectCounter()
+    key = Keys("f").server_goals
+    bad = Sample(key, pack(mutated(OLD_GOALS, goal_yaw_rad={"r1": math.nan})))
+    assert decode_or_count(GoalsMsg, bad, counter) is None
+    assert counter.total == 1
+    assert any("not finite" in reason for reasons in counter.snapshot().values() for reason in reasons)
+
+
+def test_required_fields_are_still_required():
+    wire = raw(OLD_GOALS)
+    del wire["goals"]
+    reject(GoalsMsg, wire, "missing field")
+
+
+def test_the_robot_client_keeps_its_goal_yaw():
+    client = ClientModule("r1", Pose2D(), server_timeout_s=5.0)
+    msg = GoalsMsg.decode(GoalsMsg(1, 1.0, {"r1": (1.0, 0.0, 0.3)}, goal_yaw_rad={"r1": 0.5}).encode())
+    client.on_goals(1.0, msg.goals, list(msg.manual), msg.done, msg.goal_yaw_rad)
+    assert client.server_goal_yaw_rad == 0.5
+    client.on_goals(2.0, OLD_GOALS.goals, list(OLD_GOALS.manual), OLD_GOALS.done, OLD_GOALS.goal_yaw_rad)
+    assert client.server_goal_yaw_rad is None
