@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections import deque
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from enum import StrEnum
 
 import numpy as np
 
@@ -23,6 +24,14 @@ from shared.exploration.unexplored_clusters import ClusterGoalSettings, unexplor
 from shared.geometry import Aabb, Pose2D
 from shared.mapping.voxel_map import VoxelMap
 from shared.merging import CloudFrame, relative_transform, split_robot_hits
+from shared.server.registrar import Registrar, RegistrarSettings
+
+
+class InitialPoses(StrEnum):
+    """Whether the robots' initial poses are known (eq. 4.1) or found by registration (issue 15)."""
+
+    KNOWN = "known"
+    UNKNOWN = "unknown"
 
 
 @dataclass(frozen=True)
@@ -40,6 +49,8 @@ class ServerConfig:
     # Several robots pass near a goal, so a goal that none of them explored goes stale sooner than alone.
     stale: StaleGoalSettings = StaleGoalSettings(stale_after_s=12.0)
     min_frames_before_done: int = 25  # 5 s of depth frames at 5 Hz: past the first full scan
+    initial_poses: InitialPoses = InitialPoses.KNOWN  # UNKNOWN: robots without a known frame are registered
+    registrar: RegistrarSettings = RegistrarSettings()
 
 
 @dataclass
@@ -54,6 +65,7 @@ class RobotRecord:
     frames_merged: int = 0
     last_seq: int = 0
     mode: str = "idle"
+    placed: bool = True  # False while its frame is unknown (not registered yet): it explores alone
 
     @property
     def pose_root(self) -> Pose2D:
@@ -109,13 +121,21 @@ class ServerCore:
         self.timings: deque[CycleTiming] = deque(maxlen=2000)
         self.cycles = 0
         self.last_candidates = 0
+        unknown = cfg.initial_poses is InitialPoses.UNKNOWN
+        self.registrar: Registrar | None = Registrar(cfg.registrar, stopwatch) if unknown else None
+        self.rebuilds = 0
 
     # --- inputs ---------------------------------------------------------------------------------------
 
     def on_state(
-        self, name: str, initial_pose_fleet: Pose2D, pose_own: Pose2D, now_s: float, mode: str = ""
+        self, name: str, initial_pose_fleet: Pose2D, pose_own: Pose2D, now_s: float, mode: str = "",
+        frame_known: bool = True,
     ) -> None:
-        """Register or update robot ``name`` (robots may join at any time)."""
+        """Register or update robot ``name`` (robots may join at any time); with unknown initial poses, a
+        robot whose frame is not known (``frame_known`` False) is placed by the registrar."""
+        if self.registrar is not None and not frame_known:
+            self._on_unknown_state(name, pose_own, now_s, mode)
+            return
         if self.root_name is None:
             self.root_name = name
         if name == self.root_name and self.root_initial_fleet is None:
@@ -128,6 +148,9 @@ class ServerCore:
             self.robots[name] = rec
         rec.pose_own, rec.last_seen_s = pose_own, now_s
         rec.mode = mode or rec.mode
+        if self.registrar is not None:
+            self.registrar.add_robot(name, rec.T_root_robot, root=name == self.root_name)
+            self.registrar.set_known(name, rec.T_root_robot)
 
     def on_cloud(self, frame: CloudFrame) -> bool:
         """Queue a cloud frame from a known robot; return False (and drop it) for an unknown robot."""
@@ -135,7 +158,10 @@ class ServerCore:
         if rec is None:
             return False
         rec.last_seq = max(rec.last_seq, frame.seq)
-        self.pending.append(frame)
+        if self.registrar is not None:
+            self.registrar.on_frame(frame)  # kept: for the registration, and to rebuild the map
+        if rec.placed:
+            self.pending.append(frame)
         return True
 
     def on_unreachable(self, name: str, goal_own: np.ndarray) -> bool:
@@ -143,6 +169,8 @@ class ServerCore:
         rec = self.robots.get(name)
         if rec is None:
             return False
+        if not rec.placed:
+            return True  # a goal of its own exploration, in a frame the server cannot place yet
         if self._manual_reached(name, goal_own):
             del self.manual_root[name]  # a manual goal is done once reached; it is no exploration goal
             return True
@@ -167,6 +195,8 @@ class ServerCore:
         """Forget a robot that left: its region goes to the others; what it mapped stays."""
         self.robots.pop(name, None)
         self.manual_root.pop(name, None)
+        if self.registrar is not None:
+            self.registrar.remove_robot(name)
 
     # --- the cycle ------------------------------------------------------------------------------------
 
@@ -184,6 +214,7 @@ class ServerCore:
         if bound is None or not self.robots:
             return None
         t0 = self.stopwatch()
+        self.register(now_s)
         frames = self.merge_pending()
         t1 = self.stopwatch()
         goals = self.candidate_goals(bound, now_s)
@@ -207,10 +238,11 @@ class ServerCore:
     def merge_frame(self, frame: CloudFrame) -> None:
         """Transform one frame into the root frame (eq. 4.1) and ray-cast it from its own sensor origin."""
         rec = self.robots.get(frame.robot)
-        if rec is None:
+        if rec is None or not rec.placed:
             return
         f = frame.transformed(rec.T_root_robot)
-        others = [(r.pose_root.x, r.pose_root.y) for r in self.robots.values() if r.name != frame.robot]
+        others = [(r.pose_root.x, r.pose_root.y) for r in self.robots.values()
+                  if r.name != frame.robot and r.placed]
         hits, free_ends = split_robot_hits(
             f.origin, f.hits, others, self.cfg.body.filter_radius_m(), self.cfg.body.filter_height_m()
         )
@@ -221,7 +253,7 @@ class ServerCore:
     def candidate_goals(self, bound: Boundary, now_s: float) -> np.ndarray:
         """Return Algorithm 1's goals on the merged map, minus the unreachable set (root frame)."""
         goals = unexplored_clusters(self.map, bound, self.unreachable, self.cfg.clusters)
-        robots_xy = [(r.pose_root.x, r.pose_root.y) for r in self.robots.values()]
+        robots_xy = [(r.pose_root.x, r.pose_root.y) for r in self.robots.values() if r.placed]
         if self.stale.update(goals, robots_xy, now_s, self.unreachable):
             goals = self.unreachable.filter(goals)
         self.last_candidates = len(goals)
@@ -230,7 +262,7 @@ class ServerCore:
     def assign(self, goals: np.ndarray) -> GoalsOut:
         """Run the coordinator, overlay manual goals, and express each goal in its robot's own frame."""
         names = sorted(self.robots)
-        auto = [n for n in names if n not in self.manual_root]
+        auto = [n for n in names if n not in self.manual_root and self.robots[n].placed]
         chosen = self.coordinator.assign(
             goals, {n: (self.robots[n].pose_root.x, self.robots[n].pose_root.y) for n in auto}
         )
@@ -238,15 +270,60 @@ class ServerCore:
         out: dict[str, tuple[float, float, float] | None] = {}
         for n in names:
             g = chosen.get(n)
-            if g is None:
+            if g is None or not self.robots[n].placed:  # an unplaced robot gets no goal: it explores alone
                 out[n] = None
                 continue
             local = (
                 self.robots[n].T_root_robot.inverse().transform_points(np.asarray(g, dtype=float)[None, :])[0]
             )
             out[n] = (float(local[0]), float(local[1]), float(local[2]))
-        done = len(goals) == 0 and not self.manual_root and self._every_robot_mapped()
+        unplaced = any(not r.placed for r in self.robots.values())
+        done = len(goals) == 0 and not self.manual_root and self._every_robot_mapped() and not unplaced
         return GoalsOut(out, sorted(n for n in self.manual_root if n in self.robots), done, len(goals))
+
+    # --- unknown initial poses (issue 15): the registrar places robots, withdraws and rebuilds ---------
+
+    def _on_unknown_state(self, name: str, pose_own: Pose2D, now_s: float, mode: str) -> None:
+        """Register or update a robot whose frame is unknown: unplaced until the registrar places it."""
+        rec = self.robots.get(name)
+        if rec is None:
+            rec = self.robots[name] = RobotRecord(name, Pose2D(), Pose2D(), placed=False)
+            self.registrar.add_robot(name, None)
+        rec.pose_own, rec.last_seen_s = pose_own, now_s
+        rec.mode = mode or rec.mode
+
+    def register(self, now_s: float) -> None:
+        """Run the registrar: merge the kept frames of robots it placed; rebuild the map without those
+        whose transforms it withdrew."""
+        if self.registrar is None:
+            return
+        ev = self.registrar.step(now_s)
+        for n in ev.accepted:
+            rec, maps = self.robots.get(n), self.registrar.robots[n]
+            if rec is not None:
+                rec.T_root_robot, rec.placed = maps.T_root, True
+                self.pending.extend(maps.frames)
+        for n in ev.withdrawn:
+            rec = self.robots.get(n)
+            if rec is not None:
+                rec.placed, rec.T_root_robot = False, Pose2D()
+                self.manual_root.pop(n, None)
+        if ev.withdrawn:
+            self.rebuild_map()
+
+    def rebuild_map(self) -> None:
+        """Rebuild the merged map from the kept frames of the placed robots (after a withdrawal)."""
+        self.map = VoxelMap(resolution_m=self.cfg.map_resolution_m)
+        for r in self.robots.values():
+            r.frames_merged = 0
+        kept = [f for n, m in self.registrar.robots.items() if self.robots.get(n) and self.robots[n].placed
+                for f in m.frames]
+        self.pending = deque(sorted(kept, key=lambda f: (f.stamp_s, f.robot, f.seq)))
+        self.rebuilds += 1
+
+    def merge_states(self) -> dict:
+        """Return the registrar's per-robot status (empty with known initial poses)."""
+        return {} if self.registrar is None else self.registrar.status()
 
     # --- helpers --------------------------------------------------------------------------------------
 

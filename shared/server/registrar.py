@@ -1,0 +1,322 @@
+"""The server's registrar (issue 15): robots that join from unknown poses are placed by registering their
+own maps, checked, and taken out again when they stop agreeing.
+
+It keeps, per robot, every cloud frame (its own frame) and the 2D cells of the returns in the walls' band.
+A robot whose frame is unknown is tried once its cells are enough structure, and again as they grow; it is
+placed when a verified registration (shared/registration/planar.py) connects it to the root, directly
+against the placed robots' cells (the merged map's structure) or through other unplaced robots (the pose
+graph of pairwise registrations). Each placed robot is re-checked against the others as the maps grow; a
+transform that no longer agrees is withdrawn, and the robot is registered again. The server core merges a
+placed robot's kept frames, and rebuilds its map from the kept frames after a withdrawal.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import zlib
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+import numpy as np
+
+from shared.geometry import Pose2D
+from shared.merging import CloudFrame
+from shared.registration.planar import (
+    Registration,
+    RegistrationSettings,
+    Verdict,
+    check_transform,
+    pose_distance,
+    register_planar,
+    transform_xy,
+    verify_fit,
+)
+from shared.registration.pose_graph import Edge, PoseGraphSettings, place
+
+log = logging.getLogger("octofleet.registrar")
+MAX_ATTEMPTS_KEPT = 2000  # the record of attempts (status, bench) keeps the latest
+
+
+class MergeState(StrEnum):
+    """A robot's standing in the merged map; the values are the wire and dashboard strings."""
+
+    KNOWN = "known"  # placed from its known initial pose (the root, or a surveyed start)
+    UNMERGED = "unmerged"  # not placed yet: it explores alone
+    MERGED = "merged"  # placed by a verified registration
+    WITHDRAWN = "withdrawn"  # its transform was withdrawn; it is being registered again
+
+
+@dataclass(frozen=True)
+class RegistrarSettings:
+    """When to try, re-try and re-check; times in sim seconds, lengths in metres, angles in degrees."""
+
+    registration: RegistrationSettings = RegistrationSettings()
+    graph: PoseGraphSettings = PoseGraphSettings()
+    retry_period_s: float = 3.0  # a refused robot is tried again no sooner than this ...
+    retry_growth: float = 1.05  # ... and once its cells grew by this factor (new structure, new evidence)
+    check_period_s: float = 4.0  # a placed robot's transform is re-checked this often
+    withdraw_m: float = 0.15  # a re-check that moves the transform farther than this withdraws it ...
+    withdraw_deg: float = 3.0  # ... or turns it more than this
+    view_step_m: float = 0.25  # a sensor position is kept as a viewpoint every this far
+    max_frames_kept: int = 50_000  # per robot (the rebuild's input): ~2.8 h at 5 Hz
+    max_pairwise_robots: int = 4  # unplaced robots registered pairwise with each other (the pose graph)
+
+
+@dataclass
+class RobotMaps:
+    """What the registrar keeps of one robot: frames, band cells and viewpoints (own frame), its state."""
+
+    name: str
+    state: MergeState
+    T_root: Pose2D | None = None  # None until placed
+    frames: list[CloudFrame] = field(default_factory=list)
+    cell_keys: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
+    views: list[tuple[float, float]] = field(default_factory=list)
+    accepted_at_s: float | None = None
+    withdrawn: int = 0
+    attempts: int = 0
+    last_try_s: float = -math.inf
+    last_try_cells: int = 0
+    last_check_s: float = -math.inf
+    last_verdict: str = ""
+    frames_dropped: int = 0
+
+    @property
+    def placed(self) -> bool:
+        """Return True when the robot's frames belong in the merged map."""
+        return self.T_root is not None
+
+    def cells(self, cell_m: float) -> np.ndarray:
+        """Return the (K, 2) band cell centres, own frame."""
+        return (self.cell_keys + 0.5) * cell_m
+
+
+@dataclass
+class RegistrarEvents:
+    """What one step changed: robots placed and robots withdrawn."""
+
+    accepted: list[str] = field(default_factory=list)
+    withdrawn: list[str] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One registration attempt, for the record (bench and status)."""
+
+    robot: str
+    against: str
+    sim_s: float
+    verdict: str
+    wall_ms: float
+
+
+def no_stopwatch() -> float:
+    """Return 0 (shared/ reads no clock; the service may pass one to time the attempts)."""
+    return 0.0
+
+
+class Registrar:
+    """Places robots of unknown frames by registration and watches the placed ones."""
+
+    def __init__(self, settings: RegistrarSettings = RegistrarSettings(),
+                 stopwatch: Callable[[], float] = no_stopwatch) -> None:
+        self.s = settings
+        self.stopwatch = stopwatch
+        self.robots: dict[str, RobotMaps] = {}
+        self.root: str | None = None
+        self.pair_edges: dict[tuple[str, str], Edge] = {}
+        self.attempts: deque[Attempt] = deque(maxlen=MAX_ATTEMPTS_KEPT)
+        self.withdrawals_total = 0
+
+    # --- intake -----------------------------------------------------------------------------------------
+
+    def add_robot(self, name: str, T_root: Pose2D | None, root: bool = False) -> RobotMaps:
+        """Register a robot: placed at ``T_root`` when its frame is known, else unmerged."""
+        rec = self.robots.get(name)
+        if rec is None:
+            state = MergeState.KNOWN if T_root is not None else MergeState.UNMERGED
+            rec = self.robots[name] = RobotMaps(name, state, T_root)
+        if root:
+            self.root = name
+        return rec
+
+    def set_known(self, name: str, T_root: Pose2D) -> None:
+        """Place a robot whose frame became known (the root's initial pose arrived)."""
+        rec = self.robots[name]
+        rec.T_root, rec.state = T_root, MergeState.KNOWN
+
+    def remove_robot(self, name: str) -> None:
+        """Forget a robot that left (its merged frames stay in the map)."""
+        self.robots.pop(name, None)
+        self.pair_edges = {k: e for k, e in self.pair_edges.items() if name not in k}
+
+    def on_frame(self, frame: CloudFrame) -> None:
+        """Keep one frame of a known robot and add its band cells and viewpoint."""
+        rec = self.robots.get(frame.robot)
+        if rec is None:
+            return
+        if len(rec.frames) >= self.s.max_frames_kept:
+            rec.frames_dropped += 1  # counted: a rebuild would miss it
+        else:
+            rec.frames.append(frame)
+        r = self.s.registration
+        hits = np.asarray(frame.hits, dtype=float)
+        band = hits[(hits[:, 2] >= r.band_lo_m) & (hits[:, 2] <= r.band_hi_m)] if len(hits) else hits
+        if len(band):
+            keys = np.floor(band[:, :2] / r.cell_m).astype(np.int64)
+            rec.cell_keys = np.unique(np.concatenate([rec.cell_keys, keys]), axis=0)
+        o = (float(frame.origin[0]), float(frame.origin[1]))
+        last = rec.views[-1] if rec.views else None
+        if last is None or math.hypot(o[0] - last[0], o[1] - last[1]) >= self.s.view_step_m:
+            rec.views.append(o)
+
+    # --- the merged structure -----------------------------------------------------------------------------
+
+    def placed_cells(self, exclude: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Return the placed robots' cells and viewpoints in the root frame (all but ``exclude``)."""
+        cm = self.s.registration.cell_m
+        cells, views = [np.zeros((0, 2))], [np.zeros((0, 2))]
+        for n in sorted(self.robots):
+            rec = self.robots[n]
+            if rec.placed and n != exclude:
+                cells.append(transform_xy(rec.T_root, rec.cells(cm)))
+                if rec.views:
+                    views.append(transform_xy(rec.T_root, np.asarray(rec.views)))
+        c = np.concatenate(cells)
+        if len(c):
+            c = (np.unique(np.floor(c / cm).astype(np.int64), axis=0) + 0.5) * cm
+        return c, np.concatenate(views)
+
+    # --- the step -------------------------------------------------------------------------------------
+
+    def step(self, now_s: float) -> RegistrarEvents:
+        """Re-check the placed robots that are due, then try the unplaced ones that are due."""
+        ev = RegistrarEvents()
+        for n in sorted(self.robots):
+            rec = self.robots[n]
+            due_check = rec.state is MergeState.MERGED and now_s - rec.last_check_s >= self.s.check_period_s
+            if due_check and not self._still_agrees(rec, now_s):
+                self._withdraw(rec, now_s)
+                ev.withdrawn.append(n)
+        due = [n for n in sorted(self.robots) if self._due(self.robots[n], now_s)]
+        root = self.robots.get(self.root) if self.root is not None else None
+        if not due or root is None or not root.placed:
+            return ev
+        target, tviews = self.placed_cells()
+        edges: list[Edge] = []
+        for n in due:
+            rec = self.robots[n]
+            rec.last_try_s, rec.last_try_cells = now_s, len(rec.cell_keys)
+            reg = self._register(rec, target, tviews, "merged", now_s)
+            if reg.accepted:
+                edges.append(Edge(self.root, n, reg.fit.transform, float(reg.fit.inliers)))
+        edges += self._pairwise(now_s)
+        self._place(edges, now_s, ev)
+        return ev
+
+    def _due(self, rec: RobotMaps, now_s: float) -> bool:
+        """Return True when an unplaced robot has enough new structure and time since its last try."""
+        return (
+            not rec.placed
+            and len(rec.cell_keys) >= self.s.registration.min_source_cells
+            and now_s - rec.last_try_s >= self.s.retry_period_s
+            and len(rec.cell_keys) >= self.s.retry_growth * rec.last_try_cells
+        )
+
+    def _register(self, rec: RobotMaps, target: np.ndarray, tviews: np.ndarray, against: str,
+                  now_s: float) -> Registration:
+        """Run one registration of ``rec``'s cells against ``target`` and record it."""
+        rec.attempts += 1
+        seed = zlib.crc32(f"{rec.name}/{against}/{rec.attempts}".encode())
+        t0 = self.stopwatch()
+        reg = register_planar(rec.cells(self.s.registration.cell_m), target, self.s.registration, seed,
+                              np.asarray(rec.views) if rec.views else None, tviews)
+        wall_ms = (self.stopwatch() - t0) * 1e3
+        self.attempts.append(Attempt(rec.name, against, now_s, reg.verdict.value, wall_ms))
+        rec.last_verdict = reg.verdict.value
+        if reg.verdict not in (Verdict.TOO_LITTLE_STRUCTURE, Verdict.SMALL_OVERLAP):
+            log.info("registration %s vs %s at %.1f s: %s %s", rec.name, against, now_s, reg.verdict.value,
+                     reg.detail)
+        return reg
+
+    def _pairwise(self, now_s: float) -> list[Edge]:
+        """Register unplaced robots with each other (both due now, or one due) and return the edges kept."""
+        unplaced = [n for n in sorted(self.robots) if not self.robots[n].placed
+                    and len(self.robots[n].cell_keys) >= self.s.registration.min_source_cells]
+        unplaced = unplaced[: self.s.max_pairwise_robots]
+        cm = self.s.registration.cell_m
+        for i, a in enumerate(unplaced):
+            for b in unplaced[i + 1:]:
+                ra, rb = self.robots[a], self.robots[b]
+                if ra.last_try_s != now_s and rb.last_try_s != now_s:
+                    continue
+                reg = self._register(ra, rb.cells(cm), np.asarray(rb.views) if rb.views else None, b, now_s)
+                if reg.accepted:
+                    self.pair_edges[(b, a)] = Edge(b, a, reg.fit.transform, float(reg.fit.inliers))
+                else:
+                    self.pair_edges.pop((b, a), None)
+        return list(self.pair_edges.values())
+
+    def _place(self, edges: list[Edge], now_s: float, ev: RegistrarEvents) -> None:
+        """Place every unplaced robot the pose graph connects to the root; placed robots stay fixed."""
+        if not edges:
+            return
+        fixed = [Edge(self.root, n, r.T_root, 1e9) for n, r in sorted(self.robots.items())
+                 if r.placed and n != self.root]
+        out = place(self.root, fixed + edges, self.s.graph)
+        for n in sorted(out.poses):
+            rec = self.robots.get(n)
+            if rec is None or rec.placed:
+                continue
+            rec.T_root, rec.state, rec.accepted_at_s = out.poses[n], MergeState.MERGED, now_s
+            rec.last_check_s = now_s
+            self.pair_edges = {k: e for k, e in self.pair_edges.items() if n not in k}
+            log.info("robot %s merged at %.1f s: T_root = (%.3f, %.3f, %.4f)", n, now_s,
+                     *rec.T_root.as_tuple())
+            ev.accepted.append(n)
+
+    def _still_agrees(self, rec: RobotMaps, now_s: float) -> bool:
+        """Return False when the robot's map, re-fitted on the others' from its transform, moves away or
+        no longer fits (with enough overlap to say so)."""
+        rec.last_check_s = now_s
+        r = self.s.registration
+        target, tviews = self.placed_cells(exclude=rec.name)
+        if len(target) < r.min_target_cells:
+            return True
+        fit = check_transform(rec.cells(r.cell_m), target, rec.T_root, r, tviews)
+        if fit.overlap_cells < r.min_overlap_cells:
+            return True  # too little shared structure to judge either way
+        d_m, d_deg = pose_distance(fit.transform, rec.T_root)
+        moved = d_m > self.s.withdraw_m or d_deg > self.s.withdraw_deg
+        verdict = verify_fit(fit, r)
+        return not moved and verdict is not Verdict.POOR_FIT
+
+    def _withdraw(self, rec: RobotMaps, now_s: float) -> None:
+        """Take a robot's transform back: it is unplaced and registered again."""
+        log.warning("robot %s: transform (%.3f, %.3f, %.4f) withdrawn at %.1f s (stopped agreeing)",
+                    rec.name, *rec.T_root.as_tuple(), now_s)
+        rec.T_root, rec.state, rec.accepted_at_s = None, MergeState.WITHDRAWN, None
+        rec.withdrawn += 1
+        rec.last_try_s, rec.last_try_cells = now_s, 0
+        self.withdrawals_total += 1
+
+    # --- status ----------------------------------------------------------------------------------------
+
+    def status(self) -> dict:
+        """Return per-robot state, transform, acceptance time, withdrawals and attempts."""
+        return {
+            n: {
+                "state": r.state.value,
+                "T_root": None if r.T_root is None else list(r.T_root.as_tuple()),
+                "accepted_at_s": r.accepted_at_s,
+                "withdrawn": r.withdrawn,
+                "attempts": r.attempts,
+                "last_verdict": r.last_verdict,
+                "cells": len(r.cell_keys),
+                "frames_kept": len(r.frames),
+            }
+            for n, r in sorted(self.robots.items())
+        }

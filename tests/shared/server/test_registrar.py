@@ -1,0 +1,105 @@
+"""The registrar in the server core: a robot of unknown frame placed by registration (no goals before),
+a wrong transform withdrawn and the merged map rebuilt from the kept frames, then registered again."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from shared.coordination.voronoi_coordinator import VoronoiCoordinator, VoronoiSettings
+from shared.geometry import Aabb, Pose2D
+from shared.merging import CloudFrame
+from shared.registration.planar import pose_distance
+from shared.server.registrar import MergeState, Registrar
+from shared.server.server_core import InitialPoses, ServerConfig, ServerCore
+from tests.shared.registration.scenes import office_scene
+
+AREA = Aabb((-4.0, -3.0, 0.0), (4.0, 3.0, 0.5))
+ROOT = Pose2D(-2.0, -1.5, 0.4)  # true start poses in the fleet frame
+JOINER = Pose2D(1.5, 1.0, 2.5)
+TRUTH = ROOT.inverse().compose(JOINER)  # T_root_joiner
+
+
+def _frames(robot: str, start: Pose2D, n: int, seed: int) -> list[CloudFrame]:
+    """Frames of a robot standing at ``start``: the room's walls (band heights) seen in its own frame."""
+    walls = office_scene()
+    rng = np.random.default_rng(seed)
+    own = start.inverse()
+    out = []
+    for k in range(n):
+        pick = walls[rng.choice(len(walls), 700, replace=False)]
+        xy = np.column_stack([pick, np.full(len(pick), 0.0)])
+        local = own.transform_points(xy)
+        local[:, 2] = rng.uniform(0.1, 0.4, len(local))
+        local[:, :2] += rng.normal(0.0, 0.01, (len(local), 2))
+        origin = np.array([0.0, 0.0, 0.3])
+        out.append(CloudFrame(robot, k, 0.2 * k, origin, local, np.zeros((0, 3)), Pose2D()))
+    return out
+
+
+def _server() -> ServerCore:
+    cfg = ServerConfig(area_fleet=AREA, root_robot="r1", initial_poses=InitialPoses.UNKNOWN)
+    return ServerCore(cfg, VoronoiCoordinator(VoronoiSettings(min_goal_distance_m=0.0)))
+
+
+def _feed(core: ServerCore, frames_by_robot: dict[str, list[CloudFrame]], t0: float, steps: int) -> list:
+    outs = []
+    for k in range(steps):
+        now = t0 + k
+        core.on_state("r1", ROOT, Pose2D(), now, "exploring", frame_known=True)
+        core.on_state("r2", Pose2D(), Pose2D(), now, "exploring", frame_known=False)
+        for frames in frames_by_robot.values():
+            for f in frames[k * 2:(k + 1) * 2]:
+                core.on_cloud(f)
+        outs.append(core.cycle(now))
+    return outs
+
+
+def test_unknown_robot_gets_no_goal_until_placed_then_is_placed_accurately() -> None:
+    core = _server()
+    frames = {"r1": _frames("r1", ROOT, 20, 1), "r2": _frames("r2", JOINER, 20, 2)}
+    outs = _feed(core, frames, 0.0, 10)
+    maps = core.registrar.robots["r2"]
+    assert maps.state is MergeState.MERGED, core.merge_states()
+    d_m, d_deg = pose_distance(maps.T_root, TRUTH)
+    assert d_m <= 0.05 and d_deg <= 1.0, (d_m, d_deg)
+    assert all(o is None or o.goals.get("r2") is None for o in outs[:int(maps.accepted_at_s)])
+    assert core.robots["r2"].placed and core.robots["r2"].frames_merged > 0
+    assert not any(o is not None and o.done for o in outs[:int(maps.accepted_at_s)])  # never done unplaced
+
+
+def test_wrong_transform_is_withdrawn_the_map_rebuilt_and_the_robot_registered_again() -> None:
+    core = _server()
+    frames = {"r1": _frames("r1", ROOT, 40, 3), "r2": _frames("r2", JOINER, 40, 4)}
+    _feed(core, {"r1": frames["r1"][:20], "r2": frames["r2"][:20]}, 0.0, 10)
+    # Force a wrong transform in, as a bad registration would: off by 0.6 m and 12 degrees.
+    wrong = Pose2D(TRUTH.x + 0.6, TRUTH.y - 0.3, TRUTH.yaw + math.radians(12))
+    maps, rec = core.registrar.robots["r2"], core.robots["r2"]
+    maps.T_root, maps.state, maps.last_check_s = wrong, MergeState.MERGED, -math.inf
+    rec.T_root_robot, rec.placed = wrong, True
+    core.pending.extend(maps.frames)
+    core.merge_pending()
+    polluted = core.map.count_known()
+    core.register(100.0)
+    assert maps.state is MergeState.WITHDRAWN and maps.withdrawn == 1 and not rec.placed
+    assert core.rebuilds == 1 and core.registrar.withdrawals_total == 1
+    # The rebuilt map holds only the root's kept frames.
+    assert {f.robot for f in core.pending} == {"r1"}
+    assert len(core.pending) == len(core.registrar.robots["r1"].frames)
+    core.merge_pending()
+    assert core.map.count_known() < polluted
+    # As the joiner's map grows, it is registered again, rightly this time.
+    _feed(core, {"r1": frames["r1"][20:], "r2": frames["r2"][20:]}, 110.0, 10)
+    assert maps.state is MergeState.MERGED
+    d_m, d_deg = pose_distance(maps.T_root, TRUTH)
+    assert d_m <= 0.05 and d_deg <= 1.0
+
+
+def test_registrar_waits_for_structure() -> None:
+    reg = Registrar()
+    reg.add_robot("r1", Pose2D(), root=True)
+    reg.add_robot("r2", None)
+    for f in _frames("r2", JOINER, 1, 5)[:1]:
+        reg.on_frame(CloudFrame(f.robot, 0, 0.0, f.origin, f.hits[:50], f.ends, f.pose))
+    assert reg.step(10.0).accepted == [] and reg.robots["r2"].attempts == 0
