@@ -18,6 +18,7 @@ key (after ``octofleet/<fleet>/``) kind        publisher         payload / meani
 ``sim/status``                  queryable    sim              status
 ``server/goals``                put          server           GoalsMsg (all robots' goals by name)
 ``server/boundary``             put          server           BoundaryMsg in force (frame_pose = root)
+``server/frames``               put          server           FramesMsg (robot frames; unknown poses)
 ``server/status``               queryable    server           status
 ``server/map.bt``               queryable    server           the merged OctoMap (.bt bytes)
 ``ops/boundary``                put          dashboard        BoundaryMsg
@@ -165,6 +166,11 @@ class Keys:
     def server_boundary(self) -> str:
         """The boundary in force, re-published by the server for the robots (BoundaryMsg, frame_pose set)."""
         return self._k("server", "boundary")
+
+    @property
+    def server_frames(self) -> str:
+        """Where the server placed each robot's frame (FramesMsg; initial poses unknown)."""
+        return self._k("server", "frames")
 
     @property
     def ops_boundary(self) -> str:

@@ -140,6 +140,9 @@ class StateMsg(Message):
     goal: Vec3 | None = _f(_OPT_VEC3)
     last_cloud_seq: int = _f(_Int(min_value=-1))
     waiting_on: str = _f(_Str(max_chars=32), default="")  # the robot that blocks this one's way, if any
+    # False: ``initial_pose`` is not known (initial poses unknown, issue 15); the server registers its map.
+    # None (absent) means known, so a message of a known robot keeps its bytes.
+    frame_known: bool | None = _f(_Bool(), optional=True)
 
     def _validate(self) -> None:
         """``waiting_on`` is empty or a robot name."""
@@ -215,6 +218,7 @@ class TruthMsg(Message):
     KIND: ClassVar[str] = "truth"
     stamp_s: float = _f(_STAMP)
     robots: dict[str, RobotTruth] = _f(_NameMap(_Truth()))
+    starts: dict[str, Vec3] | None = _f(_NameMap(_POSE), optional=True)  # true start poses (the scoring's)
 
 
 @dataclass(frozen=True, eq=False)
@@ -223,6 +227,7 @@ class JoinRequest(Message):
 
     KIND: ClassVar[str] = "join_request"
     robot: str = _f(_NAME)
+    pose: Vec3 | None = _f(_POSE, optional=True)  # spawn here (fleet frame) instead of the next free start
 
 
 @dataclass(frozen=True, eq=False)
@@ -237,6 +242,9 @@ class JoinReply(Message):
     area_min: Vec3 = _f(_VEC3, default=(0.0, 0.0, 0.0))  # the operator's exploration area, fleet frame
     area_max: Vec3 = _f(_VEC3, default=(1.0, 1.0, 1.0))
     reason: str = _f(_Str(), default="")
+    # False: initial_pose is not the robot's pose (initial poses unknown): its own frame is all it knows.
+    # None (absent) means known.
+    pose_known: bool | None = _f(_Bool(), optional=True)
 
 
 @dataclass(frozen=True, eq=False)
@@ -246,6 +254,23 @@ class MetricsMsg(Message):
     KIND: ClassVar[str] = "metrics"
     sim_s: float = _f(_STAMP)
     body_json: str = _f(_Str(max_chars=MAX_METRICS_CHARS))
+
+
+MERGE_STATES = ("known", "unmerged", "merged", "withdrawn")
+
+
+@dataclass(frozen=True, eq=False)
+class FramesMsg(Message):
+    """The server's placement of every robot's frame (initial poses unknown, issue 15): its merge state, the
+    estimated start pose in the fleet frame (None while unplaced), when it was accepted (-1: not) and how
+    many transforms of it were withdrawn."""
+
+    KIND: ClassVar[str] = "frames"
+    stamp_s: float = _f(_STAMP)
+    states: dict[str, str] = _f(_NameMap(_Str(MERGE_STATES)))
+    starts: dict[str, Vec3 | None] = _f(_NameMap(_OPT_VEC3))
+    accepted_s: dict[str, float] = _f(_NameMap(_NUM))
+    withdrawn: dict[str, int] = _f(_NameMap(_Int(min_value=0)))
 
 
 ALL_MESSAGES: tuple[type[Message], ...] = (
@@ -264,4 +289,5 @@ ALL_MESSAGES: tuple[type[Message], ...] = (
     JoinRequest,
     JoinReply,
     MetricsMsg,
+    FramesMsg,
 )

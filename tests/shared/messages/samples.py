@@ -13,6 +13,7 @@ from shared.messages import (
     CloudMsg,
     CmdVelMsg,
     DepthMsg,
+    FramesMsg,
     GoalsMsg,
     JoinReply,
     JoinRequest,
@@ -64,6 +65,8 @@ SAMPLES = [
     JoinReply("r9", False, -1, (0.0, 0.0, 0.0), reason="fleet full"),
     MetricsMsg(12.5, '{"explored_percent": 42.0}'),
     StateMsg("r2", 3.0, (0.0, 0.0, 0.0), (1.0, 2.0, 0.1), 0.0, "server", (4.0, 5.0, 0.5), 1, waiting_on="r1"),
+    FramesMsg(7.0, {"r1": "known", "r2": "unmerged"}, {"r1": (1.0, 2.0, 0.5), "r2": None},
+              {"r1": 0.0, "r2": -1.0}, {"r1": 0, "r2": 1}),
 ]
 
 
