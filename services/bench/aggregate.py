@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import statistics
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from shared.lower_bound import LowerBound
 
 # (key, label): fleet-level measures (Tables 5.1, 5.2) and robot-level ones (Table 5.3).
 FLEET_MEASURES = [
@@ -80,3 +84,90 @@ def oracle_time(groups: dict, world: str) -> float | None:
         if w == world and robots == 1 and strategy == "oracle":
             return system_cells(runs)["time_to_explore_s"].mean
     return None
+
+
+# (world, robots) -> the world's lower bound for that many robots (sim/lower_bound.py's LowerBound).
+Bounds = dict[tuple[str, int], "LowerBound"]
+REFERENCE = "oracle"
+PERCENT = 100.0
+
+
+def _bound_of(bounds: Bounds, key: tuple[str, str, int, str]) -> LowerBound | None:
+    """Return the bound of a system's (world, robots), if known."""
+    return bounds.get((key[1], key[2]))
+
+
+def _ratio_cell(runs: list[dict], time_key: str, bound_s) -> Cell:
+    """Return the cell of time / bound over the runs that have the time and a positive bound."""
+    values = []
+    for r in runs:
+        b = bound_s(r)
+        if time_key in r and b > 0:
+            values.append(float(r[time_key]) / b)
+    return cell(values)
+
+
+def _done_bound_s(bound: LowerBound, run: dict) -> float:
+    """Return the bound for the share a run had explored when it ended."""
+    return bound.lower_bound_s(min(max(float(run["explored_percent"]) / PERCENT, 1e-9), 1.0))
+
+
+def bound_rows(systems: dict, bounds: Bounds) -> list[tuple[str, list[str]]]:
+    """Return the lower-bound rows of a table: (label, one value per system)."""
+    rows: dict[str, list[str]] = {
+        "Lower bound to 95 % (s)": [],
+        "Time to 95 % / lower bound": [],
+        "Lower bound at done (s)": [],
+        "Time to explore / lower bound at done": [],
+        "Lower bound to 100 % (s)": [],
+    }
+    for key, runs in systems.items():
+        b = _bound_of(bounds, key)
+        if b is None:
+            for v in rows.values():
+                v.append("–")
+            continue
+        b95 = b.lower_bound_s(0.95)
+        rows["Lower bound to 95 % (s)"].append(f"{b95:.2f}")
+        ratio95 = _ratio_cell(runs, "time_to_95_percent_s", lambda _r, b95=b95: b95)
+        rows["Time to 95 % / lower bound"].append(str(ratio95))
+        rows["Lower bound at done (s)"].append(str(cell([_done_bound_s(b, r) for r in runs])))
+        rows["Time to explore / lower bound at done"].append(
+            str(_ratio_cell(runs, "time_to_explore_s", lambda r, b=b: _done_bound_s(b, r)))
+        )
+        rows["Lower bound to 100 % (s)"].append(f"{b.lower_bound_s(1.0):.2f}")
+    return list(rows.items())
+
+
+def oracle_defects(groups: dict, bounds: Bounds) -> list[str]:
+    """Return the report's defect lines: a strategy faster than the oracle with as many robots on the same
+    world (to explore or to 95 %), and a run faster than the lower bound (a defect of the bound)."""
+    out = []
+    measures = (("time_to_explore_s", "to explore"), ("time_to_95_percent_s", "to 95 %"))
+    for (table, world, robots, strategy), runs in groups.items():
+        if strategy != REFERENCE:
+            continue
+        oracle = system_cells(runs)
+        for (t2, w2, n2, s2), other in groups.items():
+            if (t2, w2, n2) != (table, world, robots) or s2 == REFERENCE:
+                continue
+            mine = system_cells(other)
+            for key, label in measures:
+                if mine[key].n and oracle[key].n and mine[key].mean < oracle[key].mean:
+                    out.append(
+                        f"Defect of the oracle: {s2} ({n2} robot(s), {w2}) is faster {label} than "
+                        "the oracle: "
+                        f"{mine[key].mean:.1f} s vs {oracle[key].mean:.1f} s (table {table})."
+                    )
+    for key, runs in groups.items():
+        b = _bound_of(bounds, key)
+        if b is None:
+            continue
+        for r in runs:
+            slow95 = "time_to_95_percent_s" in r and float(r["time_to_95_percent_s"]) < b.lower_bound_s(0.95)
+            if slow95 or float(r["time_to_explore_s"]) < _done_bound_s(b, r):
+                out.append(
+                    f"Defect of the lower bound: {key[3]} ({key[2]} robot(s), {key[1]}) seed {r['seed']} "
+                    "is faster than the bound."
+                )
+    return out

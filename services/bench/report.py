@@ -10,8 +10,11 @@ from pathlib import Path
 from services.bench.aggregate import (
     FLEET_MEASURES,
     ROBOT_MEASURES,
+    Bounds,
     Cell,
+    bound_rows,
     group_runs,
+    oracle_defects,
     oracle_time,
     robot_level,
     system_cells,
@@ -65,6 +68,15 @@ NOTES = """\
 """
 
 
+BOUND_NOTES = """\
+- The lower bound ([docs/lower-bound.md](../../lower-bound.md)) is the least time in which the fleet's
+  robots could have seen a share of the explorable volume, with the robots' own speed, turn-rate and
+  acceleration limits, from their own starts: no system can reach that share sooner. "Lower bound to 95 %"
+  is the bound for 95 %; "lower bound at done" is, per run, the bound for the share that run had explored
+  when it ended (then averaged); the ratios are per run, then averaged.
+"""
+
+
 def write_runs_csv(summaries: list[dict], path: Path) -> None:
     """Write one row per run."""
     with path.open("w", newline="") as fh:
@@ -78,8 +90,11 @@ def _label(key: tuple[str, str, int, str]) -> str:
     return f"{key[3]} ({key[2]} robot{'s' if key[2] > 1 else ''})"
 
 
-def _table_md(systems: dict, measures: list[tuple[str, str]], oracle_s: float | None) -> list[str]:
-    """Return the markdown rows of one table: a column per system, a row per measure."""
+def _table_md(
+    systems: dict, measures: list[tuple[str, str]], oracle_s: float | None, bounds: Bounds | None = None
+) -> list[str]:
+    """Return the markdown rows of one table: a column per system, a row per measure (the lower-bound rows
+    when ``bounds`` has them)."""
     cells = {k: system_cells(v) for k, v in systems.items()}
     lines = ["| Measure | " + " | ".join(_label(k) for k in systems) + " |"]
     lines.append("|---" * (len(systems) + 1) + "|")
@@ -88,6 +103,9 @@ def _table_md(systems: dict, measures: list[tuple[str, str]], oracle_s: float | 
     if oracle_s:
         ratios = [f"{cells[k]['time_to_explore_s'].mean / oracle_s:.2f}" for k in systems]
         lines.append("| Time / oracle time | " + " | ".join(ratios) + " |")
+    if bounds is not None:
+        for label, values in bound_rows(systems, bounds):
+            lines.append(f"| {label} | " + " | ".join(values) + " |")
     ended = [_count(cells[k]["ended_by_itself"]) for k in systems]
     lines.append("| Runs that ended by themselves | " + " | ".join(ended) + " |")
     lines.append("| Wall s per run | " + " | ".join(f"{cells[k]['wall_s'].mean:.0f}" for k in systems) + " |")
@@ -200,23 +218,38 @@ def _num(v: float) -> str:
     return "" if math.isnan(v) else f"{v:.4f}"
 
 
-def write_report(summaries: list[dict], out_dir: Path, command: str, wall_s: float, workers: int) -> Path:
-    """Write report.md, runs.csv, cells.csv and the figures into ``out_dir``; return report.md's path."""
+def write_report(
+    summaries: list[dict],
+    out_dir: Path,
+    command: str,
+    wall_s: float,
+    workers: int,
+    bounds: Bounds | None = None,
+    draw: bool = True,
+) -> Path:
+    """Write report.md, runs.csv, cells.csv and the figures into ``out_dir``; return report.md's path.
+
+    ``bounds`` (world, robots) -> LowerBound, computed (or read from their cache) when None; ``draw``
+    False links the figures already in ``out_dir`` instead of drawing them from the runs' timelines."""
     for r in summaries:
         _add_time_to_95(r, out_dir)
     groups = group_runs(summaries)
+    bounds = bounds if bounds is not None else world_bounds(groups)
     write_runs_csv(summaries, out_dir / "runs.csv")
     write_cells_csv(groups, out_dir / "cells.csv")
     runs_k = max(len(v) for v in groups.values())
-    lines = [
-        "# OctoFleet benchmark report",
-        "",
+    defects = oracle_defects(groups, bounds)
+    lines = ["# OctoFleet benchmark report", ""]
+    if defects:
+        lines += ["**Defects found by this report:**", ""] + [f"- {d}" for d in defects] + [""]
+    lines += [
         f"Command: `{command}`",
         "",
         f"{len(summaries)} runs ({runs_k} seeds per system) on {workers} worker process(es), "
         f"{wall_s / 60:.1f} min wall in all.",
         "",
         NOTES,
+        BOUND_NOTES,
     ]
     if (out_dir / "FINDINGS.md").is_file():
         lines += ["Why claims did or did not reproduce, with the experiments behind the reasons: "
@@ -224,7 +257,7 @@ def write_report(summaries: list[dict], out_dir: Path, command: str, wall_s: flo
     for table in dict.fromkeys(k[0] for k in groups):
         systems = {k: v for k, v in groups.items() if k[0] == table}
         world = next(iter(systems))[1]
-        lines += _table_section(table, systems, oracle_time(groups, world), out_dir)
+        lines += _table_section(table, systems, oracle_time(groups, world), out_dir, bounds, draw)
     path = out_dir / "report.md"
     path.write_text("\n".join(lines) + "\n")
     return path
@@ -239,14 +272,82 @@ def _add_time_to_95(summary: dict, out_dir: Path) -> None:
         summary["time_to_95_percent_s"] = t
 
 
-def _table_section(table: str, systems: dict, oracle_s: float | None, out_dir: Path) -> list[str]:
+def _table_section(
+    table: str, systems: dict, oracle_s: float | None, out_dir: Path, bounds: Bounds, draw: bool = True
+) -> list[str]:
     """Return the markdown of one table (and of Table 5.3 after Table 5.2), figures included."""
     lines = [f"## {TITLES.get(table, f'Comparison on {table}')}", ""]
-    lines += _table_md(systems, FLEET_MEASURES, oracle_s) + [""]
+    lines += _table_md(systems, FLEET_MEASURES, oracle_s, bounds) + [""]
     if table == "5.1":
         lines += _thesis_md(TABLE_5_1, FLEET_MEASURES) + [""] + claims_5_1(systems) + [""]
     if table == "5.2":
         lines += _thesis_md(TABLE_5_2, FLEET_MEASURES) + [""] + claims_5_2(systems) + [""]
         lines += [f"## {TITLES['5.3']}", ""] + _table_md(systems, ROBOT_MEASURES, None) + [""]
         lines += _thesis_md(TABLE_5_3, ROBOT_MEASURES) + [""]
-    return lines + _figures(table, systems, out_dir) + [""]
+    return lines + (_figures(table, systems, out_dir) if draw else _figure_links(table, out_dir)) + [""]
+
+
+def _figure_links(table: str, out_dir: Path) -> list[str]:
+    """Return the markdown links of the table's figures already drawn in ``out_dir``."""
+    names = [f"fig_{table.replace('.', '_')}_{kind}.png" for kind in ("fastest", "highest_ep")]
+    return [f"![{n[:-4].split('_', 3)[-1]}]({n})" for n in names if (out_dir / n).is_file()]
+
+
+def world_bounds(groups: dict) -> Bounds:
+    """Return the lower bound of every (world, robots) in ``groups``, from the bound cache when it has it."""
+    from services.runner.episode import EpisodeConfig
+    from services.worlds import load_world
+    from sim.lower_bound import BoundInputs, cached_lower_bound
+    from sim.truth import TruthSettings
+
+    out: Bounds = {}
+    for _table, world, robots, _strategy in groups:
+        if (world, robots) in out:
+            continue
+        w = load_world(world)
+        sim = EpisodeConfig(w, robots, "oens", 0).sim  # the episodes' own sensor and body
+        truth = TruthSettings.of_body(sim.body, sensor=sim.sensor)
+        out[(world, robots)] = cached_lower_bound(w, BoundInputs(robots=robots, truth=truth))
+    return out
+
+
+def read_runs_csv(path: Path) -> list[dict]:
+    """Return the runs of a runs.csv as summaries (numbers as floats, robots and seed as ints)."""
+    with path.open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    text = {"table", "world", "strategy", "done_reason", "run_dir"}
+    out = []
+    for row in rows:
+        r: dict = {k: (v if k in text else float(v)) for k, v in row.items() if v != ""}
+        r["robots"], r["seed"] = int(r["robots"]), int(r["seed"])
+        out.append(r)
+    return out
+
+
+def rewrite_report(out_dir: Path) -> Path:
+    """Re-write ``out_dir``/report.md from its committed runs.csv and manifest.json, no episode re-run.
+
+    The figures already drawn are linked, not drawn again (the runs' timelines are not committed)."""
+    import json
+
+    manifest = json.loads((out_dir / "manifest.json").read_text())
+    summaries = read_runs_csv(out_dir / "runs.csv")
+    cmd = manifest["command"]
+    workers = int(cmd.split("--workers")[1].split()[0]) if "--workers" in cmd else 1
+    return write_report(summaries, out_dir, manifest["command"], manifest["wall_s"], workers, draw=False)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m services.bench.report DIR``: re-write DIR/report.md with the current columns."""
+    import sys
+
+    args = sys.argv[1:] if argv is None else argv
+    if len(args) != 1:
+        print("usage: python -m services.bench.report DIR (with runs.csv and manifest.json)", file=sys.stderr)
+        return 2
+    print(rewrite_report(Path(args[0])))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
