@@ -312,3 +312,37 @@ def travel_time_matrix(
         if from_yaw_rad is not None:
             turn_rad += np.where(~moves, _wrap_abs(goal_yaw - start_yaw), 0.0)
     return np.where(np.isfinite(length), length_m / max_speed_mps + turn_rad / max_yaw_rate_radps, np.inf)
+
+
+class GridTravelTimes:
+    """``travel_time_matrix`` bound to one grid and one robot's limits: call it with start and target poses
+    (the shape of shared/coordination/coordinator.TravelTimes)."""
+
+    def __init__(
+        self,
+        free: np.ndarray,
+        resolution_m: float,
+        origin_xy: tuple[float, float],
+        max_speed_mps: float,
+        max_yaw_rate_radps: float,
+        settings: PathCostSettings = PathCostSettings(),
+    ) -> None:
+        self.free = np.asarray(free, dtype=bool)
+        self.resolution_m = resolution_m
+        self.origin_xy = (float(origin_xy[0]), float(origin_xy[1]))
+        self.max_speed_mps = max_speed_mps
+        self.max_yaw_rate_radps = max_yaw_rate_radps
+        self.settings = settings
+
+    def __call__(
+        self,
+        from_xy: np.ndarray,
+        from_yaw_rad: np.ndarray | None,
+        to_xy: np.ndarray,
+        to_yaw_rad: np.ndarray | None,
+    ) -> np.ndarray:
+        """Return (S, T) seconds (inf where no path)."""
+        return travel_time_matrix(
+            self.free, self.resolution_m, self.origin_xy, from_xy, from_yaw_rad, to_xy, to_yaw_rad,
+            self.max_speed_mps, self.max_yaw_rate_radps, self.settings,
+        )

@@ -1,0 +1,250 @@
+"""``routing``: split the merged map's viewpoints among the robots as open routes that minimise the
+makespan (the time until the last robot is done), and send each robot to the first stop of its route.
+
+- Nodes: one viewpoint per frontier cluster (the highest-gain one), at most ``max_viewpoints`` of them
+  (highest gain first), plus the viewpoint each robot is already driving to (goal keeping).
+- Costs: travel times on the merged map's planning grid (the server's ``CoordinationContext``: path
+  length over the speed limit plus turn time over the turn-rate limit, shared/planning/path_costs.py);
+  from each robot's current pose and heading to every viewpoint, and between viewpoints with their yaws.
+  Without a context (plain ``assign``) straight lines stand in for paths.
+- Solver: ``min_makespan_routes`` (OR-Tools, shared/routing/ortools_routing.py), open routes.
+- When: again every ``solve_period_s``; at once when a robot joins or drops, or when a robot's goal is no
+  longer a viewpoint (it was seen, or found unreachable). Between solves each robot keeps its goal.
+- Hysteresis: a robot's current goal costs it ``keep_fraction`` less plus ``keep_s`` seconds less, so two
+  (nearly) equal choices do not make it flap between them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from shared.control.waypoint_follower import ControlLimits
+from shared.coordination.coordinator import (
+    Assignment,
+    CoordinationContext,
+    Coordinator,
+    GoalSource,
+    register,
+)
+from shared.routing.ortools_routing import UNREACHABLE_COST_S, Routes, RoutingSettings, min_makespan_routes
+
+_LIMITS = ControlLimits()
+
+
+@dataclass(frozen=True)
+class RoutingCoordinatorSettings:
+    """Node count, solve period (s), hysteresis (fraction, s, m), the straight-line fallback's limits and
+    the solver's time budget (s)."""
+
+    max_viewpoints: int = 40
+    solve_period_s: float = 1.0
+    keep_fraction: float = 0.25  # a robot's current goal costs it this fraction less ...
+    keep_s: float = 2.0  # ... and this many seconds less
+    keep_radius_m: float = 0.5  # a viewpoint this close to a robot's goal is that goal, moved a little
+    max_speed_mps: float = _LIMITS.max_speed_mps  # straight-line fallback only (no context)
+    max_yaw_rate_radps: float = _LIMITS.max_yaw_rate_radps
+    time_limit_s: float = 0.05
+
+    def __post_init__(self) -> None:
+        if self.max_viewpoints < 1 or self.solve_period_s <= 0.0 or not 0.0 <= self.keep_fraction < 1.0:
+            raise ValueError("need max_viewpoints >= 1, solve_period_s > 0 and 0 <= keep_fraction < 1")
+        if self.keep_s < 0.0 or self.keep_radius_m < 0.0:
+            raise ValueError("keep_s and keep_radius_m must be >= 0")
+
+
+def straight_travel_times(
+    from_xy: np.ndarray,
+    from_yaw_rad: np.ndarray | None,
+    to_xy: np.ndarray,
+    to_yaw_rad: np.ndarray | None,
+    max_speed_mps: float,
+    max_yaw_rate_radps: float,
+) -> np.ndarray:
+    """Return (S, T) seconds along straight lines: distance over speed plus the turns onto the line and
+    onto the target yaw over the turn rate."""
+    d = to_xy[None, :, :2] - from_xy[:, None, :2]
+    dist = np.hypot(d[..., 0], d[..., 1])
+    heading = np.arctan2(d[..., 1], d[..., 0])
+    turn = np.zeros(dist.shape)
+    if from_yaw_rad is not None:
+        turn += np.where(dist > 0, _abs_angle(heading - from_yaw_rad[:, None]), 0.0)
+    if to_yaw_rad is not None:
+        arrive = np.where(dist > 0, heading, from_yaw_rad[:, None] if from_yaw_rad is not None else heading)
+        turn += _abs_angle(to_yaw_rad[None, :] - arrive)
+    return dist / max_speed_mps + turn / max_yaw_rate_radps
+
+
+def _abs_angle(a_rad: np.ndarray) -> np.ndarray:
+    """Return |a| wrapped to [0, pi]."""
+    return np.abs((a_rad + np.pi) % (2.0 * np.pi) - np.pi)
+
+
+@dataclass(frozen=True)
+class _Kept:
+    """A robot's goal from the last solve (root frame)."""
+
+    xyz: np.ndarray
+    yaw_rad: float | None
+
+
+@register
+class RoutingCoordinator(Coordinator):
+    """Min-makespan open routes over viewpoints, re-solved at ~1 Hz with goal keeping and hysteresis."""
+
+    name = "routing"
+    Settings = RoutingCoordinatorSettings
+    goal_source = GoalSource.VIEWPOINTS
+    uses_context = True
+    replan_on_roster_change = True
+
+    def __init__(self, settings: RoutingCoordinatorSettings | None = None) -> None:
+        super().__init__(settings)
+        s = self.settings
+        self.routing = RoutingSettings(time_limit_s=s.time_limit_s)
+        self.current: dict[str, _Kept | None] = {}
+        self.last_solve_s = -math.inf
+        self.solves = 0
+        self.last_routes: Routes | None = None  # the last solve's routes, over ``last_nodes``
+        self.last_nodes = np.zeros(0, dtype=np.int64)  # goal indices of the last solve's nodes
+
+    def assign(
+        self, goals: np.ndarray, robots: dict[str, tuple[float, float]]
+    ) -> dict[str, np.ndarray | None]:
+        """Return each robot's goal, routed over straight-line travel times."""
+        return self.plan(goals, robots, CoordinationContext()).goals
+
+    def plan(
+        self, goals: np.ndarray, robots: dict[str, tuple[float, float]], context: CoordinationContext
+    ) -> Assignment:
+        """Return each robot's first route stop (and its yaw); solve only when due (see the module doc)."""
+        names = sorted(robots)
+        goals = np.asarray(goals, dtype=float).reshape(-1, 3)
+        if not names or len(goals) == 0:
+            self.current = {n: None for n in names}
+            return Assignment({n: None for n in names})
+        matches = self._match_kept(goals, names)
+        due = (
+            set(names) != set(self.current)
+            or context.now_s - self.last_solve_s >= self.settings.solve_period_s - 1e-9
+            or any(self.current.get(n) is not None and matches[n] is None for n in names)
+        )
+        if due:
+            self._solve(goals, robots, names, context, matches)
+        else:
+            self._follow(goals, context, matches)
+        return self._assignment(names)
+
+    # --- one solve -------------------------------------------------------------------------------------
+
+    def _solve(
+        self,
+        goals: np.ndarray,
+        robots: dict[str, tuple[float, float]],
+        names: list[str],
+        ctx: CoordinationContext,
+        matches: dict[str, int | None],
+    ) -> None:
+        """Route the robots over the node viewpoints and keep each robot's first stop."""
+        nodes = self._nodes(goals, ctx, matches)
+        goal_yaw = None if ctx.goal_yaw_rad is None else np.asarray(ctx.goal_yaw_rad, dtype=float)
+        node_yaw = None if goal_yaw is None else goal_yaw[nodes]
+        robot_xy = np.array([robots[n] for n in names], dtype=float).reshape(-1, 2)
+        robot_yaw = None
+        if all(n in ctx.robot_yaw_rad for n in names):
+            robot_yaw = np.array([ctx.robot_yaw_rad[n] for n in names], dtype=float)
+        node_xy = goals[nodes, :2]
+        if (robot_yaw is None) == (node_yaw is None):  # one search for robots and nodes alike
+            from_yaw = None if robot_yaw is None else np.concatenate([robot_yaw, node_yaw])
+            times = self._times(ctx, np.vstack([robot_xy, node_xy]), from_yaw, node_xy, node_yaw)
+        else:
+            times = np.vstack(
+                [
+                    self._times(ctx, robot_xy, robot_yaw, node_xy, node_yaw),
+                    self._times(ctx, node_xy, node_yaw, node_xy, node_yaw),
+                ]
+            )
+        start_cost, cost = times[: len(names)], times[len(names) :]
+        for r, n in enumerate(names):  # hysteresis: the goal a robot drives to is cheaper for it
+            k = matches[n]
+            if k is not None:
+                j = int(np.flatnonzero(nodes == k)[0])
+                start_cost[r, j] = max(
+                    0.0, start_cost[r, j] * (1.0 - self.settings.keep_fraction) - self.settings.keep_s
+                )
+        routes = min_makespan_routes(start_cost, cost, self.routing)
+        self.current = {}
+        for r, n in enumerate(names):
+            route = routes.routes[r]
+            if not route or start_cost[r, route[0]] >= UNREACHABLE_COST_S:
+                self.current[n] = None
+                continue
+            k = int(nodes[route[0]])
+            self.current[n] = _Kept(goals[k].copy(), None if goal_yaw is None else float(goal_yaw[k]))
+        self.last_routes, self.last_nodes = routes, nodes
+        self.last_solve_s = ctx.now_s
+        self.solves += 1
+
+    def _times(
+        self,
+        ctx: CoordinationContext,
+        from_xy: np.ndarray,
+        from_yaw: np.ndarray | None,
+        to_xy: np.ndarray,
+        to_yaw: np.ndarray | None,
+    ) -> np.ndarray:
+        """Return travel times from the context's grid, else along straight lines."""
+        if ctx.travel_times is not None:
+            t = ctx.travel_times(from_xy, from_yaw, to_xy, to_yaw)
+        else:
+            s = self.settings
+            t = straight_travel_times(from_xy, from_yaw, to_xy, to_yaw, s.max_speed_mps, s.max_yaw_rate_radps)
+        return np.where(np.isfinite(t), t, np.inf)
+
+    def _nodes(
+        self, goals: np.ndarray, ctx: CoordinationContext, matches: dict[str, int | None]
+    ) -> np.ndarray:
+        """Return goal indices to route: the best of each cluster, capped by gain, plus the kept goals."""
+        n = len(goals)
+        gain = np.ones(n) if ctx.goal_gain is None else np.asarray(ctx.goal_gain, dtype=float)
+        cluster = np.arange(n) if ctx.goal_cluster is None else np.asarray(ctx.goal_cluster)
+        order = np.lexsort((np.arange(n), -gain))  # highest gain first, index order on ties
+        _, first = np.unique(cluster[order], return_index=True)
+        best = order[np.sort(first)][: self.settings.max_viewpoints]
+        kept = [k for k in matches.values() if k is not None]
+        return np.array(sorted(set(best.tolist()) | set(kept)), dtype=np.int64)
+
+    # --- goal keeping ----------------------------------------------------------------------------------
+
+    def _match_kept(self, goals: np.ndarray, names: list[str]) -> dict[str, int | None]:
+        """Return per robot the index of the goal that is its current one (nearest within keep_radius_m)."""
+        out: dict[str, int | None] = {}
+        for n in names:
+            kept = self.current.get(n)
+            if kept is None:
+                out[n] = None
+                continue
+            d = np.hypot(goals[:, 0] - kept.xyz[0], goals[:, 1] - kept.xyz[1])
+            k = int(np.argmin(d))
+            out[n] = k if d[k] <= self.settings.keep_radius_m + 1e-9 else None
+        return out
+
+    def _follow(self, goals: np.ndarray, ctx: CoordinationContext, matches: dict[str, int | None]) -> None:
+        """Move each kept goal to where its viewpoint is now (it may shift a little between cycles)."""
+        for n, k in matches.items():
+            if k is not None:
+                yaw = None if ctx.goal_yaw_rad is None else float(ctx.goal_yaw_rad[k])
+                self.current[n] = _Kept(goals[k].copy(), yaw)
+
+    def _assignment(self, names: list[str]) -> Assignment:
+        """Return the kept goals as an Assignment."""
+        goals: dict[str, np.ndarray | None] = {}
+        yaws: dict[str, float] = {}
+        for n in names:
+            kept = self.current.get(n)
+            goals[n] = None if kept is None else kept.xyz.copy()
+            if kept is not None and kept.yaw_rad is not None:
+                yaws[n] = kept.yaw_rad
+        return Assignment(goals, yaws)
