@@ -37,20 +37,44 @@ def cluster_goals(
     if min(states.shape) == 0:
         return np.empty((0, 3), dtype=np.float64)
     c = np.array(cluster_voxels(cluster_size_m, resolution_m))
+    hit = cluster_hits(states, c, unknown_fraction, require)
+    return cluster_centres(np.argwhere(hit), c, states.shape, origin_m, resolution_m)
+
+
+def cluster_hits(
+    states: np.ndarray, c: np.ndarray, unknown_fraction: float, require: np.ndarray | None = None
+) -> np.ndarray:
+    """Return the bool grid (ceil(shape / c)) of the clusters of ``c`` voxels per axis that make a goal.
+
+    The per-cluster core of ``cluster_goals``: partial clusters at the far edges count only their voxels.
+    Counts are summed one axis at a time (contiguous axes first), which is several times faster than one
+    reduction over the three strided cluster axes and gives the same integers.
+    """
     n_clusters = -(-np.array(states.shape) // c)
     padded = np.full(tuple(n_clusters * c), _SENTINEL, dtype=np.int8)
     padded[: states.shape[0], : states.shape[1], : states.shape[2]] = states
-    blocks = padded.reshape(n_clusters[0], c[0], n_clusters[1], c[1], n_clusters[2], c[2])
-    unknown = np.count_nonzero(blocks == UNKNOWN, axis=(1, 3, 5))
-    valid = np.count_nonzero(blocks != _SENTINEL, axis=(1, 3, 5))
+    blocks = (padded == UNKNOWN).view(np.uint8).reshape(
+        n_clusters[0], c[0], n_clusters[1], c[1], n_clusters[2], c[2]
+    )
+    unknown = blocks.sum(axis=5, dtype=np.int64).sum(axis=3).sum(axis=1)
+    # Voxels each cluster holds: the product of its extents, c or less at the far edges.
+    ext = [np.minimum(c[a], np.array(states.shape[a]) - np.arange(n_clusters[a]) * c[a]) for a in range(3)]
+    valid = ext[0][:, None, None] * ext[1][None, :, None] * ext[2][None, None, :]
     hit = unknown >= unknown_fraction * valid - 1e-9
     if require is not None:
         req = np.zeros(padded.shape, dtype=bool)
         req[: states.shape[0], : states.shape[1], : states.shape[2]] = require
-        hit &= req.reshape(blocks.shape).any(axis=(1, 3, 5))
-    idx = np.argwhere(hit)
+        blocks_req = req.view(np.uint8).reshape(blocks.shape)
+        hit &= blocks_req.max(axis=5).max(axis=3).max(axis=1) > 0
+    return hit
+
+
+def cluster_centres(
+    idx: np.ndarray, c: np.ndarray, shape: tuple[int, ...], origin_m: np.ndarray, resolution_m: float
+) -> np.ndarray:
+    """Return the (K, 3) centres in metres of clusters ``idx`` (K, 3): the centres of the voxels they hold."""
     lo = idx * c
-    hi = np.minimum(lo + c, np.array(states.shape))
+    hi = np.minimum(lo + c, np.array(shape))
     return np.asarray(origin_m, dtype=np.float64) + 0.5 * (lo + hi) * resolution_m
 
 

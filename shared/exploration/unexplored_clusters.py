@@ -51,6 +51,24 @@ def unexplored_clusters(
     if states.size == 0:
         return np.zeros((0, 3))
     inside = boundary.column_mask(origin, vmap.resolution_m, states.shape[:2])
+    states, frontier = goal_states(states, inside, origin, vmap.resolution_m, settings)
+    goals = cluster_goals(
+        states, origin, vmap.resolution_m, settings.cluster_size_m, settings.unknown_fraction, frontier
+    )
+    if len(goals):
+        goals = goals[boundary.contains_xy(goals)]
+    return unreachable.filter(goals)
+
+
+def goal_states(
+    states: np.ndarray,
+    inside: np.ndarray,
+    origin: np.ndarray,
+    resolution_m: float,
+    settings: ClusterGoalSettings,
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """Return the states Algorithm 1 counts and its frontier mask (None without ``frontier_only``) for a block
+    of voxel states whose columns ``inside`` marks in the area (per column: a region of the map works too)."""
     # The frontier is found with the voxels outside the area as no free space (as beyond the edge of an
     # axis-aligned area, where the block ends): set free, they would make every unknown voxel along a rotated
     # edge look like a frontier voxel.
@@ -61,13 +79,8 @@ def unexplored_clusters(
     # Voxels outside the real area count as known, so they never make a cluster look unexplored.
     states = np.where(inside[:, :, None], states, np.int8(FREE))
     if settings.skip_obstacle_columns:
-        states = known_inside_obstacles(states, origin, vmap.resolution_m)
-    goals = cluster_goals(
-        states, origin, vmap.resolution_m, settings.cluster_size_m, settings.unknown_fraction, frontier
-    )
-    if len(goals):
-        goals = goals[boundary.contains_xy(goals)]
-    return unreachable.filter(goals)
+        states = known_inside_obstacles(states, origin, resolution_m)
+    return states, frontier
 
 
 def frontier_voxels(states: np.ndarray) -> np.ndarray:
