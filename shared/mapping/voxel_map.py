@@ -19,6 +19,12 @@ from shared.mapping.raycast_kernels import integrate_scan
 
 # Grid growth step in x and y, in voxels; extents stay multiples of it so that growth is rare.
 CHUNK_VOXELS = 64
+# Side of the column blocks whose last changing scan the map records (a dirty-region tracker for consumers
+# that update incrementally, e.g. shared/exploration/frontier_clusters.py), in voxels; divides CHUNK_VOXELS.
+BLOCK_VOXELS = 16
+# Voxels of margin around a scan's reach when marking blocks changed: one for the DDA's rounding, one for a
+# consumer's 6-neighbourhood (a voxel next to a changed one may change its frontier status).
+_CHANGE_MARGIN_VOXELS = 2
 # Tolerance (in voxels) when turning metre bounds into voxel index bounds, against rounding like 1.8/0.05.
 _INDEX_EPS = 1e-9
 
@@ -100,6 +106,8 @@ class VoxelMap:
         self._logodds = np.full((0, 0, iz_hi - iz_lo), np.nan, dtype=np.float32)
         self._stamp = np.zeros(self._logodds.shape, dtype=np.int32)  # last scan id that updated a voxel
         self._scan_id = 0
+        self._block_scan = np.zeros((0, 0), dtype=np.int64)  # per column block: last scan that changed it
+        self._block_lo: np.ndarray | None = None  # global block index of _block_scan[0, 0]
 
     # -- integration ---------------------------------------------------------------------------------
 
@@ -111,8 +119,10 @@ class VoxelMap:
         if hits.shape[0] + ends.shape[0] == 0:
             return
         reach = [origin[None, :], self._cut_at_max_range(origin, hits), self._cut_at_max_range(origin, ends)]
-        self._grow_to_cover(np.vstack(reach))
+        reach = np.vstack(reach)
+        self._grow_to_cover(reach)
         self._scan_id += 1
+        self._mark_changed(reach)
         max_range = -1.0 if self.max_range_m is None else float(self.max_range_m)
         grid_lo = tuple(int(v) for v in self._lo)
         integrate_scan(
@@ -158,6 +168,39 @@ class VoxelMap:
         self._logodds = grown
         self._stamp = np.zeros(shape, dtype=np.int32)  # stamps only matter within one scan
         self._lo = np.array([new_lo[0], new_lo[1], self._lo[2]], dtype=np.int64)
+
+    def _mark_changed(self, reach: np.ndarray) -> None:
+        """Record the current scan id on every column block within the margin of the scan's reach."""
+        blocks = self._block_scan
+        nbx, nby = self._logodds.shape[0] // BLOCK_VOXELS, self._logodds.shape[1] // BLOCK_VOXELS
+        if blocks.shape != (nbx, nby):  # the grid grew (or was replaced): blocks unseen so far count changed
+            grown = np.full((nbx, nby), self._scan_id, dtype=np.int64)
+            if blocks.size and self._block_lo is not None:
+                o = (self._block_lo - self._lo[:2] // BLOCK_VOXELS).tolist()
+                bx, by = blocks.shape
+                if o[0] >= 0 and o[1] >= 0 and o[0] + bx <= nbx and o[1] + by <= nby:
+                    grown[o[0] : o[0] + bx, o[1] : o[1] + by] = blocks
+            self._block_scan = blocks = grown
+        self._block_lo = self._lo[:2] // BLOCK_VOXELS
+        idx = np.floor(reach[:, :2] * self._inv_res).astype(np.int64) - self._lo[:2]
+        lo = np.maximum((idx.min(axis=0) - _CHANGE_MARGIN_VOXELS) // BLOCK_VOXELS, 0)
+        hi = np.minimum((idx.max(axis=0) + _CHANGE_MARGIN_VOXELS) // BLOCK_VOXELS + 1, (nbx, nby))
+        blocks[lo[0] : hi[0], lo[1] : hi[1]] = self._scan_id
+
+    @property
+    def scan_count(self) -> int:
+        """Return how many scans the map has integrated (the id of the last one)."""
+        return self._scan_id
+
+    def changed_blocks_since(self, scan_id: int) -> np.ndarray:
+        """Return the (N, 2) global x/y voxel index of the lower corner of every column block (BLOCK_VOXELS
+        square, all heights) that a scan after ``scan_id`` may have changed."""
+        nbx, nby = self._logodds.shape[0] // BLOCK_VOXELS, self._logodds.shape[1] // BLOCK_VOXELS
+        if self._block_scan.shape != (nbx, nby):  # replaced from outside (a snapshot): all may have changed
+            ij = np.argwhere(np.ones((nbx, nby), dtype=bool))
+        else:
+            ij = np.argwhere(self._block_scan > scan_id)
+        return ij.astype(np.int64) * BLOCK_VOXELS + self._lo[:2]
 
     # -- queries -------------------------------------------------------------------------------------
 
@@ -216,6 +259,9 @@ class VoxelMap:
         twin._lo = self._lo.copy()
         twin._logodds = self._logodds.copy()
         twin._stamp = np.zeros(self._logodds.shape, dtype=np.int32)
+        twin._scan_id = self._scan_id
+        twin._block_scan = self._block_scan.copy()
+        twin._block_lo = None if self._block_lo is None else self._block_lo.copy()
         return twin
 
     # -- export --------------------------------------------------------------------------------------

@@ -1,0 +1,227 @@
+"""Frontier voxels and their clusters on a 3D map, kept up to date over the region each scan changed.
+
+A frontier voxel is an UNKNOWN voxel inside the exploration area (its columns, and its height range: the
+band the sensor is scored on) with a FREE 6-neighbour. Clusters are the 26-connected groups of frontier
+voxels within one column tile (``BLOCK_VOXELS`` square, the map's change-tracking block), so that a
+cluster stays small enough for one viewpoint to see and only the tiles a scan touched are recomputed
+(FUEL's incremental frontier idea, not its code).
+
+``FrontierClusters`` holds a copy of the area's states and per-tile clusters. Each
+``update`` asks the map which blocks changed since the last one (VoxelMap.changed_blocks_since), reads the
+states of those blocks again, and recomputes their frontier and clusters; a new area rebuilds everything.
+The copy also serves the viewpoint gain (``gain_states``: voxels outside the area read FREE, so they
+count nothing and stop nothing).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from shared.boundary import Boundary
+from shared.mapping import FREE, UNKNOWN
+from shared.mapping.voxel_map import BLOCK_VOXELS, VoxelMap
+
+# Tolerance (in voxels) when turning metre bounds into voxel indices, against rounding like 1.8 / 0.05.
+_INDEX_EPS = 1e-9
+_CONNECTIVITY_26 = np.ones((3, 3, 3), dtype=bool)
+
+
+@dataclass(frozen=True)
+class FrontierSettings:
+    """Which frontier groups count as clusters: fewer voxels than this are sensor noise."""
+
+    min_cluster_voxels: int = 8
+
+    def __post_init__(self) -> None:
+        if self.min_cluster_voxels < 1:
+            raise ValueError("min_cluster_voxels must be >= 1")
+
+
+@dataclass(frozen=True)
+class Cluster:
+    """One frontier cluster: its tile (global x/y voxel index of the tile's corner), voxel count, centroid
+    and bounding box (metres), and the scan count of the map when it was found (its version)."""
+
+    tile: tuple[int, int]
+    voxels: int
+    centroid: tuple[float, float, float]
+    lo: tuple[float, float, float]
+    hi: tuple[float, float, float]
+    version: int
+
+
+class FrontierClusters:
+    """Frontier clusters of one map over one area, updated incrementally (see the module doc)."""
+
+    def __init__(self, settings: FrontierSettings = FrontierSettings()) -> None:
+        self.settings = settings
+        self._key: tuple | None = None  # (resolution, area box in voxels, boundary) the cache was built for
+        self._scan = 0  # map scan count at the last update
+        self.lo_index = np.zeros(3, dtype=np.int64)  # global voxel index of states[1, 1, 1] (past the halo)
+        self.resolution_m = 0.0
+        self._inside = np.zeros((0, 0), dtype=bool)  # area columns (no halo)
+        self.frontier = np.zeros((0, 0, 0), dtype=bool)  # area voxels (no halo)
+        self.gain_states = np.zeros((0, 0, 0), dtype=np.int8)  # area voxels; outside columns FREE
+        self._tiles: dict[tuple[int, int], list[Cluster]] = {}
+        self.last_update_tiles = 0  # how many tiles the last update recomputed
+        # The x/y box (lo, hi) in metres the last update recomputed; None when nothing changed.
+        self.changed_box_m: tuple[tuple[float, float], tuple[float, float]] | None = None
+
+    # -- queries -------------------------------------------------------------------------------------
+
+    @property
+    def lo_corner_m(self) -> np.ndarray:
+        """Return the lower corner (m) of voxel [0, 0, 0] of ``frontier`` and ``gain_states``."""
+        return self.lo_index * self.resolution_m
+
+    def clusters(self) -> list[Cluster]:
+        """Return every cluster, in tile order (deterministic)."""
+        return [c for key in sorted(self._tiles) for c in self._tiles[key]]
+
+    def frontier_count(self) -> int:
+        """Return how many frontier voxels the area holds."""
+        return int(self.frontier.sum())
+
+    # -- update --------------------------------------------------------------------------------------
+
+    def update(self, vmap: VoxelMap, boundary: Boundary) -> None:
+        """Bring the clusters up to date with ``vmap`` over ``boundary``: the changed tiles, or all of them
+        when the area (or the map's resolution) is new."""
+        res = vmap.resolution_m
+        area = boundary.aabb_local()
+        inv = 1.0 / res
+        lo = np.floor(np.asarray(area.lo) * inv + _INDEX_EPS).astype(np.int64)
+        hi = np.ceil(np.asarray(area.hi) * inv - _INDEX_EPS).astype(np.int64)
+        hi = np.maximum(hi, lo + 1)
+        key = (res, tuple(lo.tolist()), tuple(hi.tolist()), boundary)
+        self.changed_box_m = None
+        if key != self._key or vmap.scan_count < self._scan:
+            self._scan = vmap.scan_count
+            self._rebuild(vmap, boundary, res, lo, hi)
+            self._key = key
+            return
+        blocks = vmap.changed_blocks_since(self._scan)
+        self._scan = vmap.scan_count
+        if len(blocks):
+            self._refresh(vmap, blocks)
+
+    def _rebuild(
+        self, vmap: VoxelMap, boundary: Boundary, res: float, lo: np.ndarray, hi: np.ndarray
+    ) -> None:
+        """Read the whole area anew and recompute every tile."""
+        self.resolution_m = res
+        self.lo_index = lo
+        shape = hi - lo
+        self.frontier = np.zeros(tuple(shape), dtype=bool)
+        self.gain_states = np.full(tuple(shape), FREE, dtype=np.int8)
+        self._inside = boundary.column_mask(lo[:2] * res, res, (int(shape[0]), int(shape[1])))
+        self._tiles = {}
+        self._refresh_box(vmap, np.zeros(3, dtype=np.int64), shape.copy())
+
+    def _refresh(self, vmap: VoxelMap, blocks: np.ndarray) -> None:
+        """Recompute the area part of the changed blocks (one box around them all)."""
+        rel = blocks - self.lo_index[:2]
+        shape = np.asarray(self.frontier.shape)
+        lo_xy = np.maximum(rel.min(axis=0), 0)
+        hi_xy = np.minimum(rel.max(axis=0) + BLOCK_VOXELS, shape[:2])
+        if np.any(hi_xy <= lo_xy):
+            return
+        self._refresh_box(vmap, np.array([lo_xy[0], lo_xy[1], 0]), np.array([hi_xy[0], hi_xy[1], shape[2]]))
+
+    def _refresh_box(self, vmap: VoxelMap, a: np.ndarray, b: np.ndarray) -> None:
+        """Recompute states, frontier and clusters over area voxels [a, b) (x/y widened to whole tiles)."""
+        shape = np.asarray(self.frontier.shape)
+        t0 = self._tile_origin_rel(a[:2])
+        a = np.array([max(t0[0], 0), max(t0[1], 0), 0])
+        t1 = self._tile_origin_rel(b[:2] - 1) + BLOCK_VOXELS
+        b = np.array([min(t1[0], shape[0]), min(t1[1], shape[1]), shape[2]])
+        # True states over the box and its halo (halo voxels lie one past the box on each side).
+        res = self.resolution_m
+        g_lo = self.lo_index + a - 1
+        g_hi = self.lo_index + b + 1
+        states, _ = vmap.states_box(tuple((g_lo + 0.5) * res), tuple((g_hi - 0.5) * res))
+        inner = states[1:-1, 1:-1, 1:-1]
+        inside = self._inside[a[0] : b[0], a[1] : b[1]]
+        self.gain_states[a[0] : b[0], a[1] : b[1], :] = np.where(inside[:, :, None], inner, np.int8(FREE))
+        front = _frontier_of(states) & inside[:, :, None]
+        self.frontier[a[0] : b[0], a[1] : b[1], :] = front
+        self._recluster(front, a)
+        lo_m, hi_m = (self.lo_index[:2] + a[:2]) * res, (self.lo_index[:2] + b[:2]) * res
+        self.changed_box_m = (tuple(float(v) for v in lo_m), tuple(float(v) for v in hi_m))
+
+    def _tile_origin_rel(self, rel_xy: np.ndarray) -> np.ndarray:
+        """Return the area-relative x/y index of the tile corner holding area-relative voxel ``rel_xy``."""
+        g = np.asarray(rel_xy) + self.lo_index[:2]
+        return (g // BLOCK_VOXELS) * BLOCK_VOXELS - self.lo_index[:2]
+
+    def _recluster(self, front: np.ndarray, a: np.ndarray) -> None:
+        """Replace the clusters of every tile in the box whose frontier is ``front`` (box corner ``a``, whole
+        tiles); each tile's components are found within the tile alone, so a tile's clusters do not depend
+        on the box it was recomputed in."""
+        nx, ny = front.shape[:2]
+        g0 = self.lo_index[:2] + a[:2]  # global x/y index of the box's voxel [0, 0]
+        res, half = self.resolution_m, 0.5 * self.resolution_m
+        count = 0
+        x = 0
+        while x < nx:
+            x1 = min(nx, (int(g0[0] + x) // BLOCK_VOXELS + 1) * BLOCK_VOXELS - int(g0[0]))
+            y = 0
+            while y < ny:
+                y1 = min(ny, (int(g0[1] + y) // BLOCK_VOXELS + 1) * BLOCK_VOXELS - int(g0[1]))
+                gx, gy = int(g0[0] + x), int(g0[1] + y)
+                tile = (gx // BLOCK_VOXELS * BLOCK_VOXELS, gy // BLOCK_VOXELS * BLOCK_VOXELS)
+                count += 1
+                self._tiles.pop(tile, None)
+                sub = front[x:x1, y:y1]
+                if sub.any():
+                    corner = np.array([x, y, 0]) + a + self.lo_index  # global index of sub[0, 0, 0]
+                    found = _components(sub, corner, res, half, self.settings.min_cluster_voxels)
+                    if found:
+                        v = self._scan
+                        self._tiles[tile] = [Cluster(tile, n, c, lo, hi, v) for n, c, lo, hi in found]
+                y = y1
+            x = x1
+        self.last_update_tiles = count
+
+
+def _components(sub: np.ndarray, corner: np.ndarray, res: float, half: float, min_voxels: int) -> list:
+    """Return (voxels, centroid, lo, hi) of each 26-connected component of ``sub`` with at least
+    ``min_voxels`` voxels, in label order; ``corner`` is the global index of sub[0, 0, 0]."""
+    labels, n = ndimage.label(sub, structure=_CONNECTIVITY_26)
+    idx = np.argwhere(labels > 0)
+    lab = labels[idx[:, 0], idx[:, 1], idx[:, 2]] - 1
+    centres = (idx + corner + 0.5) * res
+    counts = np.bincount(lab, minlength=n)
+    sums = np.stack([np.bincount(lab, weights=centres[:, i], minlength=n) for i in range(3)], axis=1)
+    los = np.full((n, 3), math.inf)
+    his = np.full((n, 3), -math.inf)
+    np.minimum.at(los, lab, centres)
+    np.maximum.at(his, lab, centres)
+    out = []
+    for k in range(n):
+        if counts[k] >= min_voxels:
+            out.append((
+                int(counts[k]),
+                tuple(float(v) for v in sums[k] / counts[k]),
+                tuple(float(v) - half for v in los[k]),
+                tuple(float(v) + half for v in his[k]),
+            ))
+    return out
+
+
+def _frontier_of(states: np.ndarray) -> np.ndarray:
+    """Return the UNKNOWN voxels of the box inside a one-voxel halo (``states`` includes the halo) that
+    have a FREE 6-neighbour."""
+    free = states == FREE
+    c = (slice(1, -1),) * 3
+    near = np.zeros(tuple(s - 2 for s in states.shape), dtype=bool)
+    for axis in range(3):
+        for shift in (0, 2):
+            sl = [slice(1, -1)] * 3
+            sl[axis] = slice(shift, states.shape[axis] - 2 + shift)
+            near |= free[tuple(sl)]
+    return near & (states[c] == UNKNOWN)

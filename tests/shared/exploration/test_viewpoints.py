@@ -1,0 +1,84 @@
+"""Viewpoints: sampled where the robot can stand, yawed toward the unknown, gains as the caster counts."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from shared.boundary import Boundary
+from shared.exploration.goal_set import GoalSet
+from shared.exploration.viewpoints import (
+    MIN_VIEWPOINT_GAIN_VOXELS,
+    ViewpointFinder,
+    ViewpointSettings,
+    find_viewpoints,
+    stand_grid,
+)
+from shared.geometry import Aabb
+from shared.mapping.voxel_map import VoxelMap
+from shared.planning.planning_module import PlanningModule
+from tests.shared.exploration.scan_world import SENSOR, scan
+
+AREA = Boundary(Aabb((-2.5, -2.5, 0.0), (2.5, 2.5, 0.5)))
+
+
+def _stand(vmap, boundary, start):
+    planner = PlanningModule()
+    grid = planner.grid(vmap, boundary, [start])
+    return stand_grid(grid, planner.blocked(grid, []), [start])
+
+
+def _half_seen_room():
+    vmap = VoxelMap(0.05)
+    for yaw in (-0.5, 0.0, 0.5):  # the robot at x = -1.5 has looked east only
+        scan(vmap, -1.5, 0.0, yaw)
+    return vmap
+
+
+def test_viewpoints_stand_on_known_free_cells_and_report_their_cast_gain():
+    vmap = _half_seen_room()
+    stand = _stand(vmap, AREA, (-1.5, 0.0))
+    finder = ViewpointFinder(SENSOR)
+    vp = finder.find(vmap, AREA, GoalSet(0.15), stand)
+    assert len(vp) > 0
+    assert stand.contains(vp.xyz[:, :2]).all()
+    assert (vp.gain >= MIN_VIEWPOINT_GAIN_VOXELS).all()
+    for k in range(len(vp)):
+        x, y, _ = vp.xyz[k]
+        assert finder.gain_at(x, y, vp.yaw_rad[k]) == vp.gain[k]
+    # the known-free region lies east of the start, the unknown all around it: the best view does not look
+    # back over the known-free wedge alone (its gain beats the same pose turned to the east)
+    b = int(np.argmax(vp.gain))
+    x, y, _ = vp.xyz[b]
+    assert vp.gain[b] >= finder.gain_at(x, y, 0.0)
+    assert vp.gain[b] > finder.gain_at(x, y, vp.yaw_rad[b] + math.pi)
+
+
+def test_cached_finder_equals_a_fresh_search_and_unreachable_poses_are_dropped():
+    vmap = _half_seen_room()
+    finder = ViewpointFinder(SENSOR)
+    stand = _stand(vmap, AREA, (-1.5, 0.0))
+    finder.find(vmap, AREA, GoalSet(0.15), stand)
+    scan(vmap, -0.5, 0.2, 1.5)
+    stand = _stand(vmap, AREA, (-0.5, 0.2))
+    a = finder.find(vmap, AREA, GoalSet(0.15), stand)
+    assert finder.cast_clusters < len(a.clusters)  # unchanged clusters kept their cast poses
+    b = find_viewpoints(vmap, AREA, GoalSet(0.15), stand, SENSOR)
+    assert [c.centroid for c in a.clusters] == [c.centroid for c in b.clusters]
+    for k in range(len(a)):  # every kept gain is current, though the ranking may be older
+        assert finder.gain_at(a.xyz[k, 0], a.xyz[k, 1], a.yaw_rad[k]) == a.gain[k]
+    bad = GoalSet(0.15)
+    bad.add(b.xyz[int(np.argmax(b.gain))])
+    c = find_viewpoints(vmap, AREA, bad, stand, SENSOR)
+    assert not any(bad.contains(p) for p in c.xyz)
+
+
+def test_a_fully_seen_area_has_no_viewpoints_and_the_threshold_is_named():
+    vmap = VoxelMap(0.05)
+    for yaw in (-0.3, 0.0, 0.3):
+        scan(vmap, -2.0, 0.0, yaw)
+    small = Boundary(Aabb((-0.8, -0.3, 0.05), (-0.4, 0.3, 0.3)))  # in plain view, 1.2 - 1.6 m ahead
+    stand = _stand(vmap, small, (-2.0, 0.0))
+    assert len(find_viewpoints(vmap, small, GoalSet(0.15), stand, SENSOR)) == 0
+    assert ViewpointSettings().min_gain_voxels == MIN_VIEWPOINT_GAIN_VOXELS
