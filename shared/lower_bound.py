@@ -369,8 +369,9 @@ def _columns_kernel(cols, cover_lo, cover_hi, reach_lo, reach_hi, verts, offsets
                     hi = min(reach_hi[k], block[k, e])
                     if hi < reach_lo[k]:
                         continue
-                    j1 = int(math.floor(reach_lo[k] / step))
-                    j2 = min(int(math.ceil(hi / step)), n_samples - 1)
+                    # A place at distance l has its nearest sample at round(l / step), within step / 2.
+                    j1 = int(math.floor(reach_lo[k] / step + 0.5))
+                    j2 = min(int(math.floor(hi / step + 0.5)), n_samples - 1)
                     best = out[c, k]
                     for j in range(j1, j2 + 1):
                         best = min(best, samples[j])
