@@ -315,6 +315,17 @@ def _columns_kernel(cols, cover_lo, cover_hi, reach_lo, reach_hi, verts, offsets
         reach_max = max(reach_max, reach_hi[k])
     n_samples = int(math.ceil(reach_max / step)) + 2
     nx, ny = origin.shape[1], origin.shape[2]
+    n_robots = origin.shape[0]
+    drive_s = np.empty_like(origin)  # the least time to drive each place's distance from rest
+    for r in range(n_robots):
+        for i in range(nx):
+            for jj in range(ny):
+                drive_s[r, i, jj] = _ramp_time(origin[r, i, jj], v_max, a_lin) if origin[r, i, jj] < np.inf \
+                    else np.inf
+    widen = np.empty(n_samples)  # how far off the sector's bearings a voxel point can lie, per sample
+    for j in range(n_samples):
+        near_m = j * step - step / 2.0
+        widen[j] = math.asin(shrink / near_m) if near_m > shrink else math.pi
     for c in numba.prange(cols.shape[0]):
         px, py = cols[c, 0], cols[c, 1]
         block = np.full((n_layers, sectors), np.inf)  # beyond this distance a sector is certainly hidden
@@ -349,31 +360,42 @@ def _columns_kernel(cols, cover_lo, cover_hi, reach_lo, reach_hi, verts, offsets
                     if zr[p, 0] <= cover_lo[k] and zr[p, 1] >= cover_hi[k]:
                         block[k, e] = min(block[k, e], dist)
         samples = np.empty(n_samples)
+        turn0 = np.empty(n_robots)
         for e in range(sectors):
             th = (e + 0.5) * alpha
             ux, uy = math.cos(th), math.sin(th)
-            for r in range(origin.shape[0]):
+            for r in range(n_robots):
                 # The sensor faces the voxel from this sector: its yaw within half the field of view of the
                 # bearings back from the sector, widened near the column (the seen point may be off centre).
                 off = math.fabs((yaw0[r] - (th + math.pi) + math.pi) % (2.0 * math.pi) - math.pi)
-                turn0 = max(off - alpha / 2.0, 0.0) - half_hfov
-                for j in range(n_samples):
-                    i = int(math.floor((px + j * step * ux - cx0) / cell))
-                    jj = int(math.floor((py + j * step * uy - cy0) / cell))
-                    d = origin[r, i, jj] if 0 <= i < nx and 0 <= jj < ny else np.inf
-                    near_m = j * step - step / 2.0
-                    widen = math.asin(shrink / near_m) if near_m > shrink else math.pi
-                    turn = max(turn0 - widen, 0.0)
-                    samples[j] = max(_ramp_time(d, v_max, a_lin), _ramp_time(turn, w_max, a_ang))
-                for k in range(n_layers):
-                    hi = min(reach_hi[k], block[k, e])
-                    if hi < reach_lo[k]:
+                turn0[r] = max(off - alpha / 2.0, 0.0) - half_hfov
+            least = np.inf
+            for j in range(n_samples):
+                samples[j] = np.inf
+                i = int(math.floor((px + j * step * ux - cx0) / cell))
+                jj = int(math.floor((py + j * step * uy - cy0) / cell))
+                if not (0 <= i < nx and 0 <= jj < ny):
+                    continue
+                for r in range(n_robots):  # min over robots and places commute: one sample per place
+                    t = drive_s[r, i, jj]
+                    if t == np.inf:
                         continue
-                    # A place at distance l has its nearest sample at round(l / step), within step / 2.
-                    j1 = int(math.floor(reach_lo[k] / step + 0.5))
-                    j2 = min(int(math.floor(hi / step + 0.5)), n_samples - 1)
-                    best = out[c, k]
-                    for j in range(j1, j2 + 1):
-                        best = min(best, samples[j])
-                    out[c, k] = best
+                    turn = turn0[r] - widen[j]
+                    if turn > 0.0:
+                        t = max(t, _ramp_time(turn, w_max, a_ang))
+                    samples[j] = min(samples[j], t)
+                least = min(least, samples[j])
+            if least == np.inf:
+                continue  # no place of this sector is on the floor
+            for k in range(n_layers):
+                hi = min(reach_hi[k], block[k, e])
+                if hi < reach_lo[k] or out[c, k] <= least:
+                    continue
+                # A place at distance l has its nearest sample at round(l / step), within step / 2.
+                j1 = int(math.floor(reach_lo[k] / step + 0.5))
+                j2 = min(int(math.floor(hi / step + 0.5)), n_samples - 1)
+                best = out[c, k]
+                for j in range(j1, j2 + 1):
+                    best = min(best, samples[j])
+                out[c, k] = best
     return out
