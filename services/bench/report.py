@@ -318,10 +318,16 @@ def read_runs_csv(path: Path) -> list[dict]:
     text = {"table", "world", "strategy", "done_reason", "run_dir"}
     out = []
     for row in rows:
-        r: dict = {k: (v if k in text else float(v)) for k, v in row.items() if v != ""}
-        r["robots"], r["seed"] = int(r["robots"]), int(r["seed"])
-        out.append(r)
+        out.append({k: (v if k in text else _number(v)) for k, v in row.items() if v != ""})
     return out
+
+
+def _number(text: str) -> int | float:
+    """Return a CSV cell as the int or float it was written from."""
+    try:
+        return int(text)
+    except ValueError:
+        return float(text)
 
 
 def rewrite_report(out_dir: Path) -> Path:
