@@ -343,13 +343,33 @@ def rewrite_report(out_dir: Path) -> Path:
     return write_report(summaries, out_dir, manifest["command"], manifest["wall_s"], workers, draw=False)
 
 
+def bound_lines(specs: list[str]) -> list[str]:
+    """Return a markdown table of the lower bound of each ``WORLD[:N,N..]`` (robot counts, default 1)."""
+    groups = {}
+    for spec in specs:
+        world, _, counts = spec.partition(":")
+        for n in [int(c) for c in counts.split(",")] if counts else [1]:
+            groups[("", world, n, "")] = []
+    bounds = world_bounds(groups)
+    lines = ["| World | Robots | Voxels | 50 % (s) | 95 % (s) | 99 % (s) | 100 % (s) |", "|---" * 7 + "|"]
+    for (world, n), b in bounds.items():
+        q = " | ".join(f"{b.lower_bound_s(p):.2f}" for p in (0.5, 0.95, 0.99, 1.0))
+        lines.append(f"| {world} | {n} | {len(b.times_s)} | {q} |")
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
-    """``python -m services.bench.report DIR``: re-write DIR/report.md with the current columns."""
+    """``python -m services.bench.report DIR``: re-write DIR/report.md with the current columns;
+    ``python -m services.bench.report --bounds WORLD[:N,N..] ...``: print the worlds' lower bounds."""
     import sys
 
     args = sys.argv[1:] if argv is None else argv
+    if args[:1] == ["--bounds"] and len(args) > 1:
+        print("\n".join(bound_lines(args[1:])))
+        return 0
     if len(args) != 1:
-        print("usage: python -m services.bench.report DIR (with runs.csv and manifest.json)", file=sys.stderr)
+        print("usage: python -m services.bench.report DIR (with runs.csv and manifest.json)\n"
+              "       python -m services.bench.report --bounds WORLD[:N,N..] ...", file=sys.stderr)
         return 2
     print(rewrite_report(Path(args[0])))
     return 0
