@@ -7,6 +7,7 @@ import json
 import numpy as np
 
 from services.common import ServiceShell
+from services.evaluator.merge_score import MergeScore
 from services.evaluator.settings import EvaluatorSettings
 from shared.bus.base import Bus
 from shared.bus.keys import Keys
@@ -14,7 +15,7 @@ from shared.evaluation import ExplorableVolume, ExploredTracker, FleetMeasures
 from shared.geometry import Pose2D
 from shared.measures import fleet_fields
 from shared.merging import CloudFrame
-from shared.messages import CloudMsg, GoalsMsg, MetricsMsg, StateMsg, TruthMsg
+from shared.messages import CloudMsg, FramesMsg, GoalsMsg, MetricsMsg, StateMsg, TruthMsg
 
 # Frames kept for a robot whose state (initial pose) has not arrived yet: 2 minutes at 5 Hz.
 MAX_QUEUED_FRAMES = 600
@@ -33,6 +34,8 @@ class EvaluatorService:
         self.shell.listen(k.robot_cloud("*"), CloudMsg, "cloud")
         self.shell.listen(k.robot_state("*"), StateMsg, "state")
         self.shell.listen(k.server_goals, GoalsMsg, "goals")
+        self.shell.listen(k.server_frames, FramesMsg, "frames")
+        self.merge: MergeScore | None = None  # set once the sim publishes true starts (initial poses unknown)
         self.shell.serve(k.evaluator_status, lambda key, p: json.dumps(self.metrics()).encode())
         self.shell.alive(k.alive_evaluator)
         self.history: list[tuple[float, float]] = []  # (sim s, explored %)
@@ -83,12 +86,19 @@ class EvaluatorService:
             "modes": dict(sorted(self.modes.items())),
             "rejected": self.shell.rejects.snapshot(),
         }
+        if self.merge is not None:
+            out["merge"] = self.merge.summary()
         out.update(fleet_fields(self.measures.ordered()))
         return out
 
     def _handle(self, kind: str, msg) -> None:
         if kind == "truth":
             self.measures.add_truth(msg.stamp_s, {n: tuple(v) for n, v in msg.robots.items()})
+            if msg.starts:  # initial poses unknown: the truth places the robots' frames, for the scoring
+                self.merge = self.merge or MergeScore()
+                self.merge.on_truth(msg.stamp_s, msg.starts)
+                for n, p in msg.starts.items():
+                    self.tracker.set_initial_pose(n, Pose2D(*p))
         elif kind == "cloud":
             unknown = msg.robot not in self.tracker.initial_poses
             if unknown and self.tracker.queued(msg.robot) >= MAX_QUEUED_FRAMES:
@@ -98,10 +108,13 @@ class EvaluatorService:
                                msg.ends, Pose2D(*msg.pose))
             self.tracker.add_frame(frame)
         elif kind == "state":
-            self.tracker.set_initial_pose(msg.robot, Pose2D(*msg.initial_pose))
+            if msg.frame_known is not False:  # else its start comes from the truth
+                self.tracker.set_initial_pose(msg.robot, Pose2D(*msg.initial_pose))
             self.modes[msg.robot] = msg.mode
         elif kind == "goals":
             self.server_done = bool(msg.done)
+        elif kind == "frames" and self.merge is not None:
+            self.merge.on_frames(self.now_s, msg.states, msg.starts, msg.accepted_s, msg.withdrawn)
 
     def close(self) -> None:
         """Withdraw from the bus."""

@@ -41,7 +41,8 @@ def main(config: RobotProcessConfig) -> int:
             if reply is None:
                 return 0 if stop.stopped else 1
             log.info("robot %s joined at start %d, pose %s", s.name, reply.start_index, reply.initial_pose)
-            svc = RobotService(s, bus, build_robot_system(s, reply))
+            known = reply.pose_known is not False
+            svc = RobotService(s, bus, build_robot_system(s, reply), frame_known=known)
             try:
                 run_on_clock(clock, stop, svc.step)
             finally:
@@ -57,11 +58,14 @@ def request_join(bus: Bus, s: RobotSettings, stop: StopFlag) -> JoinReply | None
     deadline = time.monotonic() + s.join_timeout_s
     wait_s = JOIN_BACKOFF_S[0]
     while not stop.stopped:
-        reply = _ask(bus, key, s.name)
+        reply = _ask(bus, key, s.name, s.join_pose)
         if reply is not None and reply.ok:
             return reply
         if reply is not None:
             log.warning("robot %s: join refused: %s", s.name, reply.reason)
+            if s.join_pose is not None:  # a pose the sim refused stays refused
+                log.error("robot %s: the sim refused the pose %s: %s", s.name, s.join_pose, reply.reason)
+                return None
         if time.monotonic() + wait_s > deadline:
             log.error("robot %s: no sim accepted the join within %.0f s", s.name, s.join_timeout_s)
             return None
@@ -70,9 +74,9 @@ def request_join(bus: Bus, s: RobotSettings, stop: StopFlag) -> JoinReply | None
     return None
 
 
-def _ask(bus: Bus, key: str, name: str) -> JoinReply | None:
+def _ask(bus: Bus, key: str, name: str, pose: tuple[float, float, float] | None = None) -> JoinReply | None:
     """Send one JoinRequest; return the sim's reply for ``name``, if any."""
-    for sample in bus.get(key, JoinRequest(name).encode(), timeout_s=JOIN_QUERY_TIMEOUT_S):
+    for sample in bus.get(key, JoinRequest(name, pose).encode(), timeout_s=JOIN_QUERY_TIMEOUT_S):
         try:
             reply = JoinReply.decode(sample.payload)
         except MessageError as exc:

@@ -18,6 +18,7 @@ from shared.messages import (
     CloudMsg,
     CmdVelMsg,
     DepthMsg,
+    FramesMsg,
     GoalsMsg,
     JoinReply,
     OdomMsg,
@@ -65,9 +66,15 @@ _OWN_SIM_KEYS = {"odom": "sim_odom", "slam": "sim_slam", "depth": "sim_depth"}  
 class RobotService:
     """Feeds sim and server messages into the robot's logic and publishes its commands and data."""
 
-    def __init__(self, settings: RobotSettings, bus: Bus, system: RobotSystem) -> None:
+    def __init__(
+        self, settings: RobotSettings, bus: Bus, system: RobotSystem, frame_known: bool = True
+    ) -> None:
         self.settings = settings
         self.system = system
+        # Initial poses unknown (issue 15): a robot that does not know its start learns where the server
+        # placed it (and the others) from server/frames; until then it has no place for peers or boundary.
+        self.frame_known = frame_known
+        self.frame_starts: dict[str, tuple[float, float, float] | None] = {}
         self.keys = Keys(settings.fleet)
         self.shell = ServiceShell(bus, f"robot-{settings.name}", settings.input_workers)
         name, k = settings.name, self.keys
@@ -77,6 +84,7 @@ class RobotService:
         self.shell.listen(k.server_goals, GoalsMsg, "goals")
         self.shell.listen(k.robot_state("*"), StateMsg, "peer")
         self.shell.listen(k.server_boundary, BoundaryMsg, "boundary")
+        self.shell.listen(k.server_frames, FramesMsg, "frames")
         self.shell.listen_liveliness(k.alive_robot("*"), "peer_alive")
         self.shell.alive(k.alive_robot(name))
         self._next_control_s = 0.0
@@ -123,6 +131,7 @@ class RobotService:
             goal=goal,
             last_cloud_seq=s.frames_integrated,
             waiting_on=s.waiting_on,
+            frame_known=None if self.frame_known else False,
         )
 
     def close(self) -> None:
@@ -140,17 +149,52 @@ class RobotService:
         elif kind == "depth":
             self._on_depth(msg)
         elif kind == "goals":
+            if self._own_start() is None:  # not placed by the server yet: it explores alone (stage 1)
+                return
             s.on_goals(self.now_s, msg.goals, list(msg.manual), msg.done, msg.goal_yaw_rad)
         elif kind == "peer" and msg.robot != self.settings.name:
-            s.on_neighbour(
-                msg.robot, Pose2D(*msg.initial_pose), Pose2D(*msg.pose), self.now_s, msg.goal, msg.waiting_on
-            )
+            initial = self._peer_initial(msg)
+            if initial is not None:  # a peer nobody has placed yet is nowhere in this robot's frame
+                s.on_neighbour(msg.robot, initial, Pose2D(*msg.pose), self.now_s, msg.goal, msg.waiting_on)
+        elif kind == "frames":
+            self.frame_starts = dict(msg.starts)
         elif kind == "peer_alive":
             key, alive = msg
             if not alive:
                 s.forget_neighbour(key.rsplit("/", 1)[-1])
         elif kind == "boundary":
-            s.set_area(Aabb(tuple(msg.min), tuple(msg.max)), Pose2D(*msg.frame_pose))
+            frame = self._in_own_fleet_frame(Pose2D(*msg.frame_pose))
+            if frame is not None:
+                s.set_area(Aabb(tuple(msg.min), tuple(msg.max)), frame)
+
+    def _own_start(self) -> Pose2D | None:
+        """Return this robot's start in the fleet frame: known, or as the server placed it (else None)."""
+        if self.frame_known:
+            return self.system.cfg.initial_pose_fleet
+        est = self.frame_starts.get(self.settings.name)
+        return None if est is None else Pose2D(*est)
+
+    def _in_own_fleet_frame(self, pose_fleet: Pose2D) -> Pose2D | None:
+        """Return a fleet-frame pose as the robot's logic expects it (C · E^-1 · pose, with C the start it
+        was built with and E its start as known or placed; identity when known), None while unplaced."""
+        own = self._own_start()
+        if own is None:
+            return None
+        if self.frame_known:
+            return pose_fleet
+        return self.system.cfg.initial_pose_fleet.compose(own.inverse()).compose(pose_fleet)
+
+    def _peer_initial(self, msg: StateMsg) -> Pose2D | None:
+        """Return a peer's start for the neighbour table: its own when known, else where the server placed
+        it; None while it (or this robot) is unplaced."""
+        if msg.frame_known is not False:
+            start = Pose2D(*msg.initial_pose)
+        else:
+            est = self.frame_starts.get(msg.robot)
+            if est is None:
+                return None
+            start = Pose2D(*est)
+        return self._in_own_fleet_frame(start)
 
     def _own_sim_msg(self, kind: str, msg) -> bool:
         """Count and drop a sim message naming another robot, or a depth frame not of this robot's sensor

@@ -26,3 +26,4 @@ class RobotSettings(ServiceSettings):
     max_yaw_rate_radps: float = Field(1.2, gt=0, le=6.0)
     input_workers: int = Field(0, ge=0, le=16)
     join_timeout_s: float = Field(60.0, gt=0)
+    join_pose: tuple[float, float, float] | None = None  # ask the sim to spawn here (world x, y m, yaw rad)

@@ -44,6 +44,7 @@ class EpisodeConfig:
     sim: SimSettings = field(default_factory=SimSettings)
     overrides: StrategyOverrides = field(default_factory=StrategyOverrides)  # strategy/coordinator settings
     record: Path | None = None  # an MCAP file to record the bus to (services/recording)
+    initial_poses: str = "known"  # "unknown": the server registers the robots (issue 15)
 
 
 @dataclass
@@ -78,7 +79,7 @@ def build_episode(cfg: EpisodeConfig, truth_report: TruthReport | None = None) -
     net = InMemoryNetwork()
     backend = PyBulletSim(cfg.world, cfg.sim, seed=cfg.seed)
     sim = SimService(
-        SimServiceSettings(fleet=FLEET, world=cfg.world.name, seed=cfg.seed),
+        SimServiceSettings(fleet=FLEET, world=cfg.world.name, seed=cfg.seed, initial_poses=cfg.initial_poses),
         net.endpoint("sim"),
         backend,
         cfg.world,
@@ -97,7 +98,9 @@ def build_episode(cfg: EpisodeConfig, truth_report: TruthReport | None = None) -
         reply = sim.join(rs.name)
         if not reply.ok:
             raise ValueError(f"robot {rs.name} cannot join: {reply.reason}")
-        robots.append(RobotService(rs, net.endpoint(rs.name), build_robot_system(rs, reply, knowledge)))
+        system = build_robot_system(rs, reply, knowledge)
+        known = reply.pose_known is not False
+        robots.append(RobotService(rs, net.endpoint(rs.name), system, frame_known=known))
     server = None
     if cfg.robots > 1 and strat.coordinator is not None:
         ev = cfg.world.evaluation
@@ -108,6 +111,7 @@ def build_episode(cfg: EpisodeConfig, truth_report: TruthReport | None = None) -
             area_min=ev.lo,
             area_max=ev.hi,
             input_workers=0,
+            initial_poses=cfg.initial_poses,
         )
         clusters = strategy_settings.clusters() if hasattr(strategy_settings, "clusters") else None
         server = ServerService(ss, net.endpoint("server"), build_server_core(ss, clusters))
@@ -233,6 +237,7 @@ def summary_from_metrics(
         "wall_s": round(wall_s, 3),
         "per_robot": m["per_robot"],
         "strategy_settings": strategy_settings,
+        "merge": m.get("merge"),  # initial poses unknown: each robot's registration against the truth
     }
 
 

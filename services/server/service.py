@@ -19,9 +19,17 @@ from shared.exploration.unexplored_clusters import ClusterGoalSettings
 from shared.geometry import Aabb, Pose2D
 from shared.mapping import OCCUPIED
 from shared.merging import CloudFrame
-from shared.messages import BoundaryMsg, CloudMsg, GoalsMsg, ManualGoalMsg, StateMsg, UnreachableMsg
+from shared.messages import (
+    BoundaryMsg,
+    CloudMsg,
+    FramesMsg,
+    GoalsMsg,
+    ManualGoalMsg,
+    StateMsg,
+    UnreachableMsg,
+)
 from shared.planning.planning_module import PlanningSettings
-from shared.server.server_core import ServerConfig, ServerCore
+from shared.server.server_core import InitialPoses, ServerConfig, ServerCore
 
 MAX_BOUNDARY_VOXELS = 16_000_000  # an operator boundary spanning more is rejected (63 x 63 x 0.5 m at 5 cm)
 
@@ -36,6 +44,7 @@ def build_server_core(settings: ServerSettings, clusters: ClusterGoalSettings | 
         map_resolution_m=settings.map_resolution_m,
         clusters=clusters or ClusterGoalSettings((c, c, c), settings.unknown_fraction),
         robot_timeout_s=settings.robot_timeout_s,
+        initial_poses=InitialPoses(settings.initial_poses),
     )
     coordinator = make_coordinator(settings.coordinator, settings.coordinator_settings)
     return ServerCore(cfg, coordinator, stopwatch=time.perf_counter)
@@ -87,6 +96,26 @@ class ServerService:
         self.last_goals = GoalsMsg(self.seq, now_s, out.goals, out.manual, out.done)
         self.shell.put(self.keys.server_goals, self.last_goals)
         self._publish_boundary()
+        self._publish_frames(now_s)
+
+    def frames_msg(self, now_s: float) -> FramesMsg | None:
+        """Return where each robot's frame is placed (initial poses unknown), None otherwise or before the
+        root's start is known."""
+        c = self.core
+        if c.registrar is None or c.root_initial_fleet is None:
+            return None
+        states, starts, accepted, withdrawn = {}, {}, {}, {}
+        for n, m in sorted(c.registrar.robots.items()):
+            states[n] = m.state.value
+            starts[n] = None if m.T_root is None else c.root_initial_fleet.compose(m.T_root).as_tuple()
+            accepted[n] = -1.0 if m.accepted_at_s is None else float(m.accepted_at_s)
+            withdrawn[n] = m.withdrawn
+        return FramesMsg(now_s, states, starts, accepted, withdrawn)
+
+    def _publish_frames(self, now_s: float) -> None:
+        msg = self.frames_msg(now_s)
+        if msg is not None:
+            self.shell.put(self.keys.server_frames, msg)
 
     def _publish_boundary(self) -> None:
         b = self.core.boundary()
@@ -98,7 +127,8 @@ class ServerService:
     def _handle(self, kind: str, msg) -> None:
         core = self.core
         if kind == "state":
-            core.on_state(msg.robot, Pose2D(*msg.initial_pose), Pose2D(*msg.pose), self.now_s, msg.mode)
+            core.on_state(msg.robot, Pose2D(*msg.initial_pose), Pose2D(*msg.pose), self.now_s, msg.mode,
+                          frame_known=msg.frame_known is not False)
         elif kind == "cloud":
             frame = CloudFrame(
                 msg.robot,
@@ -151,6 +181,7 @@ class ServerService:
                     "frames_merged": r.frames_merged,
                     "mode": r.mode,
                     "goal": None if self.last_goals is None else self.last_goals.goals.get(n),
+                    "merge_state": c.merge_states().get(n, {}).get("state", "known"),
                 }
                 for n, r in sorted(c.robots.items())
             },
@@ -163,6 +194,22 @@ class ServerService:
             "known_voxels": c.map.count_known(),
             "snapshot": None if self.snapshots is None else self.snapshots.status(),
             "faults": {"total": self.barrier.faults, "by_kind": dict(self.barrier.by_kind)},
+            "merge": self._merge_status(),
+        }
+
+    def _merge_status(self) -> dict | None:
+        """Return the registrar's robots, withdrawals, rebuilds and attempt times (None: poses known)."""
+        reg = self.core.registrar
+        if reg is None:
+            return None
+        ms = [a.wall_ms for a in reg.attempts]
+        return {
+            "robots": reg.status(),
+            "withdrawals": reg.withdrawals_total,
+            "rebuilds": self.core.rebuilds,
+            "attempts": len(ms),
+            "attempt_ms_median": float(np.median(ms)) if ms else None,
+            "attempt_ms_max": float(np.max(ms)) if ms else None,
         }
 
     def map2d(self) -> bytes | None:

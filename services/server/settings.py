@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import Field
 
@@ -26,3 +26,5 @@ class ServerSettings(ServiceSettings):
     robot_timeout_s: float = Field(10.0, gt=0)
     input_workers: int = Field(2, ge=0, le=32)
     snapshot_path: str | None = None
+    # "unknown": robots that do not know their start are placed by registering their maps (issue 15).
+    initial_poses: Literal["known", "unknown"] = "known"

@@ -165,5 +165,7 @@ def _status(svc: LockedSimService, pacer: Pacer) -> bytes:
         "rtf_measured": round(pacer.measured_rtf, 3),
         "robots": dict(sorted(svc.slots.items())),
         "rejected": svc.shell.rejects.snapshot(),
+        "joins_refused": svc.joins_refused,
+        "initial_poses": svc.settings.initial_poses,
     }
     return json.dumps(body).encode()

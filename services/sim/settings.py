@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import Field
 
 from shared.settings import ServiceSettings
@@ -24,3 +26,7 @@ class SimServiceSettings(ServiceSettings):
         0.0, ge=0, description="real-time factor to hold in the fleet; 0 = as fast as possible"
     )
     max_robots: int = Field(16, ge=1, le=64)
+    # "unknown": only the root robot (root_robot, else the first to join) is told its start pose; the
+    # others get their own frame alone, and the evaluator gets every start on sim/truth (issue 15).
+    initial_poses: Literal["known", "unknown"] = "known"
+    root_robot: str | None = None

@@ -52,10 +52,10 @@ class RegistrationSettings:
     icp_iterations_per_stage: int = 6
     inlier_m: float = 0.06  # a source cell agrees with the target within this distance
     overlap_m: float = 0.5  # a source cell within this distance of the target is in the overlap
-    min_overlap_cells: int = 200  # 10 m of wall at 5 cm
+    min_overlap_cells: int = 300  # 15 m of wall at 5 cm
     min_fitness: float = 0.6  # inliers / overlap cells
     max_rmse_m: float = 0.03  # inlier point-to-point RMSE
-    min_constraint: float = 0.08  # weakest translation direction's share of the normals (corridor: ~0)
+    min_constraint: float = 0.1  # weakest translation direction's share of the normals (corridor: ~0)
     ambiguity_ratio: float = 0.75  # a distinct runner-up with this share of the best's inliers: refused
     attempts: int = 3  # independent attempts (seeds and feature subsets) that must agree
     attempt_subset: float = 0.8  # share of the source feature cells each attempt uses

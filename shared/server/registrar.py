@@ -1,7 +1,10 @@
 """The server's registrar (issue 15): robots that join from unknown poses are placed by registering their
 own maps, checked, and taken out again when they stop agreeing.
 
-It keeps, per robot, every cloud frame (its own frame) and the 2D cells of the returns in the walls' band.
+It keeps, per robot, every cloud frame (its own frame) and an occupancy map of them (own frame): the 2D
+cells occupied in the walls' band are what it registers. Being an occupancy map, it forgets what moved
+(another robot driving past is seen, then seen through): a robot that does not know where the others are
+cannot cut them out of its frames.
 A robot whose frame is unknown is tried once its cells are enough structure, and again as they grow; it is
 placed when a verified registration (shared/registration/planar.py) connects it to the root, directly
 against the placed robots' cells (the merged map's structure) or through other unplaced robots (the pose
@@ -21,8 +24,11 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from shared.geometry import Pose2D
+from shared.mapping import OCCUPIED
+from shared.mapping.voxel_map import VoxelMap
 from shared.merging import CloudFrame
 from shared.registration.planar import (
     Registration,
@@ -57,10 +63,18 @@ class RegistrarSettings:
     graph: PoseGraphSettings = PoseGraphSettings()
     retry_period_s: float = 3.0  # a refused robot is tried again no sooner than this ...
     retry_growth: float = 1.05  # ... and once its cells grew by this factor (new structure, new evidence)
+    retry_anyway_s: float = 15.0  # ... or this long after the last try, grown or not
     check_period_s: float = 4.0  # a placed robot's transform is re-checked this often
     withdraw_m: float = 0.15  # a re-check that moves the transform farther than this withdraws it ...
     withdraw_deg: float = 3.0  # ... or turns it more than this
-    view_step_m: float = 0.25  # a sensor position is kept as a viewpoint every this far
+    view_step_m: float = 0.1  # a sensor position is kept (viewpoint, trajectory) every this far
+    # Agreement as the map grows: a verified registration is a candidate; the next one, on a grown map, must
+    # land within this of it before the robot is placed.
+    confirm_m: float = 0.05
+    confirm_deg: float = 1.0
+    # Cells within this of a placed robot's path are a robot's body seen by another (it drove there): they
+    # are left out of the target.
+    path_clear_m: float = 0.25  # the body's radius (0.18 m) and a cell
     max_frames_kept: int = 50_000  # per robot (the rebuild's input): ~2.8 h at 5 Hz
     max_pairwise_robots: int = 4  # unplaced robots registered pairwise with each other (the pose graph)
 
@@ -73,7 +87,7 @@ class RobotMaps:
     state: MergeState
     T_root: Pose2D | None = None  # None until placed
     frames: list[CloudFrame] = field(default_factory=list)
-    cell_keys: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), dtype=np.int64))
+    map: VoxelMap | None = None  # own frame, at the registration's cell size
     views: list[tuple[float, float]] = field(default_factory=list)
     accepted_at_s: float | None = None
     withdrawn: int = 0
@@ -82,16 +96,29 @@ class RobotMaps:
     last_try_cells: int = 0
     last_check_s: float = -math.inf
     last_verdict: str = ""
+    candidate: Pose2D | None = None  # a verified registration waiting for a confirming one
     frames_dropped: int = 0
+    _cells: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    _cells_scan: int = -1
 
     @property
     def placed(self) -> bool:
         """Return True when the robot's frames belong in the merged map."""
         return self.T_root is not None
 
-    def cells(self, cell_m: float) -> np.ndarray:
-        """Return the (K, 2) band cell centres, own frame."""
-        return (self.cell_keys + 0.5) * cell_m
+    def cells(self, band_lo_m: float, band_hi_m: float) -> np.ndarray:
+        """Return the (K, 2) centres of the cells occupied in the height band, own frame (cached per scan)."""
+        if self.map is None:
+            return self._cells
+        if self.map.scan_count != self._cells_scan:
+            (lo, hi), res = self.map.extent(), self.map.resolution_m
+            if hi[0] > lo[0] and hi[1] > lo[1]:
+                grid, corner = self.map.project_2d(band_lo_m, band_hi_m, (lo[0] * res, lo[1] * res),
+                                                   (hi[0] * res, hi[1] * res))
+                ij = np.argwhere(grid == OCCUPIED)
+                self._cells = corner + (ij + 0.5) * res
+            self._cells_scan = self.map.scan_count
+        return self._cells
 
 
 @dataclass
@@ -128,6 +155,7 @@ class Registrar:
         self.robots: dict[str, RobotMaps] = {}
         self.root: str | None = None
         self.pair_edges: dict[tuple[str, str], Edge] = {}
+        self.pair_candidates: dict[tuple[str, str], Pose2D] = {}
         self.attempts: deque[Attempt] = deque(maxlen=MAX_ATTEMPTS_KEPT)
         self.withdrawals_total = 0
 
@@ -162,16 +190,18 @@ class Registrar:
             rec.frames_dropped += 1  # counted: a rebuild would miss it
         else:
             rec.frames.append(frame)
-        r = self.s.registration
-        hits = np.asarray(frame.hits, dtype=float)
-        band = hits[(hits[:, 2] >= r.band_lo_m) & (hits[:, 2] <= r.band_hi_m)] if len(hits) else hits
-        if len(band):
-            keys = np.floor(band[:, :2] / r.cell_m).astype(np.int64)
-            rec.cell_keys = np.unique(np.concatenate([rec.cell_keys, keys]), axis=0)
+        if rec.map is None:
+            rec.map = VoxelMap(resolution_m=self.s.registration.cell_m)
+        rec.map.insert_scan(np.asarray(frame.origin, dtype=float), frame.hits, frame.ends)
         o = (float(frame.origin[0]), float(frame.origin[1]))
         last = rec.views[-1] if rec.views else None
         if last is None or math.hypot(o[0] - last[0], o[1] - last[1]) >= self.s.view_step_m:
             rec.views.append(o)
+
+    def _cells(self, rec: RobotMaps) -> np.ndarray:
+        """Return a robot's occupied band cells (own frame)."""
+        r = self.s.registration
+        return rec.cells(r.band_lo_m, r.band_hi_m)
 
     # --- the merged structure -----------------------------------------------------------------------------
 
@@ -182,13 +212,16 @@ class Registrar:
         for n in sorted(self.robots):
             rec = self.robots[n]
             if rec.placed and n != exclude:
-                cells.append(transform_xy(rec.T_root, rec.cells(cm)))
+                cells.append(transform_xy(rec.T_root, self._cells(rec)))
                 if rec.views:
                     views.append(transform_xy(rec.T_root, np.asarray(rec.views)))
-        c = np.concatenate(cells)
+        c, v = np.concatenate(cells), np.concatenate(views)
         if len(c):
             c = (np.unique(np.floor(c / cm).astype(np.int64), axis=0) + 0.5) * cm
-        return c, np.concatenate(views)
+        if len(c) and len(v):
+            d, _ = cKDTree(v).query(c)
+            c = c[d > self.s.path_clear_m]
+        return c, v
 
     # --- the step -------------------------------------------------------------------------------------
 
@@ -209,9 +242,9 @@ class Registrar:
         edges: list[Edge] = []
         for n in due:
             rec = self.robots[n]
-            rec.last_try_s, rec.last_try_cells = now_s, len(rec.cell_keys)
+            rec.last_try_s, rec.last_try_cells = now_s, len(self._cells(rec))
             reg = self._register(rec, target, tviews, "merged", now_s)
-            if reg.accepted:
+            if self._confirmed(rec, reg):
                 edges.append(Edge(self.root, n, reg.fit.transform, float(reg.fit.inliers)))
         edges += self._pairwise(now_s)
         self._place(edges, now_s, ev)
@@ -221,9 +254,10 @@ class Registrar:
         """Return True when an unplaced robot has enough new structure and time since its last try."""
         return (
             not rec.placed
-            and len(rec.cell_keys) >= self.s.registration.min_source_cells
+            and len(self._cells(rec)) >= self.s.registration.min_source_cells
             and now_s - rec.last_try_s >= self.s.retry_period_s
-            and len(rec.cell_keys) >= self.s.retry_growth * rec.last_try_cells
+            and (len(self._cells(rec)) >= self.s.retry_growth * rec.last_try_cells
+                 or now_s - rec.last_try_s >= self.s.retry_anyway_s)
         )
 
     def _register(self, rec: RobotMaps, target: np.ndarray, tviews: np.ndarray, against: str,
@@ -232,7 +266,7 @@ class Registrar:
         rec.attempts += 1
         seed = zlib.crc32(f"{rec.name}/{against}/{rec.attempts}".encode())
         t0 = self.stopwatch()
-        reg = register_planar(rec.cells(self.s.registration.cell_m), target, self.s.registration, seed,
+        reg = register_planar(self._cells(rec), target, self.s.registration, seed,
                               np.asarray(rec.views) if rec.views else None, tviews)
         wall_ms = (self.stopwatch() - t0) * 1e3
         self.attempts.append(Attempt(rec.name, against, now_s, reg.verdict.value, wall_ms))
@@ -242,22 +276,40 @@ class Registrar:
                      reg.detail)
         return reg
 
+    def _confirmed(self, rec: RobotMaps, reg: Registration) -> bool:
+        """Return True when a verified registration agrees with the previous one (on a smaller map); keep
+        it as the candidate either way (a refusal clears it)."""
+        if not reg.accepted:
+            rec.candidate = None
+            return False
+        T, prev = reg.fit.transform, rec.candidate
+        rec.candidate = T
+        if prev is None:
+            return False
+        d_m, d_deg = pose_distance(T, prev)
+        return d_m <= self.s.confirm_m and d_deg <= self.s.confirm_deg
+
     def _pairwise(self, now_s: float) -> list[Edge]:
         """Register unplaced robots with each other (both due now, or one due) and return the edges kept."""
         unplaced = [n for n in sorted(self.robots) if not self.robots[n].placed
-                    and len(self.robots[n].cell_keys) >= self.s.registration.min_source_cells]
+                    and len(self._cells(self.robots[n])) >= self.s.registration.min_source_cells]
         unplaced = unplaced[: self.s.max_pairwise_robots]
-        cm = self.s.registration.cell_m
         for i, a in enumerate(unplaced):
             for b in unplaced[i + 1:]:
                 ra, rb = self.robots[a], self.robots[b]
                 if ra.last_try_s != now_s and rb.last_try_s != now_s:
                     continue
-                reg = self._register(ra, rb.cells(cm), np.asarray(rb.views) if rb.views else None, b, now_s)
-                if reg.accepted:
-                    self.pair_edges[(b, a)] = Edge(b, a, reg.fit.transform, float(reg.fit.inliers))
-                else:
+                views = np.asarray(rb.views) if rb.views else None
+                reg = self._register(ra, self._cells(rb), views, b, now_s)
+                prev = self.pair_candidates.get((b, a))
+                if not reg.accepted:
+                    self.pair_candidates.pop((b, a), None)
                     self.pair_edges.pop((b, a), None)
+                    continue
+                self.pair_candidates[(b, a)] = reg.fit.transform
+                d_m, d_deg = (math.inf, math.inf) if prev is None else pose_distance(reg.fit.transform, prev)
+                if d_m <= self.s.confirm_m and d_deg <= self.s.confirm_deg:
+                    self.pair_edges[(b, a)] = Edge(b, a, reg.fit.transform, float(reg.fit.inliers))
         return list(self.pair_edges.values())
 
     def _place(self, edges: list[Edge], now_s: float, ev: RegistrarEvents) -> None:
@@ -286,7 +338,7 @@ class Registrar:
         target, tviews = self.placed_cells(exclude=rec.name)
         if len(target) < r.min_target_cells:
             return True
-        fit = check_transform(rec.cells(r.cell_m), target, rec.T_root, r, tviews)
+        fit = check_transform(self._cells(rec), target, rec.T_root, r, tviews)
         if fit.overlap_cells < r.min_overlap_cells:
             return True  # too little shared structure to judge either way
         d_m, d_deg = pose_distance(fit.transform, rec.T_root)
@@ -298,7 +350,7 @@ class Registrar:
         """Take a robot's transform back: it is unplaced and registered again."""
         log.warning("robot %s: transform (%.3f, %.3f, %.4f) withdrawn at %.1f s (stopped agreeing)",
                     rec.name, *rec.T_root.as_tuple(), now_s)
-        rec.T_root, rec.state, rec.accepted_at_s = None, MergeState.WITHDRAWN, None
+        rec.T_root, rec.state, rec.accepted_at_s, rec.candidate = None, MergeState.WITHDRAWN, None, None
         rec.withdrawn += 1
         rec.last_try_s, rec.last_try_cells = now_s, 0
         self.withdrawals_total += 1
@@ -315,7 +367,7 @@ class Registrar:
                 "withdrawn": r.withdrawn,
                 "attempts": r.attempts,
                 "last_verdict": r.last_verdict,
-                "cells": len(r.cell_keys),
+                "cells": len(self._cells(r)),
                 "frames_kept": len(r.frames),
             }
             for n, r in sorted(self.robots.items())

@@ -11,7 +11,7 @@ from shared.coordination.voronoi_coordinator import VoronoiCoordinator, VoronoiS
 from shared.geometry import Aabb, Pose2D
 from shared.merging import CloudFrame
 from shared.registration.planar import pose_distance
-from shared.server.registrar import MergeState, Registrar
+from shared.server.registrar import MergeState, Registrar, RegistrarSettings
 from shared.server.server_core import InitialPoses, ServerConfig, ServerCore
 from tests.shared.registration.scenes import office_scene
 
@@ -19,27 +19,34 @@ AREA = Aabb((-4.0, -3.0, 0.0), (4.0, 3.0, 0.5))
 ROOT = Pose2D(-2.0, -1.5, 0.4)  # true start poses in the fleet frame
 JOINER = Pose2D(1.5, 1.0, 2.5)
 TRUTH = ROOT.inverse().compose(JOINER)  # T_root_joiner
+PATCH_M = 2.0  # each synthetic frame sees the walls within this distance of a point
 
 
 def _frames(robot: str, start: Pose2D, n: int, seed: int) -> list[CloudFrame]:
-    """Frames of a robot standing at ``start``: the room's walls (band heights) seen in its own frame."""
+    """Frames of a robot that knows only its own frame (started at ``start``): patches of the room's walls
+    (band heights), each seen from 2 m up and 0.6 m into the room, so that no ray crosses another wall."""
     walls = office_scene()
     rng = np.random.default_rng(seed)
     own = start.inverse()
     out = []
     for k in range(n):
-        pick = walls[rng.choice(len(walls), 700, replace=False)]
-        xy = np.column_stack([pick, np.full(len(pick), 0.0)])
-        local = own.transform_points(xy)
+        c = walls[rng.integers(len(walls))]
+        near = walls[np.hypot(walls[:, 0] - c[0], walls[:, 1] - c[1]) < PATCH_M]
+        pick = near[rng.choice(len(near), min(len(near), 400), replace=False)]
+        local = own.transform_points(np.column_stack([pick, np.zeros(len(pick))]))
         local[:, 2] = rng.uniform(0.1, 0.4, len(local))
         local[:, :2] += rng.normal(0.0, 0.01, (len(local), 2))
-        origin = np.array([0.0, 0.0, 0.3])
+        inward = -c / max(float(np.hypot(c[0], c[1])), 1e-6) * 0.6  # the viewpoint: 0.6 m into the room
+        cx, cy = own.transform_point(float(c[0] + inward[0]), float(c[1] + inward[1]))
+        origin = np.array([cx, cy, 2.0])
         out.append(CloudFrame(robot, k, 0.2 * k, origin, local, np.zeros((0, 3)), Pose2D()))
     return out
 
 
 def _server() -> ServerCore:
-    cfg = ServerConfig(area_fleet=AREA, root_robot="r1", initial_poses=InitialPoses.UNKNOWN)
+    # The synthetic room stops growing: try again every 3 s, grown or not.
+    cfg = ServerConfig(area_fleet=AREA, root_robot="r1", initial_poses=InitialPoses.UNKNOWN,
+                       registrar=RegistrarSettings(retry_anyway_s=3.0))
     return ServerCore(cfg, VoronoiCoordinator(VoronoiSettings(min_goal_distance_m=0.0)))
 
 
@@ -50,7 +57,7 @@ def _feed(core: ServerCore, frames_by_robot: dict[str, list[CloudFrame]], t0: fl
         core.on_state("r1", ROOT, Pose2D(), now, "exploring", frame_known=True)
         core.on_state("r2", Pose2D(), Pose2D(), now, "exploring", frame_known=False)
         for frames in frames_by_robot.values():
-            for f in frames[k * 2:(k + 1) * 2]:
+            for f in frames[k * 4:(k + 1) * 4]:  # 4 frames a second
                 core.on_cloud(f)
         outs.append(core.cycle(now))
     return outs
@@ -58,8 +65,8 @@ def _feed(core: ServerCore, frames_by_robot: dict[str, list[CloudFrame]], t0: fl
 
 def test_unknown_robot_gets_no_goal_until_placed_then_is_placed_accurately() -> None:
     core = _server()
-    frames = {"r1": _frames("r1", ROOT, 20, 1), "r2": _frames("r2", JOINER, 20, 2)}
-    outs = _feed(core, frames, 0.0, 10)
+    frames = {"r1": _frames("r1", ROOT, 80, 1), "r2": _frames("r2", JOINER, 80, 2)}
+    outs = _feed(core, frames, 0.0, 20)
     maps = core.registrar.robots["r2"]
     assert maps.state is MergeState.MERGED, core.merge_states()
     d_m, d_deg = pose_distance(maps.T_root, TRUTH)
@@ -71,8 +78,9 @@ def test_unknown_robot_gets_no_goal_until_placed_then_is_placed_accurately() -> 
 
 def test_wrong_transform_is_withdrawn_the_map_rebuilt_and_the_robot_registered_again() -> None:
     core = _server()
-    frames = {"r1": _frames("r1", ROOT, 40, 3), "r2": _frames("r2", JOINER, 40, 4)}
-    _feed(core, {"r1": frames["r1"][:20], "r2": frames["r2"][:20]}, 0.0, 10)
+    frames = {"r1": _frames("r1", ROOT, 120, 3), "r2": _frames("r2", JOINER, 120, 4)}
+    _feed(core, {"r1": frames["r1"][:40], "r2": frames["r2"][:40]}, 0.0, 10)
+    assert core.registrar.robots["r2"].state is MergeState.MERGED
     # Force a wrong transform in, as a bad registration would: off by 0.6 m and 12 degrees.
     wrong = Pose2D(TRUTH.x + 0.6, TRUTH.y - 0.3, TRUTH.yaw + math.radians(12))
     maps, rec = core.registrar.robots["r2"], core.robots["r2"]
@@ -90,7 +98,7 @@ def test_wrong_transform_is_withdrawn_the_map_rebuilt_and_the_robot_registered_a
     core.merge_pending()
     assert core.map.count_known() < polluted
     # As the joiner's map grows, it is registered again, rightly this time.
-    _feed(core, {"r1": frames["r1"][20:], "r2": frames["r2"][20:]}, 110.0, 10)
+    _feed(core, {"r1": frames["r1"][40:], "r2": frames["r2"][40:]}, 110.0, 25)
     assert maps.state is MergeState.MERGED
     d_m, d_deg = pose_distance(maps.T_root, TRUTH)
     assert d_m <= 0.05 and d_deg <= 1.0
