@@ -17,12 +17,20 @@ from pathlib import Path
 
 # Fields that differ between identical runs (wall and CPU time), that the bench adds, or that a change added
 # to the summary contract after the summaries were stored.
-IGNORED_FIELDS = ("wall_s", "cpu_s", "table", "run_dir", "strategy_settings")
+IGNORED_FIELDS = (
+    "wall_s", "cpu_s", "table", "run_dir", "strategy_settings", "goals_dropped", "compute_charged",
+)
 
 
 def comparable(summary: dict) -> dict:
-    """Return the summary without the fields that may differ between equal runs."""
-    return {k: v for k, v in summary.items() if k not in IGNORED_FIELDS}
+    """Return the summary without the fields that may differ between equal runs (in per_robot's rows too)."""
+    out = {k: v for k, v in summary.items() if k not in IGNORED_FIELDS}
+    if isinstance(out.get("per_robot"), list):
+        out["per_robot"] = [
+            {k: v for k, v in row.items() if k not in IGNORED_FIELDS} if isinstance(row, dict) else row
+            for row in out["per_robot"]
+        ]
+    return out
 
 
 def run_key(summary: dict) -> str:

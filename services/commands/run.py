@@ -1,4 +1,5 @@
-"""``octofleet run``: one deterministic episode; the summary is the last line of stdout (a contract)."""
+"""``octofleet run``: one deterministic episode (unless --charge-compute); the summary is the last line of
+stdout (a contract)."""
 
 from __future__ import annotations
 
@@ -14,6 +15,8 @@ from services.worlds import load_world
 from shared.strategies import available_strategies
 from shared.world import WorldError, check_robot_count
 
+INITIAL_POSES = ("known", "unknown")  # --initial-poses (run and up)
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``run`` command."""
@@ -27,6 +30,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, default=None, help="folder for summary.json and timeline.csv")
     p.add_argument("--record", type=Path, default=None, metavar="FILE.mcap",
                    help="record every bus message (and Foxglove channels) to this MCAP file")
+    p.add_argument("--charge-compute", action="store_true",
+                   help="charge the wall time of each robot's and the server's decisions as sim time (a step "
+                   "that takes w s of wall time takes effect w s of sim time later, and its service is busy "
+                   "until then); such a run is NOT bit-deterministic")
+    p.add_argument("--initial-poses", choices=INITIAL_POSES, default="known",
+                   help="known (default): the server merges from the start poses; unknown: only the sim "
+                   "and the evaluator know them, the server registers the robots' maps")
     add_strategy_settings_flags(p)
     p.set_defaults(func=run_command)
 
@@ -48,6 +58,8 @@ def run_command(args: argparse.Namespace) -> int:
         stop_at_percent=None if args.stop_at_percent is None else _percent(args.stop_at_percent),
         overrides=overrides,
         record=None if args.record is None else check_record_path(args.record),
+        initial_poses=args.initial_poses,
+        charge_compute=args.charge_compute,
     )
     summary = run_episode(cfg, args.out, truth_report=StderrTruthReport())
     print(json.dumps(summary, sort_keys=False), flush=True)

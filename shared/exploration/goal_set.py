@@ -1,10 +1,21 @@
-"""A set of exploration goals matched within a planar tolerance (the thesis's *Unreachable Goals*)."""
+"""A set of exploration goals matched within a planar tolerance (the thesis's *Unreachable Goals*), and
+why each was dropped into it (counted for the summary's ``goals_dropped``)."""
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
+from contextlib import contextmanager
+from enum import StrEnum
 
 import numpy as np
+
+
+class DropReason(StrEnum):
+    """Why a goal joined the unreachable set; the values are the summary's ``goals_dropped`` keys."""
+
+    UNREACHABLE = "unreachable"  # planning to it failed on the map in use
+    OBSERVED_UNEXPLORABLE = "observed_unexplorable"  # the sensor looked at it and it stayed unexplored
+    OTHER = "other"  # given up for another cause (held up too long, reached often without being seen)
 
 
 class GoalSet:
@@ -16,17 +27,34 @@ class GoalSet:
         self.tolerance_m = float(tolerance_m)
         self._goals: list[tuple[float, ...]] = []
         self._xy = np.empty((0, 2), dtype=np.float64)
+        self.dropped: dict[DropReason, int] = dict.fromkeys(DropReason, 0)
+        self._default_reason = DropReason.UNREACHABLE
 
     def __len__(self) -> int:
         return len(self._goals)
 
-    def add(self, goal: Sequence[float]) -> bool:
-        """Add a goal unless an equal one (within tolerance) is held; return True when it was added."""
+    def add(self, goal: Sequence[float], reason: DropReason | None = None) -> bool:
+        """Add a goal unless an equal one (within tolerance) is held; return True when it was added, and
+        count it under ``reason`` (None: the current default, UNREACHABLE unless ``dropping_as`` says)."""
         if self.contains(goal):
             return False
         self._goals.append(tuple(float(v) for v in goal))
         self._xy = np.vstack([self._xy, np.asarray(goal, dtype=np.float64)[:2]])
+        self.dropped[reason or self._default_reason] += 1
         return True
+
+    @contextmanager
+    def dropping_as(self, reason: DropReason) -> Iterator[None]:
+        """Count the goals added without a reason inside the ``with`` block under ``reason``."""
+        before, self._default_reason = self._default_reason, reason
+        try:
+            yield
+        finally:
+            self._default_reason = before
+
+    def dropped_counts(self) -> dict[str, int]:
+        """Return how many goals joined the set, by reason (every reason, zeros included)."""
+        return {r.value: self.dropped[r] for r in DropReason}
 
     def contains(self, goal: Sequence[float]) -> bool:
         """Return True when some held goal lies within tolerance of ``goal``."""

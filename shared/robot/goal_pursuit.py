@@ -16,7 +16,7 @@ import numpy as np
 
 from shared.control.pose_fusion import PoseFusion
 from shared.control.waypoint_follower import Route
-from shared.exploration.goal_set import GoalSet
+from shared.exploration.goal_set import DropReason, GoalSet
 from shared.planning.escape import back_out_move
 from shared.robot.client_module import ClientModule, GoalSource
 from shared.robot.map_planner import MapPlanner
@@ -40,6 +40,7 @@ class ActiveGoal:
     source: GoalSource
     goal: np.ndarray
     target: tuple[float, float] | None = None
+    yaw_rad: float | None = None  # the yaw to turn to at the end of the path (None: none)
 
 
 class GoalPursuit:
@@ -71,7 +72,13 @@ class GoalPursuit:
     def context(self, now_s: float) -> ExplorationContext:
         """Return what the strategy may look at now."""
         m = self.maps
-        return ExplorationContext(m.vmap, self.fusion.fused(), m.boundary, self.unreachable, now_s, self.rng)
+        pose = self.fusion.fused()
+
+        def plan_grid():
+            grid = m.grid([(pose.x, pose.y)])
+            return grid, m.blocked(grid, [])
+
+        return ExplorationContext(m.vmap, pose, m.boundary, self.unreachable, now_s, self.rng, plan_grid)
 
     def step(self, now_s: float, following: bool) -> Outcome:
         """Run one planning step (the multiplexer's goal, else the strategy's); ``following``: the robot
@@ -105,9 +112,11 @@ class GoalPursuit:
         return self.replan(now_s)
 
     def abandon(self, now_s: float) -> None:
-        """Give the active goal up, if there is one, and pursue none."""
+        """Give the active goal up, if there is one, and pursue none (held up or stalled: the summary's
+        goals_dropped counts it as "other", not as unreachable)."""
         if self.active is not None:
-            self.give_up(self.active, now_s)
+            with self.unreachable.dropping_as(DropReason.OTHER):
+                self.give_up(self.active, now_s)
             self.active = None
 
     def give_up(self, a: ActiveGoal, now_s: float) -> None:
@@ -150,7 +159,8 @@ class GoalPursuit:
         a = self.active
         if a is not None and a.source is source and np.allclose(a.goal, goal) and following:
             return self.replan(now_s)
-        self.active = ActiveGoal(source, np.asarray(goal, dtype=float))
+        yaw = self.client.server_goal_yaw_rad if source is GoalSource.SERVER else None
+        self.active = ActiveGoal(source, np.asarray(goal, dtype=float), yaw_rad=yaw)
         route = self._route_to_active(now_s)
         if route is not None:
             return route
@@ -170,7 +180,8 @@ class GoalPursuit:
                 return self.replan(now_s)
         self.active = None
         for goal in self.strategy.candidates(ctx)[: self.max_goal_tries]:
-            self.active = ActiveGoal(GoalSource.LOCAL, np.asarray(goal, dtype=float))
+            goal = np.asarray(goal, dtype=float)
+            self.active = ActiveGoal(GoalSource.LOCAL, goal, yaw_rad=self.strategy.goal_yaw(goal))
             route = self._route_to_active(now_s)
             if route is not None:
                 self._last_reconsider_s = now_s

@@ -1,18 +1,45 @@
-"""Stale candidate goals (stale_goals.py): time with a robot near accumulates; at the limit, unreachable."""
+"""Stale candidate goals (stale_goals.py): only the time the sensor looked at a goal (in its field of view,
+in range, over known-free space) accumulates; being near is not enough (issue 13)."""
 
 from __future__ import annotations
 
 import inspect
+import math
 
 import numpy as np
 import pytest
 
-from shared.exploration.goal_set import GoalSet
-from shared.exploration.stale_goals import KEY_PER_M, StaleGoalFilter, StaleGoalSettings
+from shared.exploration.goal_set import DropReason, GoalSet
+from shared.exploration.stale_goals import (
+    KEY_PER_M,
+    MAX_LOOK_PER_CALL_S,
+    StaleGoalFilter,
+    StaleGoalSettings,
+    goals_in_view,
+)
+from shared.geometry import Pose2D
+from shared.mapping.voxel_map import VoxelMap
+from shared.sensor import SensorSpec
 
-GOAL = np.array([[1.0, 2.0, 0.3]])
-NEAR = [(1.5, 2.0)]  # 0.5 m away
-FAR = [(10.0, 10.0)]
+RES = 0.05
+SENSOR = SensorSpec()
+CLUSTER = (0.25, 0.25, 0.25)
+GOAL = np.array([[1.225, 0.025, 0.125]])  # 1.17 m from the sensor of a robot at the origin facing +x
+FACING = Pose2D(0.0, 0.0, 0.0)
+AWAY = Pose2D(0.0, 0.0, math.pi / 2)  # the same place, looking 90 degrees off: near, not looking
+
+
+def _free_map(x_end: float = 1.1) -> VoxelMap:
+    """Known free from x = 0 to ``x_end`` (|y| <= 0.3 m, z 0 .. 0.5 m): max-range rays along +x."""
+    vmap = VoxelMap(resolution_m=RES)
+    for y in (np.arange(-6, 6) + 0.5) * RES:
+        for z in (np.arange(0, 10) + 0.5) * RES:
+            vmap.insert_scan(np.array([0.0, y, z]), np.zeros((0, 3)), np.array([[x_end, y, z]]))
+    return vmap
+
+
+def _in_view(goals, poses, vmap, near_m=1.5) -> list[bool]:
+    return goals_in_view(np.asarray(goals, dtype=float), poses, vmap, SENSOR, near_m, CLUSTER).tolist()
 
 
 def _unreachable() -> GoalSet:
@@ -26,122 +53,135 @@ def test_settings_defaults_equal_the_filter_defaults():
     params = inspect.signature(StaleGoalFilter).parameters
     assert params["near_m"].default == s.near_m
     assert params["stale_after_s"].default == s.stale_after_s
-    assert (s.near_m, s.stale_after_s) == (1.5, 20.0)
 
 
-def test_first_call_accounts_no_time():
-    f = StaleGoalFilter(near_m=1.0, stale_after_s=5.0)
-    unreachable = _unreachable()
-    assert f.update(GOAL, NEAR, 100.0, unreachable) == 0  # 100 s since the epoch do not count
-    assert f.update(GOAL, NEAR, 104.0, unreachable) == 0  # 4 s
+# -- goals_in_view -----------------------------------------------------------------------------------
+
+
+def test_a_goal_ahead_over_free_space_is_in_view():
+    assert _in_view(GOAL, [FACING], _free_map()) == [True]
+
+
+def test_a_goal_beside_the_robot_is_not_in_view():
+    """The doorway case: a robot right next to a goal but looking along the corridor does not see it."""
+    assert _in_view(GOAL, [AWAY], _free_map()) == [False]
+    assert _in_view(GOAL, [AWAY, FACING], _free_map()) == [True]  # any one pose looking counts
+
+
+def test_a_line_of_sight_over_unknown_space_is_no_look():
+    assert _in_view(GOAL, [FACING], VoxelMap(resolution_m=RES)) == [False]
+    assert _in_view(GOAL, [FACING], _free_map(x_end=0.6)) == [False]  # known free only half the way
+
+
+def test_a_line_of_sight_through_an_obstacle_is_no_look():
+    vmap = _free_map()
+    hit = np.array([[0.625, 0.025, 0.225]])  # on the line from the sensor (z 0.35) to the goal (z 0.125)
+    for _ in range(3):
+        vmap.insert_scan(np.array([0.0, 0.025, 0.225]), hit, np.zeros((0, 3)))
+    assert _in_view(GOAL, [FACING], vmap) == [False]
+
+
+def test_range_limits():
+    vmap = _free_map(x_end=2.0)
+    assert _in_view(GOAL, [FACING], vmap, near_m=1.0) == [False]  # beyond near_m
+    too_close = np.array([[0.3, 0.025, 0.35]])  # 0.25 m from the sensor: under its minimum range
+    assert _in_view(too_close, [FACING], vmap) == [False]
+    far = np.array([[1.725, 0.025, 0.125]])
+    assert _in_view(np.vstack([GOAL, far]), [FACING], vmap, near_m=1.5) == [True, False]
+
+
+# -- StaleGoalFilter ---------------------------------------------------------------------------------
+
+
+def test_time_in_view_accumulates_to_the_limit_and_drops_as_observed_unexplorable():
+    f = StaleGoalFilter(near_m=1.5, stale_after_s=3.0)
+    vmap, unreachable = _free_map(), _unreachable()
+    assert f.update(GOAL, [FACING], 100.0, unreachable, vmap) == 0  # the first call accounts no time
+    assert f.update(GOAL, [FACING], 101.0, unreachable, vmap) == 0  # 1 s
+    assert f.update(GOAL, [FACING], 102.0, unreachable, vmap) == 0  # 2 s
     assert len(unreachable) == 0
-    assert f.update(GOAL, NEAR, 105.0, unreachable) == 1  # 5 s >= 5 s
+    assert f.update(GOAL, [FACING], 103.0, unreachable, vmap) == 1  # 3 s >= 3 s
     assert unreachable.contains(GOAL[0])
+    assert unreachable.dropped_counts() == {"unreachable": 0, "observed_unexplorable": 1, "other": 0}
 
 
-def test_marks_once_accumulated_time_reaches_the_limit_exactly():
-    f = StaleGoalFilter(near_m=1.0, stale_after_s=2.0)
-    unreachable = _unreachable()
-    f.update(GOAL, NEAR, 0.0, unreachable)
-    assert f.update(GOAL, NEAR, 1.0, unreachable) == 0
-    assert f.update(GOAL, NEAR, 2.0, unreachable) == 1
-    np.testing.assert_allclose(unreachable.to_list(), GOAL)
+def test_one_call_accounts_at_most_max_look_per_call():
+    """A long gap between calls (a drive, a scan) is no evidence of a long look."""
+    assert MAX_LOOK_PER_CALL_S == 1.0
+    f = StaleGoalFilter(near_m=1.5, stale_after_s=3.0)
+    vmap, unreachable = _free_map(), _unreachable()
+    f.update(GOAL, [FACING], 0.0, unreachable, vmap)
+    assert f.update(GOAL, [FACING], 60.0, unreachable, vmap) == 0  # 1 s, not 60 s
+    assert f.update(GOAL, [FACING], 120.0, unreachable, vmap) == 0  # 2 s
+    assert f.update(GOAL, [FACING], 180.0, unreachable, vmap) == 1  # 3 s
 
 
-def test_far_robot_accumulates_nothing():
-    f = StaleGoalFilter(near_m=1.0, stale_after_s=5.0)
-    unreachable = _unreachable()
-    for t in (0.0, 10.0, 20.0, 30.0):
-        assert f.update(GOAL, FAR, t, unreachable) == 0
-    # Near from now on: only the time since the last call counts.
-    assert f.update(GOAL, NEAR, 34.0, unreachable) == 0
-    assert f.update(GOAL, NEAR, 35.0, unreachable) == 1
+def test_near_but_not_looking_never_drops():
+    f = StaleGoalFilter(near_m=1.5, stale_after_s=3.0)
+    vmap, unreachable = _free_map(), _unreachable()
+    for t in np.arange(0.0, 100.0, 1.0):
+        assert f.update(GOAL, [AWAY], float(t), unreachable, vmap) == 0
+    assert len(unreachable) == 0 and not f.was_seen(GOAL[0])
+    # Looking from now on: the time since the last call counts, as for any look.
+    assert f.update(GOAL, [FACING], 100.0, unreachable, vmap) == 0
+    assert f.update(GOAL, [FACING], 101.0, unreachable, vmap) == 0
+    assert f.update(GOAL, [FACING], 102.0, unreachable, vmap) == 1
 
 
-def test_time_accumulates_only_while_near():
-    f = StaleGoalFilter(near_m=1.0, stale_after_s=3.0)
-    unreachable = _unreachable()
-    f.update(GOAL, NEAR, 0.0, unreachable)
-    assert f.update(GOAL, NEAR, 2.0, unreachable) == 0  # 2 s
-    assert f.update(GOAL, FAR, 100.0, unreachable) == 0  # away: 98 s do not count
-    assert f.update(GOAL, NEAR, 100.5, unreachable) == 0  # 2.5 s
-    assert f.update(GOAL, NEAR, 101.0, unreachable) == 1  # 3 s
-
-
-def test_near_is_inclusive_and_planar():
+def test_without_a_map_or_with_bare_positions_nothing_is_dropped():
     f = StaleGoalFilter(near_m=1.5, stale_after_s=1.0)
-    goals = np.array([[0.0, 0.0, 5.0], [0.0, 3.0, 0.0]])
-    unreachable = _unreachable()
-    f.update(goals, [(1.5, 0.0)], 0.0, unreachable)
-    assert f.update(goals, [(1.5, 0.0)], 1.0, unreachable) == 1  # exactly 1.5 m away in the plane; z ignored
-    assert unreachable.contains(goals[0]) and not unreachable.contains(goals[1])
+    vmap, unreachable = _free_map(), _unreachable()
+    for t in (0.0, 10.0, 20.0):
+        assert f.update(GOAL, [FACING], t, unreachable) == 0  # no map
+        assert f.update(GOAL, [(0.0, 0.0)], t + 1.0, unreachable, vmap) == 0  # (x, y): no heading
+    assert len(unreachable) == 0
 
 
-def test_nearest_of_several_robots_counts():
-    f = StaleGoalFilter(near_m=1.0, stale_after_s=1.0)
-    goals = np.array([[0.0, 0.0, 0.0], [5.0, 0.0, 0.0], [20.0, 0.0, 0.0]])
-    unreachable = _unreachable()
-    robots = [(9.0, 9.0), (0.5, 0.0), (5.0, 0.9)]
-    f.update(goals, robots, 0.0, unreachable)
-    assert f.update(goals, robots, 1.0, unreachable) == 2
-    assert unreachable.contains(goals[0]) and unreachable.contains(goals[1])
-    assert not unreachable.contains(goals[2])
-
-
-def test_returns_how_many_were_newly_marked():
-    f = StaleGoalFilter(near_m=2.0, stale_after_s=1.0)
-    goals = np.array([[0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [1.0, 0.0, 0.0]])
-    unreachable = _unreachable()
-    unreachable.add(goals[2])  # already unreachable: not counted again
-    f.update(goals, [(0.0, 0.0)], 0.0, unreachable)
-    assert f.update(goals, [(0.0, 0.0)], 1.0, unreachable) == 2
-    assert len(unreachable) == 3
-    assert f.update(goals, [(0.0, 0.0)], 2.0, unreachable) == 0  # all held already
+def test_time_going_backwards_accounts_nothing_and_keeps_the_clock():
+    f = StaleGoalFilter(near_m=1.5, stale_after_s=1.5)
+    vmap, unreachable = _free_map(), _unreachable()
+    f.update(GOAL, [FACING], 10.0, unreachable, vmap)
+    assert f.update(GOAL, [FACING], 0.0, unreachable, vmap) == 0  # a clockless caller (time 0)
+    assert f.update(GOAL, [FACING], 10.5, unreachable, vmap) == 0  # 0.5 s since 10.0, not 10.5 s
+    assert f.update(GOAL, [FACING], 11.5, unreachable, vmap) == 1  # 1.5 s
 
 
 def test_goals_match_across_calls_at_one_centimetre():
     assert KEY_PER_M == 100
-    f = StaleGoalFilter(near_m=1.0, stale_after_s=2.0)
-    unreachable = _unreachable()
-    f.update(np.array([[1.0, 2.0, 0.3]]), NEAR, 0.0, unreachable)
-    assert f.update(np.array([[1.0, 2.0, 0.3]]), NEAR, 1.0, unreachable) == 0
-    # Moved by 4 mm: the same goal on the 1 cm lattice, so its second second counts.
-    assert f.update(np.array([[1.004, 1.996, 0.3]]), NEAR, 2.0, unreachable) == 1
+    f = StaleGoalFilter(near_m=1.5, stale_after_s=2.0)
+    vmap, unreachable = _free_map(), _unreachable()
+    f.update(GOAL, [FACING], 0.0, unreachable, vmap)
+    assert f.update(GOAL, [FACING], 1.0, unreachable, vmap) == 0
+    assert f.update(GOAL + [0.004, -0.004, 0.0], [FACING], 2.0, unreachable, vmap) == 1
 
 
-def test_a_goal_moved_by_more_than_a_centimetre_starts_afresh():
-    f = StaleGoalFilter(near_m=1.0, stale_after_s=2.0)
-    unreachable = _unreachable()
-    f.update(np.array([[1.0, 2.0, 0.3]]), NEAR, 0.0, unreachable)
-    assert f.update(np.array([[1.0, 2.0, 0.3]]), NEAR, 1.0, unreachable) == 0
-    assert f.update(np.array([[1.02, 2.0, 0.3]]), NEAR, 2.0, unreachable) == 0  # a new key: 1 s
-    assert f.update(np.array([[1.0, 2.0, 0.32]]), NEAR, 3.0, unreachable) == 0  # z is in the key too
+def test_note_view_records_a_look_without_time():
+    f = StaleGoalFilter(near_m=1.5, stale_after_s=2.0)
+    vmap = _free_map()
+    f.note_view(GOAL, AWAY, vmap)
+    assert not f.was_seen(GOAL[0])
+    f.note_view(GOAL, FACING, vmap)
+    assert f.was_seen(GOAL[0])
 
 
-def test_time_going_backwards_accounts_nothing():
-    f = StaleGoalFilter(near_m=1.0, stale_after_s=2.0)
-    unreachable = _unreachable()
-    f.update(GOAL, NEAR, 10.0, unreachable)
-    assert f.update(GOAL, NEAR, 5.0, unreachable) == 0  # backwards: 0 s
-    assert f.update(GOAL, NEAR, 6.5, unreachable) == 0  # 1.5 s since 5.0
-    assert f.update(GOAL, NEAR, 7.0, unreachable) == 1  # 2 s
+# -- GoalSet's drop counts ---------------------------------------------------------------------------
 
 
-def test_calls_without_goals_or_robots_still_advance_the_clock():
-    f = StaleGoalFilter(near_m=1.0, stale_after_s=2.0)
-    unreachable = _unreachable()
-    f.update(GOAL, NEAR, 0.0, unreachable)
-    assert f.update(np.zeros((0, 3)), NEAR, 10.0, unreachable) == 0
-    assert f.update(GOAL, [], 20.0, unreachable) == 0
-    assert f.update(GOAL, NEAR, 21.0, unreachable) == 0  # 1 s since the last call, not 21 s
-    assert f.update(GOAL, NEAR, 22.0, unreachable) == 1
+def test_goal_set_counts_each_added_goal_under_its_reason():
+    s = GoalSet(0.1)
+    assert s.add((0.0, 0.0, 0.0))  # default: unreachable
+    assert not s.add((0.05, 0.0, 0.0))  # a match: not added, not counted
+    assert s.add((1.0, 0.0, 0.0), DropReason.OBSERVED_UNEXPLORABLE)
+    with s.dropping_as(DropReason.OTHER):
+        assert s.add((2.0, 0.0, 0.0))
+        assert s.add((3.0, 0.0, 0.0), DropReason.UNREACHABLE)  # an explicit reason wins
+    assert s.add((4.0, 0.0, 0.0))  # the default is back after the block
+    assert s.dropped_counts() == {"unreachable": 3, "observed_unexplorable": 1, "other": 1}
 
 
-@pytest.mark.parametrize("stale_after_s", [0.5, 3.0])
-def test_marked_goal_is_the_goal_itself(stale_after_s):
-    f = StaleGoalFilter(near_m=1.0, stale_after_s=stale_after_s)
-    goals = np.array([[1.0, 2.0, 0.3], [8.0, 8.0, 0.3]])
-    unreachable = _unreachable()
-    f.update(goals, NEAR, 0.0, unreachable)
-    f.update(goals, NEAR, 3.0, unreachable)
-    assert unreachable.to_list() == [[1.0, 2.0, 0.3]]
+def test_dropping_as_restores_the_default_after_an_error():
+    s = GoalSet(0.1)
+    with pytest.raises(RuntimeError), s.dropping_as(DropReason.OTHER):
+        raise RuntimeError("boom")
+    s.add((0.0, 0.0))
+    assert s.dropped_counts()["unreachable"] == 1

@@ -88,8 +88,8 @@ class Run:
         gs, run = self.robot.unreachable, self
         add = gs.add
 
-        def marking_add(goal):
-            added = add(goal)
+        def marking_add(goal, *args, **kwargs):
+            added = add(goal, *args, **kwargs)
             if added:
                 run.unreachable_marks.append((run.now, np.asarray(goal, dtype=float)))
             return added
