@@ -1,8 +1,10 @@
-"""``octofleet robot --name NAME``: one robot process; it joins a running fleet through the sim."""
+"""``octofleet robot --name NAME``: one robot process; it joins a running fleet through the sim (at the next
+free start, or with ``--pose X,Y,YAW`` where it is asked to: a robot joining anywhere at runtime)."""
 
 from __future__ import annotations
 
 import argparse
+import math
 import re
 import socket
 from collections.abc import Callable
@@ -31,7 +33,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``robot`` command."""
     p = sub.add_parser("robot", help="one robot process: joins the fleet, explores, follows the server")
     add_bus_flags(p)
-    add_settings_flags(p, RobotSettings, skip=("strategy_settings",))
+    add_settings_flags(p, RobotSettings, skip=("strategy_settings", "join_pose"))
+    p.add_argument("--pose", default=None, metavar="X,Y,YAW",
+                   help="ask the sim to spawn this robot at world x, y (m) and yaw (degrees), known to the "
+                   "fleet or not (with --initial-poses unknown the server registers it); refused if "
+                   "outside the world or in collision")
     add_strategy_settings_flags(p)
     names = p.add_mutually_exclusive_group()
     names.add_argument("--name-from-hostname", action="store_true",
@@ -49,7 +55,8 @@ def run(args: argparse.Namespace) -> int:
     name = derived_robot_name(args)
     overrides = overrides_from_args(args)
     own = overrides.strategy or None
-    settings = load_settings(RobotSettings, args, name=args.name or name, strategy_settings=own)
+    extra = {} if args.pose is None else {"join_pose": parse_pose(args.pose)}
+    settings = load_settings(RobotSettings, args, name=args.name or name, strategy_settings=own, **extra)
     check_fleet(settings.fleet)
     if settings.strategy not in available_strategies():
         raise CliError(f"unknown strategy {settings.strategy!r}; known: {', '.join(available_strategies())}")
@@ -83,3 +90,15 @@ def hostname_robot_name(hostname: str) -> str:
     """Return a valid robot name made from a host name (lower case, other characters as '-')."""
     name = re.sub(r"[^a-z0-9_-]", "-", hostname.lower().split(".")[0]).lstrip("-_")[:32]
     return name or "robot"
+
+
+def parse_pose(text: str) -> tuple[float, float, float]:
+    """Return (x m, y m, yaw rad) from ``X,Y,YAW`` (yaw in degrees); CliError unless three finite numbers."""
+    parts = text.split(",")
+    try:
+        x, y, yaw_deg = (float(v) for v in parts)
+    except ValueError:
+        raise CliError(f"--pose must be X,Y,YAW (three numbers; yaw in degrees), got {text!r}") from None
+    if not all(math.isfinite(v) for v in (x, y, yaw_deg)):
+        raise CliError(f"--pose must be finite, got {text!r}")
+    return x, y, math.radians(yaw_deg)

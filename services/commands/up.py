@@ -6,6 +6,7 @@ import argparse
 import math
 from pathlib import Path
 
+from services.commands.run import INITIAL_POSES
 from services.errors import CliError
 from services.process import check_fleet, check_world, setup_logging
 from services.recording.paths import check_port, check_record_path
@@ -36,6 +37,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="record every bus message (and Foxglove channels) to this MCAP file")
     p.add_argument("--foxglove-port", type=int, default=None, metavar="PORT",
                    help="serve the Foxglove channels live on ws://127.0.0.1:PORT (e.g. 8765)")
+    p.add_argument("--initial-poses", choices=INITIAL_POSES, default="known",
+                   help="known (default): the server merges from the start poses; unknown: only the sim "
+                   "and the evaluator know them, the server registers the robots' maps")
     add_strategy_settings_flags(p)
     p.set_defaults(func=up_command)
 
@@ -77,6 +81,7 @@ def up_command(args: argparse.Namespace) -> int:
         record=None if args.record is None else check_record_path(args.record),
         foxglove_port=None if args.foxglove_port is None else check_port(args.foxglove_port,
                                                                          "--foxglove-port"),
+        initial_poses=args.initial_poses,
     )
     setup_logging()
     return main(cfg)

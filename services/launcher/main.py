@@ -58,6 +58,7 @@ class UpConfig:
     strategy_settings: dict | None = None  # the effective settings, for the summary
     record: Path | None = None  # record the bus to this MCAP file (services/recording/live.py)
     foxglove_port: int | None = None  # serve Foxglove channels live on this port
+    initial_poses: str = "known"  # "unknown": sim and server run with unknown initial poses (issue 15)
 
 
 @dataclass
@@ -117,13 +118,14 @@ def child_commands(cfg: UpConfig, hub: str) -> list[tuple[str, list[str]]]:
     common = ["--fleet", cfg.fleet, "--lease-s", str(cfg.lease_s)]
     peer = [*common, "--connect", hub]
     wait = ["--wait-for", "evaluator", *(["--wait-for", "server"] if cfg.coordinator else [])]
+    poses = ["--initial-poses", cfg.initial_poses] if cfg.initial_poses != "known" else []
     out = [("sim", ["sim", *common, "--listen", hub, "--world", cfg.world, "--seed", str(cfg.seed),
                     "--rtf", str(cfg.rtf), "--wait-robots", str(cfg.robots), *wait,
-                    "--wait-timeout-s", str(cfg.start_timeout_s)])]
+                    "--wait-timeout-s", str(cfg.start_timeout_s), *poses])]
     if cfg.coordinator:
         coord = StrategyOverrides(coordinator=cfg.overrides.coordinator).as_flags()
         out.append(("server", ["server", *peer, "--world", cfg.world, "--coordinator", cfg.coordinator,
-                               *coord]))
+                               *coord, *poses]))
     out.append(("evaluator", ["evaluator", *peer, "--world", cfg.world]))
     for i in range(cfg.robots):
         name = f"r{i + 1}"
