@@ -10,8 +10,8 @@ import numpy as np
 
 from shared.control.waypoint_follower import ControlLimits
 from shared.geometry import Pose2D
-from shared.robot.neighbours import Neighbour
-from shared.robot.safety import Corridor, CorridorProbe, robot_in_corridor
+from shared.robot.neighbours import Neighbour, TrackSettings
+from shared.robot.safety import Corridor, CorridorProbe, robot_in_corridor, robot_too_close
 
 
 @dataclass(frozen=True)
@@ -21,6 +21,11 @@ class LookAheadSettings:
     stop_extra_m: float = 0.1  # beyond the braking distance at full speed
     waypoint_slack_m: float = 0.05  # beyond the next waypoint, when that is nearer than the braking distance
     robot_clearance_extra_m: float = 0.1  # another robot closer to the corridor's axis than 2 radii + this
+    # Another robot's centre within 2 radii + this, toward the motion (bearing within ~75 degrees of it),
+    # stops the robot whatever the corridor: a curving path may swing into a robot beside the straight one.
+    robot_bubble_extra_m: float = 0.15
+    robot_bubble_cos: float = 0.25
+    track: TrackSettings = TrackSettings()  # how far another robot's motion is predicted
 
 
 @dataclass(frozen=True)
@@ -63,10 +68,17 @@ class LookAhead:
     ) -> Verdict:
         """Return what lies ahead (``direction`` +1) or behind (-1) of the body on its way to ``waypoint``:
         the nearest robot in the way first, else the corridor's state on the maps."""
-        r = self.radius_m
+        r, st = self.radius_m, self.settings
         length = self.length_m(pose, waypoint)
-        clearance = 2.0 * r + self.settings.robot_clearance_extra_m
-        k = robot_in_corridor(pose, direction, [n.xy for _, n in others], length + r, clearance)
+        clearance = 2.0 * r + st.robot_clearance_extra_m
+        tracks = [n.track_xy(st.track) for _, n in others]  # where each may drive before it could stop
+        k = robot_in_corridor(pose, direction, tracks, length + r, clearance)
+        if k is None and waypoint is not None:  # the arc toward the next waypoint, as for the map below
+            towards = Pose2D(pose.x, pose.y, self._bearing(pose, waypoint))
+            k = robot_in_corridor(towards, 1, tracks, length + r, clearance)
+        if k is None:
+            k = robot_too_close(pose, direction, [n.xy for _, n in others], 2.0 * r + st.robot_bubble_extra_m,
+                                st.robot_bubble_cos)
         if k is not None:
             return Verdict(Corridor.BLOCKED, others[k][0])
         return Verdict(self.probe.state(self.swept_corridor(pose, direction, length, waypoint)))
@@ -79,7 +91,11 @@ class LookAhead:
         pts = self.probe.points(pose, direction, length_m)
         if waypoint is None:
             return pts
-        back = 0.0 if direction == 1 else math.pi
-        bearing = math.atan2(waypoint[1] - pose.y, waypoint[0] - pose.x) + back
-        towards = Pose2D(pose.x, pose.y, bearing)
+        towards = Pose2D(pose.x, pose.y, self._bearing(pose, waypoint))
         return np.concatenate([pts, self.probe.points(towards, 1, length_m)])
+
+    @staticmethod
+    def _bearing(pose: Pose2D, waypoint: tuple[float, float]) -> float:
+        """Return the heading of the straight line from the body to ``waypoint``: the way it travels there,
+        forward or backing up."""
+        return math.atan2(waypoint[1] - pose.y, waypoint[0] - pose.x)

@@ -103,17 +103,40 @@ def check_corridor(
 
 
 def robot_in_corridor(
-    pose: Pose2D, direction: int, others: list[tuple[float, float]], length_m: float, clearance_m: float
+    pose: Pose2D,
+    direction: int,
+    others: list[tuple[float, float]] | list[np.ndarray],
+    length_m: float,
+    clearance_m: float,
 ) -> int | None:
-    """Return the index of the nearest other robot whose centre lies within ``clearance_m`` of the corridor
-    ahead (direction +1) or behind (-1), None if there is none."""
+    """Return the index of the nearest other robot whose centre, or any point of its predicted track (an
+    (K, 2) array; see neighbours.py), lies within ``clearance_m`` of the corridor ahead (direction +1) or
+    behind (-1), None if there is none."""
     c, s = math.cos(pose.yaw), math.sin(pose.yaw)
     best, best_ahead = None, math.inf
+    for k, track in enumerate(others):
+        pts = np.asarray(track, dtype=float).reshape(-1, 2)
+        dx, dy = pts[:, 0] - pose.x, pts[:, 1] - pose.y
+        ahead, side = (dx * c + dy * s) * direction, -dx * s + dy * c
+        inside = (ahead > 0.0) & (ahead < length_m + clearance_m) & (np.abs(side) < clearance_m)
+        if inside.any() and float(ahead[inside].min()) < best_ahead:
+            best, best_ahead = k, float(ahead[inside].min())
+    return best
+
+
+def robot_too_close(
+    pose: Pose2D, direction: int, others: list[tuple[float, float]], bubble_m: float, toward_cos: float
+) -> int | None:
+    """Return the index of the nearest other robot whose centre is within ``bubble_m`` and lies toward the
+    motion (ahead for direction +1, behind for -1: the cosine of its bearing off that axis above
+    ``toward_cos``), None if there is none. Driving on would close in on it, whatever the path's curve."""
+    c, s = math.cos(pose.yaw) * direction, math.sin(pose.yaw) * direction
+    best, best_d = None, math.inf
     for k, (x, y) in enumerate(others):
         dx, dy = x - pose.x, y - pose.y
-        ahead, side = (dx * c + dy * s) * direction, -dx * s + dy * c
-        if 0.0 < ahead < length_m + clearance_m and abs(side) < clearance_m and ahead < best_ahead:
-            best, best_ahead = k, ahead
+        d = math.hypot(dx, dy)
+        if 1e-9 < d < bubble_m and (dx * c + dy * s) / d > toward_cos and d < best_d:
+            best, best_d = k, d
     return best
 
 
