@@ -8,10 +8,12 @@ frames the robots send the server. Its voxels line up with the ground-truth grid
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from shared.body import DEFAULT_BODY
 from shared.geometry import Pose2D
 from shared.mapping.voxel_map import VoxelMap
 from shared.measures import RobotMeasures, explored_percent
@@ -80,16 +82,33 @@ class ExploredTracker:
         return explored_percent(self.explored_voxels(), self.truth.count)
 
 
+# A new collision touched another robot when that robot's centre is within two body radii plus this, in
+# metres: the contact starts at a 1 mm gap, and between two 20 Hz truth samples each robot moves <= 0.03 m.
+ROBOT_CONTACT_SLACK_M = 0.1
+
+
 @dataclass
 class FleetMeasures:
-    """Per-robot measures from true-state samples, keyed by robot name."""
+    """Per-robot measures from true-state samples, keyed by robot name. A new collision is put down to
+    another robot when one stands close enough to touch, else to the world (the sim counts contacts only)."""
 
     robots: dict[str, RobotMeasures] = field(default_factory=dict)
+    robot_radius_m: float = DEFAULT_BODY.radius_m
 
     def add_truth(self, t_s: float, states: dict[str, tuple]) -> None:
         """Accumulate one truth sample: name -> (x, y, yaw, v, w, a, collisions)."""
+        touch_m = 2.0 * self.robot_radius_m + ROBOT_CONTACT_SLACK_M
+        xy = {name: (float(s[0]), float(s[1])) for name, s in states.items()}
         for name, (x, y, _yaw, v, w, _a, collisions) in states.items():
-            self.robots.setdefault(name, RobotMeasures(name)).add_sample(t_s, x, y, v, w, int(collisions))
+            m = self.robots.setdefault(name, RobotMeasures(name))
+            new = int(collisions) - m.collisions
+            if new > 0:
+                near = any(math.hypot(x - ox, y - oy) <= touch_m for o, (ox, oy) in xy.items() if o != name)
+                if near:
+                    m.collisions_robot += new
+                else:
+                    m.collisions_world += new
+            m.add_sample(t_s, x, y, v, w, int(collisions))
 
     def ordered(self) -> list[RobotMeasures]:
         """Return the robots' measures in name order."""

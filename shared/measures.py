@@ -23,6 +23,8 @@ class RobotMeasures:
     lateral_stress: float = 0.0
     tangential_stress: float = 0.0
     collisions: int = 0
+    collisions_robot: int = 0  # of ``collisions``: those that touched another robot
+    collisions_world: int = 0  # of ``collisions``: those that touched the world (walls, obstacles)
     _last: tuple[float, float, float, float] | None = field(default=None, repr=False)
 
     def add_sample(
@@ -47,6 +49,8 @@ class RobotMeasures:
             "lateral_stress": round(self.lateral_stress, 6),
             "tangential_stress": round(self.tangential_stress, 6),
             "collisions": self.collisions,
+            "collisions_robot": self.collisions_robot,
+            "collisions_world": self.collisions_world,
         }
 
 
@@ -74,5 +78,7 @@ def fleet_fields(robots: list[RobotMeasures]) -> dict:
         "lateral_stress_total": round(sum(r.lateral_stress for r in robots), 6),
         "tangential_stress_total": round(sum(r.tangential_stress for r in robots), 6),
         "collisions_total": sum(r.collisions for r in robots),
+        "collisions_robot_total": sum(r.collisions_robot for r in robots),
+        "collisions_world_total": sum(r.collisions_world for r in robots),
         "per_robot": [r.as_dict() for r in robots],
     }

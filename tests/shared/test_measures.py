@@ -86,6 +86,7 @@ def test_fleet_fields_total_mean_sd_and_per_robot():
     assert f["tangential_stress_total"] == pytest.approx(1.0)
     assert f["collisions_total"] == 2
     assert [r["name"] for r in f["per_robot"]] == ["r1", "r2"]
-    keys = {"name", "path_length_m", "lateral_stress", "tangential_stress", "collisions"}
+    keys = {"name", "path_length_m", "lateral_stress", "tangential_stress", "collisions", "collisions_robot",
+            "collisions_world"}
     assert set(f["per_robot"][0]) == keys
     assert math.isclose(f["per_robot"][1]["path_length_m"], 5.0)

@@ -58,7 +58,8 @@ def test_robots_list_has_name_pose_goal_state_and_measures(client):
     for r in robots:
         assert set(r) >= {"name", "pose", "goal", "state", "measures"}
         assert set(r["pose"]) == {"x", "y", "yaw"}
-        assert set(r["measures"]) == {"path_length_m", "lateral_stress", "tangential_stress", "collisions"}
+        assert set(r["measures"]) == {"path_length_m", "lateral_stress", "tangential_stress", "collisions",
+                                      "collisions_robot", "collisions_world"}
         assert r["state"] in ("server", "local", "manual", "idle", "done")
         assert r["alive"] is True and "trail" not in r
 

@@ -54,7 +54,12 @@ SUMMARY_FIELDS = [
     "per_robot",
     "strategy_settings",
 ]
-PER_ROBOT_FIELDS = {"name", "path_length_m", "lateral_stress", "tangential_stress", "collisions"}
+# Fields the contract gained later (it only gains fields): present, after the original ones.
+GAINED_FIELDS = ["collisions_robot_total", "collisions_world_total"]
+PER_ROBOT_FIELDS = {
+    "name", "path_length_m", "lateral_stress", "tangential_stress", "collisions", "collisions_robot",
+    "collisions_world",
+}
 MAX_SIM_S = 40.0
 
 
@@ -96,7 +101,8 @@ def test_same_seed_gives_an_identical_summary_apart_from_wall_time(two_runs):
 
 def test_summary_has_the_contract_fields(two_runs):
     (s, _), outs = two_runs
-    assert list(s) == SUMMARY_FIELDS
+    assert list(s)[: len(SUMMARY_FIELDS)] == SUMMARY_FIELDS
+    assert set(GAINED_FIELDS) <= set(s)
     assert s["world"] == "tiny-room" and s["robots"] == 2 and s["strategy"] == "oens" and s["seed"] == 3
     assert s["done_reason"] in ("explored", "no_goals", "timeout")
     if s["done_reason"] == "timeout":
@@ -109,11 +115,12 @@ def test_summary_has_the_contract_fields(two_runs):
     )
     assert [r["name"] for r in s["per_robot"]] == ["r1", "r2"]
     for r in s["per_robot"]:
-        assert set(r) == PER_ROBOT_FIELDS
+        assert set(r) >= PER_ROBOT_FIELDS
     total = sum(r["path_length_m"] for r in s["per_robot"])
     assert s["path_length_total_m"] == pytest.approx(total, abs=1e-5)
     assert s["path_length_mean_m"] == pytest.approx(s["path_length_total_m"] / 2, abs=1e-5)
     assert s["collisions_total"] == sum(r["collisions"] for r in s["per_robot"])
+    assert s["collisions_total"] == s["collisions_robot_total"] + s["collisions_world_total"]
     assert s["path_length_total_m"] > 0.5  # the robots moved
     assert s["wall_s"] > 0
     assert s["strategy_settings"]["strategy"] == "oens"
