@@ -14,7 +14,7 @@ from services.server.settings import ServerSettings
 from services.server.snapshot import Snapshotter
 from shared.bus.base import Bus
 from shared.bus.keys import Keys
-from shared.coordination.coordinator import make_coordinator
+from shared.coordination.coordinator import GoalSource, make_coordinator
 from shared.exploration.unexplored_clusters import ClusterGoalSettings
 from shared.geometry import Aabb, Pose2D
 from shared.mapping import OCCUPIED
@@ -45,6 +45,7 @@ def build_server_core(settings: ServerSettings, clusters: ClusterGoalSettings | 
         clusters=clusters or ClusterGoalSettings((c, c, c), settings.unknown_fraction),
         robot_timeout_s=settings.robot_timeout_s,
         initial_poses=InitialPoses(settings.initial_poses),
+        goal_source=None if settings.goal_source is None else GoalSource(settings.goal_source),
     )
     coordinator = make_coordinator(settings.coordinator, settings.coordinator_settings)
     return ServerCore(cfg, coordinator, stopwatch=time.perf_counter)
@@ -71,6 +72,7 @@ class ServerService:
         self.shell.serve(k.server_map_voxels, lambda key, p: self.map_voxels())
         self.shell.alive(k.alive_server)
         self._next_cycle_s = 0.0
+        self._roster: frozenset[str] = frozenset()
         self.now_s = 0.0
         self.barrier = FaultBarrier("server")
         self.seq = 0
@@ -84,7 +86,10 @@ class ServerService:
         for kind, msg in self.shell.drain():
             self.barrier.run(f"handling {kind}", lambda k=kind, m=msg: self._handle(k, m))
         self._drop_silent_robots(now_s)
-        if now_s + 1e-9 >= self._next_cycle_s:
+        roster = frozenset(self.core.robots)  # a coordinator may ask to re-plan at once on a join or drop
+        rejoined = roster != self._roster and self.core.coordinator.replan_on_roster_change
+        self._roster = roster
+        if rejoined or now_s + 1e-9 >= self._next_cycle_s:
             self._next_cycle_s = now_s + 1.0 / self.settings.cycle_hz
             self.barrier.run("cycle", lambda: self._run_cycle(now_s))  # a faulted cycle sends no goals
 
@@ -93,7 +98,8 @@ class ServerService:
         if out is None:
             return
         self.seq += 1
-        self.last_goals = GoalsMsg(self.seq, now_s, out.goals, out.manual, out.done)
+        yaws = out.yaws or None  # left off the wire when no goal has a yaw
+        self.last_goals = GoalsMsg(self.seq, now_s, out.goals, out.manual, out.done, goal_yaw_rad=yaws)
         self.shell.put(self.keys.server_goals, self.last_goals)
         self._publish_boundary()
         self._publish_frames(now_s)

@@ -28,3 +28,6 @@ class ServerSettings(ServiceSettings):
     snapshot_path: str | None = None
     # "unknown": robots that do not know their start are placed by registering their maps (issue 15).
     initial_poses: Literal["known", "unknown"] = "known"
+    # The goals the coordinator works from on the merged map; None: the coordinator's own (routing:
+    # viewpoints; voronoi, burgard: Algorithm 1's clusters). The runner sets the strategy's choice.
+    goal_source: Literal["clusters", "viewpoints"] | None = None

@@ -10,18 +10,19 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from enum import StrEnum
 
 import numpy as np
 
 from shared.body import RobotBody
 from shared.boundary import Boundary
-from shared.coordination.coordinator import Coordinator
+from shared.coordination.coordinator import CoordinationContext, Coordinator, GoalSource
+from shared.coordination.merged_map_planning import MergedMapPlanning, MergedMapPlanningSettings
 from shared.exploration.goal_set import GoalSet
 from shared.exploration.stale_goals import StaleGoalFilter, StaleGoalSettings
 from shared.exploration.unexplored_clusters import ClusterGoalSettings, unexplored_clusters
-from shared.geometry import Aabb, Pose2D
+from shared.geometry import Aabb, Pose2D, wrap_angle
 from shared.mapping.voxel_map import VoxelMap
 from shared.merging import CloudFrame, relative_transform, split_robot_hits
 from shared.server.registrar import Registrar, RegistrarSettings
@@ -51,6 +52,8 @@ class ServerConfig:
     min_frames_before_done: int = 25  # 5 s of depth frames at 5 Hz: past the first full scan
     initial_poses: InitialPoses = InitialPoses.KNOWN  # UNKNOWN: robots without a known frame are registered
     registrar: RegistrarSettings = RegistrarSettings()
+    goal_source: GoalSource | None = None  # None: the coordinator's own (clusters for voronoi and burgard)
+    merged_planning: MergedMapPlanningSettings = MergedMapPlanningSettings()  # viewpoints, travel times
 
 
 @dataclass
@@ -92,6 +95,7 @@ class GoalsOut:
     manual: list[str]
     done: bool
     candidates: int
+    yaws: dict[str, float] = field(default_factory=dict)  # goal yaw (rad, own frame) where there is one
 
 
 def no_stopwatch() -> float:
@@ -124,6 +128,9 @@ class ServerCore:
         unknown = cfg.initial_poses is InitialPoses.UNKNOWN
         self.registrar: Registrar | None = Registrar(cfg.registrar, stopwatch) if unknown else None
         self.rebuilds = 0
+        self.goal_source = cfg.goal_source or coordinator.goal_source
+        wants_grid = coordinator.uses_context or self.goal_source is GoalSource.VIEWPOINTS
+        self.merged_planning = MergedMapPlanning(cfg.merged_planning) if wants_grid else None
 
     # --- inputs ---------------------------------------------------------------------------------------
 
@@ -219,7 +226,7 @@ class ServerCore:
         t1 = self.stopwatch()
         goals = self.candidate_goals(bound, now_s)
         t2 = self.stopwatch()
-        out = self.assign(goals)
+        out = self.assign(goals, now_s)
         t3 = self.stopwatch()
         self.cycles += 1
         self.timings.append(
@@ -251,7 +258,13 @@ class ServerCore:
         rec.frames_merged += 1
 
     def candidate_goals(self, bound: Boundary, now_s: float) -> np.ndarray:
-        """Return Algorithm 1's goals on the merged map, minus the unreachable set (root frame)."""
+        """Return Algorithm 1's goals on the merged map, minus the unreachable set (root frame); or the
+        viewpoints on it when the goal source says so."""
+        if self.goal_source is GoalSource.VIEWPOINTS:
+            placed = [(r.pose_root.x, r.pose_root.y) for r in self.robots.values() if r.placed]
+            goals = self.merged_planning.find_viewpoints(self.map, bound, self.unreachable, placed).xyz
+            self.last_candidates = len(goals)
+            return goals
         goals = unexplored_clusters(self.map, bound, self.unreachable, self.cfg.clusters)
         robots_xy = [(r.pose_root.x, r.pose_root.y) for r in self.robots.values() if r.placed]
         if self.stale.update(goals, robots_xy, now_s, self.unreachable):
@@ -259,13 +272,14 @@ class ServerCore:
         self.last_candidates = len(goals)
         return goals
 
-    def assign(self, goals: np.ndarray) -> GoalsOut:
+    def assign(self, goals: np.ndarray, now_s: float = 0.0) -> GoalsOut:
         """Run the coordinator, overlay manual goals, and express each goal in its robot's own frame."""
         names = sorted(self.robots)
         auto = [n for n in names if n not in self.manual_root and self.robots[n].placed]
-        chosen = self.coordinator.assign(
-            goals, {n: (self.robots[n].pose_root.x, self.robots[n].pose_root.y) for n in auto}
-        )
+        poses = {n: self.robots[n].pose_root for n in auto}
+        robots_xy = {n: (p.x, p.y) for n, p in poses.items()}
+        plan = self.coordinator.plan(goals, robots_xy, self._context(poses, now_s))
+        chosen = plan.goals
         chosen.update({n: g for n, g in self.manual_root.items() if n in self.robots})
         out: dict[str, tuple[float, float, float] | None] = {}
         for n in names:
@@ -279,7 +293,22 @@ class ServerCore:
             out[n] = (float(local[0]), float(local[1]), float(local[2]))
         unplaced = any(not r.placed for r in self.robots.values())
         done = len(goals) == 0 and not self.manual_root and self._every_robot_mapped() and not unplaced
-        return GoalsOut(out, sorted(n for n in self.manual_root if n in self.robots), done, len(goals))
+        yaws = {
+            n: wrap_angle(y - self.robots[n].T_root_robot.yaw)
+            for n, y in plan.yaw_rad.items()
+            if out.get(n) is not None and n not in self.manual_root
+        }
+        return GoalsOut(out, sorted(n for n in self.manual_root if n in self.robots), done, len(goals), yaws)
+
+    def _context(self, poses: dict[str, Pose2D], now_s: float) -> CoordinationContext:
+        """Return the coordinator's context: empty unless it uses one, else the merged map's travel times
+        (and the viewpoints' yaws and gains when they are the goals)."""
+        if not self.coordinator.uses_context:
+            return CoordinationContext(now_s=now_s)
+        viewpoints = self.goal_source is GoalSource.VIEWPOINTS
+        if not viewpoints:  # the goal search did not project the grid this cycle
+            self.merged_planning.update_grid(self.map, self.boundary(), [(p.x, p.y) for p in poses.values()])
+        return self.merged_planning.context(poses, viewpoints, now_s)
 
     # --- unknown initial poses (issue 15): the registrar places robots, withdraws and rebuilds ---------
 

@@ -10,6 +10,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from shared.boundary import Boundary
+from shared.coordination.coordinator import GoalSource
 from shared.exploration.goal_set import GoalSet
 from shared.geometry import Pose2D
 from shared.mapping.voxel_map import VoxelMap
@@ -38,6 +39,8 @@ class ExplorationStrategy(ABC):
     Settings: ClassVar[type] = NoSettings
     # Server-side coordinator to run when the fleet has more than one robot (None: robots work alone).
     coordinator: ClassVar[str | None] = None
+    # The goals that coordinator works from on the merged map (None: the coordinator's own).
+    server_goal_source: ClassVar[GoalSource | None] = None
     # Turn a full circle on reaching a goal (the thesis's rotation scan).
     scan_on_arrival: ClassVar[bool] = True
     # Seconds between re-asking the strategy whether the current goal is still worth pursuing.

@@ -5,14 +5,19 @@ from __future__ import annotations
 
 import itertools
 import math
+import time
 
 import numpy as np
 import pytest
 
 from shared.coordination.coordinator import Assignment, CoordinationContext, GoalSource, make_coordinator
 from shared.coordination.routing_coordinator import RoutingCoordinator, RoutingCoordinatorSettings
+from shared.geometry import Aabb, Pose2D
+from shared.merging import CloudFrame
+from shared.messages import GoalsMsg
 from shared.planning.path_costs import GridTravelTimes
 from shared.routing import ortools_routing
+from shared.server.server_core import ServerConfig, ServerCore
 
 SPEED_MPS = 0.5
 
@@ -156,8 +161,6 @@ def test_grid_costs_route_around_a_wall():
 
 
 def test_routing_solve_for_8_robots_is_fast():
-    import time
-
     rng = np.random.default_rng(5)
     goals = np.column_stack([rng.uniform(-9, 9, (30, 2)), np.full(30, 0.3)])
     robots = {f"r{i}": tuple(p) for i, p in enumerate(rng.uniform(-9, 9, (8, 2)))}
@@ -184,3 +187,52 @@ def test_other_coordinators_keep_their_interface():
         fresh = make_coordinator(name).assign(goals, robots)
         assert {n: tuple(g) for n, g in planned.goals.items()} == {n: tuple(g) for n, g in fresh.items()}
     assert make_coordinator("routing").goal_source is GoalSource.VIEWPOINTS
+
+
+def _server_with_a_hole(coordinator_name: str):
+    """A 4 x 4 m area known free but for an unknown corner (x > 1, y > 1), robots r1 and r2 in it."""
+    res = 0.05
+    server = ServerCore(
+        ServerConfig(area_fleet=Aabb((-2.0, -2.0, 0.0), (2.0, 2.0, 0.5)), root_robot="r1"),
+        make_coordinator(coordinator_name),
+    )
+    starts = {"r1": Pose2D(-1.0, -1.0, 0.0), "r2": Pose2D(-1.0, 1.0, 0.5)}
+    for n, p in starts.items():
+        server.on_state(n, p, Pose2D(), 0.0)
+    seq = 0
+    for y in (np.arange(-44, 44) + 0.5) * res:
+        for z in (np.arange(0, 11) + 0.5) * res:
+            seq += 1
+            end_x = 1.0 if y > 1.0 else 2.3
+            ends = np.array([[end_x + 1.0, y - 1.0, z]])  # r1's own frame: the fleet frame moved by (-1, -1)
+            server.on_cloud(
+                CloudFrame("r1", seq, 0.0, np.array([-1.3, y + 1.0, z]), np.zeros((0, 3)), ends, Pose2D())
+            )
+    return server, starts
+
+
+def test_the_server_routes_viewpoints_with_yaws():
+    server, starts = _server_with_a_hole("routing")
+    out = server.cycle(1.0)
+    assert out is not None and out.candidates > 0 and not out.done
+    assert server.goal_source is GoalSource.VIEWPOINTS
+    given = [n for n, g in out.goals.items() if g is not None]
+    assert given and set(out.yaws) == set(given)
+    vp = server.merged_planning.viewpoints
+    for n in given:  # each goal is a viewpoint (root frame = r1's frame) and its yaw that viewpoint's
+        root = starts["r1"].inverse().compose(starts[n])
+        g = root.transform_point(out.goals[n][0], out.goals[n][1])
+        k = int(np.argmin(np.hypot(vp.xyz[:, 0] - g[0], vp.xyz[:, 1] - g[1])))
+        assert np.hypot(vp.xyz[k, 0] - g[0], vp.xyz[k, 1] - g[1]) < 1e-6
+        assert math.isclose(
+            math.remainder(out.yaws[n] + root.yaw - vp.yaw_rad[k], 2 * math.pi), 0.0, abs_tol=1e-9
+        )
+    msg = GoalsMsg(1, 1.0, out.goals, out.manual, out.done, goal_yaw_rad=out.yaws or None)
+    assert GoalsMsg.decode(msg.encode()).goal_yaw_rad == out.yaws
+
+
+def test_the_server_keeps_clusters_and_no_yaws_for_voronoi():
+    server, _ = _server_with_a_hole("voronoi")
+    out = server.cycle(1.0)
+    assert server.goal_source is GoalSource.CLUSTERS and server.merged_planning is None
+    assert out.yaws == {}
