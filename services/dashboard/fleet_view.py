@@ -26,6 +26,7 @@ from shared.geometry import Pose2D
 from shared.merging import relative_transform
 from shared.messages import (
     BoundaryMsg,
+    FramesMsg,
     GoalsMsg,
     ManualGoalMsg,
     MetricsMsg,
@@ -55,6 +56,7 @@ class RobotTrack:
     goal_own: tuple[float, float, float] | None
     stamp_s: float
     trail_own: deque[tuple[float, float]] = field(default_factory=deque)
+    frame_known: bool = True  # False: its start is unknown; the server places it (server/frames)
 
 
 @dataclass(frozen=True)
@@ -101,6 +103,8 @@ class FleetView:
         self._subscribe(k.robot_state("*"), StateMsg, self._on_state)
         self._subscribe(k.server_goals, GoalsMsg, self._on_goals)
         self._subscribe(k.server_boundary, BoundaryMsg, self._on_boundary)
+        self._frames: FramesMsg | None = None  # initial poses unknown: where the server placed each robot
+        self._subscribe(k.server_frames, FramesMsg, self._on_frames)
         self._subscribe(k.evaluator_metrics, MetricsMsg, self._on_metrics)
         self._handles.append(bus.subscribe_liveliness(k.alive_all, self._on_alive))
         self._handles.append(bus.declare_liveliness(k.alive_dashboard))
@@ -124,6 +128,7 @@ class FleetView:
         if t is None or t.initial_pose != initial:
             t = RobotTrack(msg.robot, initial, Pose2D(), 0.0, "", None, 0.0, deque(maxlen=self.trail_len))
             self._robots[msg.robot] = t
+        t.frame_known = msg.frame_known is not False
         t.pose_own, t.v_mps, t.mode, t.goal_own, t.stamp_s = (
             Pose2D(*msg.pose),
             msg.v_mps,
@@ -137,6 +142,23 @@ class FleetView:
 
     def _on_goals(self, key: str, msg: GoalsMsg) -> None:
         self._goals = msg
+
+    def _on_frames(self, key: str, msg: FramesMsg) -> None:
+        self._frames = msg
+
+    def merge_state(self, name: str) -> str:
+        """Return a robot's merge state: known, unmerged, merged or withdrawn (known: no server/frames)."""
+        if self._frames is None:
+            return "known"
+        return self._frames.states.get(name, "known")
+
+    def _start(self, t: RobotTrack) -> Pose2D:
+        """Return a robot's start in the fleet frame: its own, or where the server placed it (unplaced: its
+        reported one, drawn at the root's start)."""
+        if t.frame_known or self._frames is None:
+            return t.initial_pose
+        est = self._frames.starts.get(t.name)
+        return t.initial_pose if est is None else Pose2D(*est)
 
     def _on_boundary(self, key: str, msg: BoundaryMsg) -> None:
         self._boundary = msg
@@ -179,7 +201,7 @@ class FleetView:
         return t.initial_pose if t else None
 
     def _root_transform(self, t: RobotTrack, root_initial: Pose2D | None) -> Pose2D:
-        return relative_transform(root_initial, t.initial_pose) if root_initial else Pose2D()
+        return relative_transform(root_initial, self._start(t)) if root_initial else Pose2D()
 
     # --- reads ----------------------------------------------------------------------------------------
 
@@ -216,6 +238,7 @@ class FleetView:
             "v_mps": t.v_mps,
             "stamp_s": t.stamp_s,
             "measures": self._measures(t.name),
+            "merge": self.merge_state(t.name),
         }
         if trail > 0:
             pts = list(t.trail_own)[-trail:]

@@ -265,6 +265,7 @@ function robotRow(r) {
   const cells = [
     "", r.name, r.state, fmt(r.pose.x), fmt(r.pose.y), fmt((r.pose.yaw * 180) / Math.PI, 0), goal,
     fmt(m.path_length_m), fmt(m.lateral_stress), fmt(m.tangential_stress), m.collisions ?? "–",
+    r.merge || "known",
   ];
   cells.forEach((text, i) => {
     const td = document.createElement("td");
