@@ -36,6 +36,7 @@ from shared.world import Box, Cylinder, Obstacle, Sphere
 # The 8-connected grid (octile) distance exceeds the Euclidean one by at most this factor (at 22.5 deg).
 OCTILE_OVERESTIMATE = math.sqrt(4.0 - 2.0 * math.sqrt(2.0))
 NEVER = np.inf  # the earliest-see time of a voxel no sample reaches
+EDGE_ROUNDING = 1e-6  # a vertex this close (in sectors) to a sector edge counts in both sectors
 
 
 @dataclass(frozen=True)
@@ -329,8 +330,8 @@ def _columns_kernel(cols, cover_lo, cover_hi, reach_lo, reach_hi, verts, offsets
     for c in numba.prange(cols.shape[0]):
         px, py = cols[c, 0], cols[c, 1]
         block = np.full((n_layers, sectors), np.inf)  # beyond this distance a sector is certainly hidden
-        exit_at = np.empty(sectors)
-        far = np.empty(sectors)
+        exit_at = np.empty(sectors + 1)
+        far = np.empty(sectors + 1)
         for p in range(n_prisms):
             a, b = offsets[p], offsets[p + 1]
             covers = False
@@ -341,21 +342,40 @@ def _columns_kernel(cols, cover_lo, cover_hi, reach_lo, reach_hi, verts, offsets
                 continue
             if _distance(px, py, verts, a, b) > reach_max:
                 continue  # wholly out of reach: it hides nothing a sample could see
-            for e in range(sectors):
-                th = e * alpha
-                exit_at[e] = _ray_exit(px, py, math.cos(th), math.sin(th), verts, a, b)
-                far[e] = -1.0
+            # Only the sector edges within the prism's angular span (under pi: the column is outside) can
+            # meet it; ``lo_e`` is the first edge, local index 0.
+            cxp, cyp = 0.0, 0.0
+            for v in range(a, b):
+                cxp += verts[v, 0] / (b - a)
+                cyp += verts[v, 1] / (b - a)
+            base = math.atan2(cyp - py, cxp - px)
+            a_min, a_max = 0.0, 0.0
+            for v in range(a, b):
+                rel = math.atan2(verts[v, 1] - py, verts[v, 0] - px) - base
+                rel = (rel + math.pi) % (2.0 * math.pi) - math.pi
+                a_min, a_max = min(a_min, rel), max(a_max, rel)
+            lo_e = int(math.floor((base + a_min) / alpha)) - 1
+            n_e = min(int(math.ceil((base + a_max) / alpha)) + 1 - lo_e + 1, sectors)
+            for q in range(n_e):
+                th = (lo_e + q) * alpha
+                exit_at[q] = _ray_exit(px, py, math.cos(th), math.sin(th), verts, a, b)
+                far[q] = -1.0
             for v in range(a, b):  # a vertex inside a sector may be the sector's farthest point of the prism
                 th = math.atan2(verts[v, 1] - py, verts[v, 0] - px)
-                if th < 0.0:
-                    th += 2.0 * math.pi
-                e = min(int(th / alpha), sectors - 1)
-                far[e] = max(far[e], math.hypot(verts[v, 0] - px, verts[v, 1] - py))
-            for e in range(sectors):
-                e2 = (e + 1) % sectors
-                if exit_at[e] < 0.0 or exit_at[e2] < 0.0:
+                dv = math.hypot(verts[v, 0] - px, verts[v, 1] - py)
+                pos = th / alpha - lo_e
+                pos -= sectors * math.floor(pos / sectors)  # local sector position, in [0, sectors)
+                q = int(pos)
+                far[q] = max(far[q], dv)
+                if pos - q < EDGE_ROUNDING and q > 0:  # on an edge, within rounding: it counts on both sides
+                    far[q - 1] = max(far[q - 1], dv)
+                if q + 1 - pos < EDGE_ROUNDING and q + 1 < n_e:
+                    far[q + 1] = max(far[q + 1], dv)
+            for q in range(n_e - 1):
+                if exit_at[q] < 0.0 or exit_at[q + 1] < 0.0:
                     continue  # some ray of the sector may pass the prism
-                dist = max(exit_at[e], exit_at[e2], far[e])
+                dist = max(exit_at[q], exit_at[q + 1], far[q])
+                e = (lo_e + q) % sectors
                 for k in range(n_layers):
                     if zr[p, 0] <= cover_lo[k] and zr[p, 1] >= cover_hi[k]:
                         block[k, e] = min(block[k, e], dist)

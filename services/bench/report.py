@@ -55,9 +55,11 @@ NOTES = """\
   (the thesis ran explore_lite with the ROS navigation stack).
 - `burgard` is the `oens` robot with Burgard et al.'s (2005) greedy utility-minus-cost assignment on the
   server; `oens-independent` is N `oens` robots with no server.
-- `oracle` knows the world: a greedy set cover of viewpoints toured with 2-opt over true grid distances.
-  It is the reference for "how close to the limit", not a competitor; "ratio to oracle" is a system's mean
-  time over the one-robot oracle's mean time on the same world.
+- `oracle` knows the world and plans with it (shared/strategies/oracle.py). It is the reference for "how
+  close to the limit", and should be the fastest system with its robot count: where another strategy with
+  as many robots on the same world is faster (to explore or to 95 %), the report's first lines say so as a
+  defect of the oracle. "Time / oracle time" is a system's mean time over the one-robot oracle's mean time
+  on the same world.
 - Every cell is mean ± sample SD over the seeded runs (seeds 1..K). Table 5.3's values are fleet totals
   divided by the number of robots, as in the thesis.
 - Absolute times are not comparable with the thesis's: it ran ROS and Gazebo with the navigation stack on
