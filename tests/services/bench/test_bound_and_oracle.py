@@ -3,8 +3,6 @@ episodes run in-process, the bound computed from the same truth."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
 from services.bench.plots import time_to_reach
@@ -30,27 +28,40 @@ def _room_with_a_box() -> World:
     )
 
 
+@pytest.fixture(scope="module")
+def runs_and_bound(tmp_path_factory: pytest.TempPathFactory):
+    """One seeded episode of the oracle and of each strategy on the room, and the room's lower bound."""
+    tmp = tmp_path_factory.mktemp("bound-and-oracle")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("OCTOFLEET_CACHE", str(tmp / "cache"))
+        world = _room_with_a_box()
+        runs = {}
+        for strategy in ("oracle", *STRATEGIES):
+            out = tmp / strategy
+            summary = run_episode(EpisodeConfig(world, 1, strategy, seed=1, max_sim_s=MAX_SIM_S), out)
+            summary["t95"] = time_to_reach(out / "timeline.csv", 95.0)
+            runs[strategy] = summary
+        sim = EpisodeConfig(world, 1, "oens", 0).sim
+        truth = TruthSettings.of_body(sim.body, sensor=sim.sensor)
+        yield runs, cached_lower_bound(world, BoundInputs(1, truth))
+
+
 @pytest.mark.slow
-def test_bound_is_below_the_oracle_and_the_oracle_below_every_strategy(tmp_path: Path, monkeypatch):
-    monkeypatch.setenv("OCTOFLEET_CACHE", str(tmp_path / "cache"))
-    world = _room_with_a_box()
-    runs = {}
-    for strategy in ("oracle", *STRATEGIES):
-        cfg = EpisodeConfig(world, 1, strategy, seed=1, max_sim_s=MAX_SIM_S)
-        out = tmp_path / strategy
-        summary = run_episode(cfg, out)
-        summary["t95"] = time_to_reach(out / "timeline.csv", 95.0)
-        runs[strategy] = summary
-    sim = EpisodeConfig(world, 1, "oens", 0).sim
-    bound = cached_lower_bound(world, BoundInputs(1, TruthSettings.of_body(sim.body, sensor=sim.sensor)))
+def test_the_bound_is_below_the_oracle_and_every_strategy(runs_and_bound):
+    runs, bound = runs_and_bound
+    assert runs["oracle"]["done_reason"] == "no_goals"
+    for strategy, s in runs.items():
+        assert bound.lower_bound_s(s["explored_percent"] / 100.0) <= s["time_to_explore_s"], strategy
+        assert s["t95"] is not None and bound.lower_bound_s(0.95) <= s["t95"], strategy
+
+
+@pytest.mark.slow
+def test_the_oracle_is_no_slower_than_any_strategy(runs_and_bound):
+    """Needs the oracle of issue 14 (the greedy set-cover oracle before it took 32.8 s here, explore-lite
+    28.0 s)."""
+    runs, _bound = runs_and_bound
     oracle = runs["oracle"]
-    assert oracle["done_reason"] == "no_goals"
-    done_bound = bound.lower_bound_s(oracle["explored_percent"] / 100.0)
-    assert done_bound <= oracle["time_to_explore_s"]
-    assert bound.lower_bound_s(0.95) <= oracle["t95"]
     for strategy in STRATEGIES:
         s = runs[strategy]
-        assert bound.lower_bound_s(s["explored_percent"] / 100.0) <= s["time_to_explore_s"], strategy
-        assert oracle["time_to_explore_s"] <= s["time_to_explore_s"], (strategy, oracle, s)
-        if s["t95"] is not None:
-            assert oracle["t95"] <= s["t95"], (strategy, oracle["t95"], s["t95"])
+        assert oracle["time_to_explore_s"] <= s["time_to_explore_s"], (strategy, oracle["time_to_explore_s"])
+        assert oracle["t95"] <= s["t95"], (strategy, oracle["t95"], s["t95"])
