@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import math
+import sys
 from pathlib import Path
 
 from services.bench.aggregate import (
@@ -299,7 +300,7 @@ def world_bounds(groups: dict) -> Bounds:
     """Return the lower bound of every (world, robots) in ``groups``, from the bound cache when it has it."""
     from services.runner.episode import EpisodeConfig
     from services.worlds import load_world
-    from sim.lower_bound import BoundInputs, cached_lower_bound
+    from sim.lower_bound import BoundInputs, cache_path, cached_lower_bound
     from sim.truth import TruthSettings
 
     out: Bounds = {}
@@ -309,7 +310,10 @@ def world_bounds(groups: dict) -> Bounds:
         w = load_world(world)
         sim = EpisodeConfig(w, robots, "oens", 0).sim  # the episodes' own sensor and body
         truth = TruthSettings.of_body(sim.body, sensor=sim.sensor)
-        out[(world, robots)] = cached_lower_bound(w, BoundInputs(robots=robots, truth=truth))
+        inputs = BoundInputs(robots=robots, truth=truth)
+        if not cache_path(w, inputs).exists():
+            print(f"lower bound of {world} with {robots} robot(s): computing (cached after)", file=sys.stderr)
+        out[(world, robots)] = cached_lower_bound(w, inputs)
     return out
 
 
@@ -363,8 +367,6 @@ def bound_lines(specs: list[str]) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     """``python -m services.bench.report DIR``: re-write DIR/report.md with the current columns;
     ``python -m services.bench.report --bounds WORLD[:N,N..] ...``: print the worlds' lower bounds."""
-    import sys
-
     args = sys.argv[1:] if argv is None else argv
     if args[:1] == ["--bounds"] and len(args) > 1:
         print("\n".join(bound_lines(args[1:])))
