@@ -66,8 +66,11 @@ class FrontierClusters:
         self._inside = np.zeros((0, 0), dtype=bool)  # area columns (no halo)
         self.frontier = np.zeros((0, 0, 0), dtype=bool)  # area voxels (no halo)
         self.gain_states = np.zeros((0, 0, 0), dtype=np.int8)  # area voxels; outside columns FREE
+        # Unknown voxels given up on (looked at from a viewpoint and still unknown): no gain, no frontier.
+        self.given_up = np.zeros((0, 0, 0), dtype=bool)
         self._tiles: dict[tuple[int, int], list[Cluster]] = {}
         self.last_update_tiles = 0  # how many tiles the last update recomputed
+        self._forced = False  # tiles must be recomputed although the map did not change there
         # The x/y box (lo, hi) in metres the last update recomputed; None when nothing changed.
         self.changed_box_m: tuple[tuple[float, float], tuple[float, float]] | None = None
 
@@ -85,6 +88,18 @@ class FrontierClusters:
     def frontier_count(self) -> int:
         """Return how many frontier voxels the area holds."""
         return int(self.frontier.sum())
+
+    def give_up(self, marks: np.ndarray) -> int:
+        """Give up on the UNKNOWN voxels of ``marks`` (area-shaped bool): they count no gain and make no
+        frontier from now on; their tiles are recomputed at the next update. Return how many were new."""
+        new = marks & ~self.given_up & (self.gain_states != FREE)
+        if not new.any():
+            return 0
+        self.given_up |= new
+        self.gain_states[new] = FREE
+        self.frontier &= ~new
+        self._forced = True
+        return int(new.sum())
 
     # -- update --------------------------------------------------------------------------------------
 
@@ -105,6 +120,10 @@ class FrontierClusters:
             self._key = key
             return
         blocks = vmap.changed_blocks_since(self._scan)
+        if self._forced:  # voxels given up on: recompute the tiles that hold them
+            self._forced = False
+            cols = np.argwhere(self.given_up.any(axis=2)) + self.lo_index[:2]
+            blocks = np.unique(np.concatenate([blocks, (cols // BLOCK_VOXELS) * BLOCK_VOXELS]), axis=0)
         self._scan = vmap.scan_count
         if len(blocks):
             self._refresh(vmap, blocks)
@@ -118,6 +137,7 @@ class FrontierClusters:
         shape = hi - lo
         self.frontier = np.zeros(tuple(shape), dtype=bool)
         self.gain_states = np.full(tuple(shape), FREE, dtype=np.int8)
+        self.given_up = np.zeros(tuple(shape), dtype=bool)
         self._inside = boundary.column_mask(lo[:2] * res, res, (int(shape[0]), int(shape[1])))
         self._tiles = {}
         self._refresh_box(vmap, np.zeros(3, dtype=np.int64), shape.copy())
@@ -146,8 +166,9 @@ class FrontierClusters:
         states, _ = vmap.states_box(tuple((g_lo + 0.5) * res), tuple((g_hi - 0.5) * res))
         inner = states[1:-1, 1:-1, 1:-1]
         inside = self._inside[a[0] : b[0], a[1] : b[1]]
-        self.gain_states[a[0] : b[0], a[1] : b[1], :] = np.where(inside[:, :, None], inner, np.int8(FREE))
-        front = _frontier_of(states) & inside[:, :, None]
+        keep = inside[:, :, None] & ~self.given_up[a[0] : b[0], a[1] : b[1], :]
+        self.gain_states[a[0] : b[0], a[1] : b[1], :] = np.where(keep, inner, np.int8(FREE))
+        front = _frontier_of(states) & keep
         self.frontier[a[0] : b[0], a[1] : b[1], :] = front
         self._recluster(front, a)
         lo_m, hi_m = (self.lo_index[:2] + a[:2]) * res, (self.lo_index[:2] + b[:2]) * res

@@ -34,7 +34,13 @@ from shared.boundary import Boundary
 from shared.exploration.frontier_clusters import Cluster, FrontierClusters, FrontierSettings
 from shared.exploration.goal_set import GoalSet
 from shared.mapping import FREE
-from shared.mapping.viewpoint_gain import binned_gains, circle_directions, sensor_elevations_rad, window_gains
+from shared.mapping.viewpoint_gain import (
+    binned_gains,
+    circle_directions,
+    seen_voxels,
+    sensor_elevations_rad,
+    window_gains,
+)
 from shared.mapping.voxel_map import VoxelMap
 from shared.planning.grid import OccupancyGrid2D
 from shared.sensor import SensorSpec
@@ -179,8 +185,21 @@ class GainCaster:
             frontier.gain_states, frontier.lo_corner_m, frontier.resolution_m, origins, self.dirs,
             self.ray_bins, self.bins, s.min_range_m, s.max_range_m,
         )
-        a = int(round(yaw_rad / self.bin_rad - self.centre_offset_bins)) % self.bins
-        return int(window_gains(binned, self.window)[0, a])
+        return int(window_gains(binned, self.window)[0, self._bin_of(yaw_rad)])
+
+    def _bin_of(self, yaw_rad: float) -> int:
+        """Return the bin whose window is centred nearest ``yaw_rad``."""
+        return int(round(yaw_rad / self.bin_rad - self.centre_offset_bins)) % self.bins
+
+    def seen(self, frontier: FrontierClusters, x: float, y: float, yaw_rad: float) -> np.ndarray:
+        """Return the mask of the unknown voxels the pose (x, y, yaw) counts as gain."""
+        a = self._bin_of(yaw_rad)
+        window = [(a + k) % self.bins for k in range(-(self.window // 2), -(self.window // 2) + self.window)]
+        dirs = self.dirs[np.isin(self.ray_bins, window)]
+        s = self.sensor
+        origin = np.array([x, y, s.mount_height_m])
+        return seen_voxels(frontier.gain_states, frontier.lo_corner_m, frontier.resolution_m, origin, dirs,
+                           s.min_range_m, s.max_range_m)
 
 
 class ViewpointFinder:
@@ -235,6 +254,11 @@ class ViewpointFinder:
     def gain_at(self, x: float, y: float, yaw_rad: float) -> int:
         """Return the gain of one pose on the map as of the last ``find``."""
         return self.caster.gain_at(self.frontier, x, y, yaw_rad)
+
+    def give_up_seen(self, x: float, y: float, yaw_rad: float) -> int:
+        """The robot looked from pose (x, y, yaw): give up on the unknown voxels it should have seen there
+        and did not (they count no gain from now on); return how many."""
+        return self.frontier.give_up(self.caster.seen(self.frontier, x, y, yaw_rad))
 
     def _recast_near(self, cand: _Candidates, box: tuple) -> _Candidates:
         """Cast again the best poses (those that could be returned) that see into the changed ``box``: the

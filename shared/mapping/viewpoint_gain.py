@@ -100,6 +100,65 @@ def _cast_gains(states, lo_m, res, origins, dirs, bins, n_bins, min_range_m, max
                     out[p, b] += 1
 
 
+@numba.njit(cache=True)
+def _mark_seen(states, lo_m, res, origin, dirs, min_range_m, max_range_m, marks, buf):
+    """Set ``marks`` on every UNKNOWN voxel the rays from ``origin`` would count (see ``_cast_gains``)."""
+    nx, ny, nz = states.shape
+    max_steps = buf.shape[0]
+    ox, oy, oz = origin[0], origin[1], origin[2]
+    for r in range(dirs.shape[0]):
+        x, sx, tx, ddx = _axis(ox, dirs[r, 0], lo_m[0], res)
+        y, sy, ty, ddy = _axis(oy, dirs[r, 1], lo_m[1], res)
+        z, sz, tz, ddz = _axis(oz, dirs[r, 2], lo_m[2], res)
+        t_in = 0.0
+        n = 0
+        counts = True
+        for _ in range(max_steps):
+            if 0 <= x < nx and 0 <= y < ny and 0 <= z < nz:
+                s = states[x, y, z]
+                if s == OCCUPIED:
+                    counts = t_in >= min_range_m
+                    break
+                if s == UNKNOWN:
+                    buf[n, 0], buf[n, 1], buf[n, 2] = x, y, z
+                    n += 1
+            if tx < ty and tx < tz:
+                t_in, x, tx = tx, x + sx, tx + ddx
+            elif ty < tz:
+                t_in, y, ty = ty, y + sy, ty + ddy
+            else:
+                t_in, z, tz = tz, z + sz, tz + ddz
+            if t_in > max_range_m:
+                break
+        if counts:
+            for i in range(n):
+                marks[buf[i, 0], buf[i, 1], buf[i, 2]] = True
+
+
+def seen_voxels(
+    states: np.ndarray,
+    lo_corner_m: np.ndarray,
+    resolution_m: float,
+    origin: np.ndarray,
+    dirs: np.ndarray,
+    min_range_m: float,
+    max_range_m: float,
+) -> np.ndarray:
+    """Return the bool mask (states' shape) of the UNKNOWN voxels that the rays ``dirs`` from ``origin``
+    (metres) would count as gain."""
+    states = np.ascontiguousarray(states, dtype=np.int8)
+    marks = np.zeros(states.shape, dtype=np.bool_)
+    if states.size == 0 or len(dirs) == 0:
+        return marks
+    steps = int(math.ceil(_MAX_STEPS_PER_M_VOXELS * max_range_m / resolution_m)) + 4
+    buf = np.empty((steps, 3), dtype=np.int64)
+    lo = np.asarray(lo_corner_m, dtype=np.float64).reshape(3)
+    o = np.asarray(origin, dtype=np.float64).reshape(3)
+    d = np.ascontiguousarray(np.asarray(dirs, dtype=np.float64).reshape(-1, 3))
+    _mark_seen(states, lo, float(resolution_m), o, d, min_range_m, max_range_m, marks, buf)
+    return marks
+
+
 def binned_gains(
     states: np.ndarray,
     lo_corner_m: np.ndarray,

@@ -16,3 +16,4 @@ class Phase(enum.Enum):
     WAIT = "wait"
     DONE = "done"
     YIELD = "yield"
+    TURN = "turn"  # turning in place to the goal's yaw at the end of a path (goals that carry one)

@@ -26,7 +26,7 @@ from shared.boundary import Boundary
 from shared.control.pose_fusion import PoseFusion
 from shared.control.waypoint_follower import ControlLimits, Mode, Route, WaypointFollower
 from shared.exploration.goal_set import GoalSet
-from shared.geometry import Aabb, Pose2D
+from shared.geometry import Aabb, Pose2D, wrap_angle
 from shared.mapping.voxel_map import VoxelMap
 from shared.merging import CloudFrame, near_robots, split_robot_hits
 from shared.planning.planning_module import PlanningModule, PlanningSettings
@@ -243,7 +243,7 @@ class RobotSystem:
         """Move the exploration loop on by one step of its current phase."""
         if self.phase is Phase.START:
             self._enter(Phase.SCAN if self.cfg.scan_at_start else Phase.SELECT)
-        elif self.phase in (Phase.SCAN, Phase.BACKOUT):
+        elif self.phase in (Phase.SCAN, Phase.BACKOUT, Phase.TURN):
             if self.follower.done:
                 self._motion_done(now_s)
         elif self.phase is Phase.FOLLOW and self.follower.done:
@@ -263,14 +263,19 @@ class RobotSystem:
             self.follower.clear()
 
     def _motion_done(self, now_s: float) -> None:
-        """The follower's task is over. At the end of a path, scan at a server goal (or when the strategy
-        scans) or finish the goal; a scan finishes its goal; then select the next one."""
+        """The follower's task is over. At the end of a path, turn to a goal's yaw when it has one, else
+        scan at a server goal (or when the strategy scans) or finish the goal; a scan or turn finishes its
+        goal; then select the next one."""
         a = self.pursuit.active
+        if self.phase is Phase.FOLLOW and a is not None and a.yaw_rad is not None:
+            self.follower.rotate_by(wrap_angle(a.yaw_rad - self.pose.yaw))
+            self._enter(Phase.TURN)
+            return
         scans = a is not None and (a.source is GoalSource.SERVER or self.strategy.scan_on_arrival)
         if self.phase is Phase.FOLLOW and scans:
             self._enter(Phase.SCAN)
             return
-        if self.phase in (Phase.FOLLOW, Phase.SCAN):
+        if self.phase in (Phase.FOLLOW, Phase.SCAN, Phase.TURN):
             self.pursuit.finish()
         self._enter(Phase.SELECT)
         self._plan_step_safely(now_s)
@@ -300,7 +305,7 @@ class RobotSystem:
             elif verdict is HoldVerdict.RETRY:
                 self._enter(Phase.YIELD, self.yielder.retry(now_s, self.pose))
             return True
-        if self.phase in (Phase.START, Phase.SCAN, Phase.BACKOUT):
+        if self.phase in (Phase.START, Phase.SCAN, Phase.BACKOUT, Phase.TURN):
             return False
         asked = self.yielder.asked_by(now_s, self.waiting_on)
         if asked is None:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -27,6 +27,9 @@ class ExplorationContext:
     unreachable: GoalSet
     now_s: float
     rng: np.random.Generator
+    # The robot planner's grid and its inflated blocked mask over the robot's maps (obstacle memory and
+    # swept floor included), built on call; None where no planner is at hand (the strategy projects itself).
+    plan_grid: Callable[[], tuple[Any, np.ndarray]] | None = None
 
 
 class ExplorationStrategy(ABC):
@@ -54,6 +57,11 @@ class ExplorationStrategy(ABC):
     @abstractmethod
     def candidates(self, ctx: ExplorationContext) -> np.ndarray:
         """Return candidate goals (K, 3), best first; the planner tries them in order. Empty: explored."""
+
+    def goal_yaw(self, goal: np.ndarray) -> float | None:
+        """Return the yaw (rad, own frame) to turn to on reaching ``goal`` (one of the last candidates),
+        None for none: the robot then finishes as ``scan_on_arrival`` says (the default)."""
+        return None
 
     def still_useful(self, goal: np.ndarray, ctx: ExplorationContext) -> bool:
         """Return False when the current goal should be dropped (e.g. it got explored on the way)."""

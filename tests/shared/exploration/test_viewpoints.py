@@ -82,3 +82,16 @@ def test_a_fully_seen_area_has_no_viewpoints_and_the_threshold_is_named():
     stand = _stand(vmap, small, (-2.0, 0.0))
     assert len(find_viewpoints(vmap, small, GoalSet(0.15), stand, SENSOR)) == 0
     assert ViewpointSettings().min_gain_voxels == MIN_VIEWPOINT_GAIN_VOXELS
+
+
+def test_giving_up_what_a_viewpoint_should_see_removes_its_gain():
+    vmap = _half_seen_room()
+    stand = _stand(vmap, AREA, (-1.5, 0.0))
+    finder = ViewpointFinder(SENSOR)
+    vp = finder.find(vmap, AREA, GoalSet(0.15), stand)
+    b = int(np.argmax(vp.gain))
+    x, y, _ = vp.xyz[b]
+    assert finder.give_up_seen(x, y, vp.yaw_rad[b]) > 0
+    again = finder.find(vmap, AREA, GoalSet(0.15), stand)
+    assert finder.gain_at(x, y, vp.yaw_rad[b]) == 0
+    assert again.gain.sum() < vp.gain.sum()

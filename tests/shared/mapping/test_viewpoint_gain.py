@@ -87,3 +87,17 @@ def test_window_gains_sum_neighbouring_bins_circularly():
     b = np.array([[1, 2, 3, 4]])
     assert window_gains(b, 3).tolist() == [[4 + 1 + 2, 1 + 2 + 3, 2 + 3 + 4, 3 + 4 + 1]]
     assert window_gains(b, 1).tolist() == b.tolist()
+
+
+def test_seen_voxels_are_the_voxels_counted():
+    from shared.mapping.viewpoint_gain import seen_voxels
+
+    rng = np.random.default_rng(5)
+    states = _room(rng)
+    lo = np.array([-1.2, -1.2, 0.0])
+    dirs, bins = circle_directions(12, sensor_elevations_rad(43.0, 3))
+    origin = np.array([-0.287, 0.213, 0.27])
+    marks = seen_voxels(states, lo, RES, origin, dirs, 0.45, 1.5)
+    total = binned_gains(states, lo, RES, origin[None], dirs, bins, 12, 0.45, 1.5).sum()
+    assert marks.sum() == total > 0
+    assert (states[marks] == UNKNOWN).all()
