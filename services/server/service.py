@@ -10,6 +10,7 @@ import msgpack
 import numpy as np
 
 from services.common import FaultBarrier, ServiceShell
+from services.server.map_export import WHOLE_MAP_PERIOD_S, MapExport
 from services.server.settings import ServerSettings
 from services.server.snapshot import Snapshotter
 from shared.bus.base import Bus
@@ -67,9 +68,17 @@ class ServerService:
         self.shell.listen(k.ops_goal("*"), ManualGoalMsg, "manual")
         self.shell.listen_liveliness(k.alive_robot("*"), "alive")
         self.shell.serve(k.server_status, lambda key, p: json.dumps(self.status()).encode())
-        self.shell.serve(k.server_map_bt, lambda key, p: self.core.map.to_bt_bytes())
-        self.shell.serve(k.server_map2d, lambda key, p: self.map2d())
-        self.shell.serve(k.server_map_voxels, lambda key, p: self.map_voxels())
+        # Map queries get the copies the cycle made (services/server/map_export.py), never the live map.
+        self.export = MapExport(
+            {
+                "bt": (lambda: self.core.map.to_bt_bytes(), WHOLE_MAP_PERIOD_S),
+                "map2d": (self.map2d, 0.0),
+                "voxels": (self.map_voxels, WHOLE_MAP_PERIOD_S),
+            }
+        )
+        self.shell.serve(k.server_map_bt, lambda key, p: self.export.get("bt"))
+        self.shell.serve(k.server_map2d, lambda key, p: self.export.get("map2d"))
+        self.shell.serve(k.server_map_voxels, lambda key, p: self.export.get("voxels"))
         self.shell.alive(k.alive_server)
         self._next_cycle_s = 0.0
         self._roster: frozenset[str] = frozenset()
@@ -97,6 +106,7 @@ class ServerService:
         out = self.core.cycle(now_s)
         if out is None:
             return
+        self.export.refresh((id(self.core.map), self.core.map.scan_count, self.core.boundary()), now_s)
         self.seq += 1
         yaws = out.yaws or None  # left off the wire when no goal has a yaw
         self.last_goals = GoalsMsg(self.seq, now_s, out.goals, out.manual, out.done, goal_yaw_rad=yaws)
@@ -200,6 +210,7 @@ class ServerService:
             "known_voxels": c.map.count_known(),
             "snapshot": None if self.snapshots is None else self.snapshots.status(),
             "faults": {"total": self.barrier.faults, "by_kind": dict(self.barrier.by_kind)},
+            "map_export": self.export.status(),
             "merge": self._merge_status(),
         }
 

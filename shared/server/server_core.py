@@ -20,8 +20,9 @@ from shared.boundary import Boundary
 from shared.coordination.coordinator import CoordinationContext, Coordinator, GoalSource
 from shared.coordination.merged_map_planning import MergedMapPlanning, MergedMapPlanningSettings
 from shared.exploration.goal_set import GoalSet
+from shared.exploration.incremental_clusters import IncrementalClusters
 from shared.exploration.stale_goals import StaleGoalFilter, StaleGoalSettings
-from shared.exploration.unexplored_clusters import ClusterGoalSettings, unexplored_clusters
+from shared.exploration.unexplored_clusters import ClusterGoalSettings
 from shared.geometry import Aabb, Pose2D, wrap_angle
 from shared.mapping.voxel_map import VoxelMap
 from shared.merging import CloudFrame, relative_transform, split_robot_hits
@@ -117,6 +118,7 @@ class ServerCore:
         self.root_name: str | None = cfg.root_robot
         self.root_initial_fleet: Pose2D | None = None
         self.map = VoxelMap(resolution_m=cfg.map_resolution_m)
+        self.clusters = IncrementalClusters(cfg.clusters)  # Algorithm 1, evaluated where the map changed
         self.unreachable = GoalSet(cfg.unreachable_tolerance_m)
         self.stale = StaleGoalFilter(cfg.stale.near_m, cfg.stale.stale_after_s)
         self.area_root: Aabb | None = None  # operator boundary, root frame; None: the configured area
@@ -265,7 +267,7 @@ class ServerCore:
             goals = self.merged_planning.find_viewpoints(self.map, bound, self.unreachable, placed).xyz
             self.last_candidates = len(goals)
             return goals
-        goals = unexplored_clusters(self.map, bound, self.unreachable, self.cfg.clusters)
+        goals = self.clusters.goals(self.map, bound, self.unreachable)
         robots_xy = [(r.pose_root.x, r.pose_root.y) for r in self.robots.values() if r.placed]
         if self.stale.update(goals, robots_xy, now_s, self.unreachable):
             goals = self.unreachable.filter(goals)

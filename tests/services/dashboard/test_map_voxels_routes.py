@@ -74,6 +74,7 @@ def test_the_key_is_the_servers_map_voxels_queryable():
 
 
 def test_voxels_are_the_merged_maps_occupied_voxels(client, fleet):
+    fleet.ep.server.export.refresh_now()  # queries get the cycle's copy (map_export.py): of the map as it is
     r = client.get(URL)
     assert r.status_code == 200 and r.headers["content-type"] == F32
     assert r.headers["cache-control"] == "no-store"
