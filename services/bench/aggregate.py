@@ -159,6 +159,13 @@ def oracle_defects(groups: dict, bounds: Bounds) -> list[str]:
                         "the oracle: "
                         f"{mine[key].mean:.1f} s vs {oracle[key].mean:.1f} s (table {table})."
                     )
+    for (world, robots), b in bounds.items():
+        if b.unwitnessed:
+            out.append(
+                f"Defect of the lower bound: on {world} with {robots} robot(s), {b.unwitnessed} explorable "
+                "voxels "
+                "had no place that could see them (counted as seen at 0 s, which keeps it a bound)."
+            )
     for key, runs in groups.items():
         b = _bound_of(bounds, key)
         if b is None:

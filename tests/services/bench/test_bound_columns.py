@@ -63,3 +63,9 @@ def test_the_report_is_rewritten_from_runs_csv_without_rerunning(tmp_path: Path,
     text = rewrite_report(tmp_path).read_text()
     assert "on 2 worker process(es)" in text and "Lower bound to 95 % (s)" in text
     assert (tmp_path / "runs.csv").read_text() == before  # the committed runs are not re-formatted
+
+
+def test_voxels_no_place_could_see_are_reported_as_a_defect_of_the_bound():
+    groups = group_runs([_run("oracle", 1, 40.0, 30.0)])
+    blind = LowerBound(BOUND.times_s, unwitnessed=3)
+    assert any("3 explorable voxels had no place" in d for d in oracle_defects(groups, {("w", 1): blind}))
