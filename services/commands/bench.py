@@ -64,7 +64,7 @@ def bench_robot() -> int:
     from services.bench.micro import bench_robot as measure
 
     for name, ms in measure().items():
-        print(f"robot {name}: {ms:.2f} ms (median)", flush=True)
+        print(f"robot {name}: {ms:.2f} ms ({'p95' if 'p95' in name else 'median'})", flush=True)
     return 0
 
 
