@@ -37,7 +37,8 @@ def bench_robot() -> dict[str, float]:
 def bench_server(
     world: World, robot_counts: tuple[int, ...] = (1, 2, 3, 8), sim_s: float = 40.0, warmup_cycles: int = 3
 ) -> list[dict]:
-    """Return median and p95 ServerCore cycle ms per robot count, fed wandering robots' real frames."""
+    """Return median and p95 ServerCore cycle ms per robot count, fed wandering robots' real frames, with the
+    median of each stage (merge, Algorithm 1, assignment) and the clusters Algorithm 1 evaluated again."""
     from services.bench.recorded_frames import wander_frames
     from services.server.service import build_server_core
     from services.server.settings import ServerSettings
@@ -46,7 +47,7 @@ def bench_server(
     for n in robot_counts:
         ev = world.evaluation
         core = build_server_core(ServerSettings(area_min=ev.lo, area_max=ev.hi, input_workers=0))
-        next_cycle_s, cycles_ms = 1.0, []
+        next_cycle_s, cycles_ms, stages, evaluated = 1.0, [], [], []
         for now, starts, poses, frames in wander_frames(world, n, sim_s):
             for name, own in poses.items():
                 core.on_state(name, starts[name], own, now, "server")
@@ -57,13 +58,22 @@ def bench_server(
                 core.cycle(now)
                 t = core.timings[-1]
                 cycles_ms.append(t.merge_ms + t.evaluate_ms + t.assign_ms)
+                stages.append((t.merge_ms, t.evaluate_ms, t.assign_ms, t.frames))
+                evaluated.append(core.clusters.last_clusters_evaluated)
         ms = np.array(cycles_ms[warmup_cycles:])
+        st = np.array(stages[warmup_cycles:])
         out.append(
             {
                 "robots": n,
                 "cycles": len(ms),
                 "median_ms": float(np.median(ms)),
                 "p95_ms": float(np.percentile(ms, 95)),
+                "merge_median_ms": float(np.median(st[:, 0])),
+                "evaluate_median_ms": float(np.median(st[:, 1])),
+                "assign_median_ms": float(np.median(st[:, 2])),
+                "frames_per_cycle": float(np.median(st[:, 3])),
+                "clusters_evaluated_median": float(np.median(evaluated[warmup_cycles:])),
+                "clusters_total": core.clusters.area_columns,
             }
         )
     return out

@@ -1,4 +1,5 @@
-"""Real-time-factor benchmark of PyBulletSim: robots wander, depth sensors cast, physics steps.
+"""Real-time-factor benchmarks: PyBulletSim alone (robots wander, depth sensors cast, physics steps), and
+the in-process runner playing an exploration episode (sim, robots, server, evaluator in lockstep).
 
 Run: ``.venv/bin/python -m services.bench.sim_bench [world] [n_robots ...]`` (default: thesis-multi,
 1 and 3 robots).
@@ -58,6 +59,37 @@ def bench_sim(
         }
     finally:
         sim.close()
+
+
+def bench_episode(
+    world: World, n_robots: int, strategy: str = "oens", seed: int = 1, sim_seconds: float = 120.0
+) -> dict:
+    """Play the first ``sim_seconds`` of an episode with the in-process runner (``octofleet run``'s loop);
+    return its real-time factor in wall and in CPU time, and how far it explored. The ground truth's sweep
+    (cached per world) is made before the clock starts."""
+    from services.runner.episode import EpisodeConfig, _close, _run, build_episode
+
+    ep = build_episode(EpisodeConfig(world, n_robots, strategy, seed, max_sim_s=sim_seconds))
+    try:
+        t0, cpu0 = time.perf_counter(), time.process_time()
+        reason = _run(ep)
+        wall_s, cpu_s = time.perf_counter() - t0, time.process_time() - cpu0
+        explored = ep.evaluator.refresh()
+        sim_s = ep.sim.time_s
+    finally:
+        _close(ep)
+    return {
+        "world": world.name,
+        "robots": n_robots,
+        "strategy": strategy,
+        "sim_s": sim_s,
+        "wall_s": wall_s,
+        "cpu_s": cpu_s,
+        "rtf": sim_s / wall_s,
+        "rtf_cpu": sim_s / cpu_s,
+        "explored_percent": explored,
+        "end": reason,
+    }
 
 
 def main(argv: list[str]) -> None:

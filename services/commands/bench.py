@@ -17,6 +17,8 @@ from shared.world import WorldError
 MICRO = ("sim", "robot", "server", "bus")
 SUITES = ("thesis", "all")
 NOT_SUITE_WORLDS = {"thesis-single", "thesis-multi", "example-format"}
+SCALE_WORLD = "campus-20x20"  # the 20 x 20 m world the cost-at-scale figures are measured on
+SCALE_ROBOTS = 8
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -48,14 +50,24 @@ def bench_command(args: argparse.Namespace) -> int:
 
 
 def bench_sim() -> int:
-    """Print the simulator's real-time factor with 1 and 3 robots on thesis-multi."""
+    """Print the simulator's real-time factor with 1 and 3 robots on thesis-multi, and the in-process
+    runner's on an 8-robot episode of the 20 x 20 m world."""
     from services.bench.micro import bench_sim_rtf
+    from services.bench.sim_bench import bench_episode
 
     for r in bench_sim_rtf(load_world("thesis-multi")):
         print(
             f"sim thesis-multi {r['robots']} robot(s): RTF {r['rtf']:.1f} ({r['sim_s']:.0f} sim s)",
             flush=True,
         )
+    e = bench_episode(load_world(SCALE_WORLD), SCALE_ROBOTS)
+    print(
+        f"run {e['world']} {e['robots']} robots {e['strategy']} "
+        f"(in-process runner, first {e['sim_s']:.0f} sim s): "
+        f"RTF {e['rtf']:.2f} ({e['wall_s']:.0f} wall s; CPU RTF {e['rtf_cpu']:.2f}), "
+        f"{e['explored_percent']:.1f} % explored",
+        flush=True,
+    )
     return 0
 
 
@@ -69,15 +81,20 @@ def bench_robot() -> int:
 
 
 def bench_server() -> int:
-    """Print ServerCore's median and p95 cycle time for 1, 2, 3 and 8 robots."""
+    """Print ServerCore's median and p95 cycle time for 1, 2, 3 and 8 robots on thesis-multi and 8 on the
+    20 x 20 m world, with the median of each stage."""
     from services.bench.micro import bench_server as measure
 
-    for r in measure(load_world("thesis-multi")):
-        print(
-            f"server thesis-multi 5 cm, {r['robots']} robot(s): median {r['median_ms']:.1f} ms, "
-            f"p95 {r['p95_ms']:.1f} ms over {r['cycles']} cycles",
-            flush=True,
-        )
+    for world, counts in (("thesis-multi", (1, 2, 3, 8)), (SCALE_WORLD, (SCALE_ROBOTS,))):
+        for r in measure(load_world(world), counts):
+            print(
+                f"server {world} 5 cm, {r['robots']} robot(s): median {r['median_ms']:.1f} ms, "
+                f"p95 {r['p95_ms']:.1f} ms over {r['cycles']} cycles (merge {r['merge_median_ms']:.1f}, "
+                f"Algorithm 1 {r['evaluate_median_ms']:.1f} over {r['clusters_evaluated_median']:.0f} of "
+                f"{r['clusters_total']} cluster columns, assign {r['assign_median_ms']:.1f} ms; "
+                f"{r['frames_per_cycle']:.0f} frames per cycle)",
+                flush=True,
+            )
     return 0
 
 

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from services.bus.zenoh_bus import ZenohBus, ZenohBusSettings, fleet_endpoint, free_tcp_port
+from services.launcher.resources import ProcessMemory
 from services.process import StopFlag
 from services.runner.episode import summary_from_metrics
 from services.strategy_settings import StrategyOverrides
@@ -80,6 +81,11 @@ class FleetState:
     metrics: dict | None = None
     failure: str | None = None
     done_at_s: float | None = None  # the first sim time the evaluator's metrics said the fleet was done
+    memory: ProcessMemory = field(default_factory=ProcessMemory)  # each child's resident memory
+
+    def pids(self) -> dict[str, int]:
+        """Return each child's pid by name."""
+        return {c.name: c.proc.pid for c in self.children}
 
 
 def octofleet_argv() -> list[str]:
@@ -229,6 +235,7 @@ def monitor(cfg: UpConfig, state: FleetState, bus: Bus, stop: StopFlag) -> str |
     keys = Keys(cfg.fleet)
     while not stop.wait(cfg.poll_period_s):
         check_children(state)
+        state.memory.sample(state.pids())
         if state.failure:
             return None
         m = query_metrics(bus, keys)
@@ -317,8 +324,22 @@ def main(cfg: UpConfig) -> int:
         say("octofleet up: stopped before the evaluator reported", sys.stderr)
         return 0 if stop.stopped else 1
     summary = run_summary(cfg, state, reason, metrics, time.perf_counter() - wall0)
+    summary.update(resources_report(state))
     say(json.dumps(summary, sort_keys=False))
     return 0
+
+
+def resources_report(state: FleetState) -> dict:
+    """Return the summary's resource fields (each process's resident memory, what is left running) and say
+    them on stderr."""
+    report = state.memory.report()
+    report["left_running"] = state.memory.left_running(state.pids())
+    per = ", ".join(f"{n} {v['peak_rss_mib']:.0f}" for n, v in report["processes"].items())
+    total = report["peak_rss_mib_total"]
+    say(f"octofleet up: peak resident memory (MiB): {per}; total {total:.0f}", sys.stderr)
+    left = ", ".join(report["left_running"]) or "nothing"
+    say(f"octofleet up: left running after the stop: {left}", sys.stderr)
+    return report
 
 
 def announce(cfg: UpConfig, state: FleetState, hub: str) -> None:

@@ -43,6 +43,11 @@ class IncrementalClusters:
         self.full_evaluations = 0
         self.last_clusters_evaluated = 0  # clusters evaluated by the last call (whole area on a rebuild)
 
+    @property
+    def area_columns(self) -> int:
+        """Return how many cluster columns (all heights) the area holds: a whole evaluation's count."""
+        return int(self._hits.shape[0] * self._hits.shape[1]) if self._hits.ndim == 3 else 0
+
     def goals(self, vmap: VoxelMap, boundary: Boundary, unreachable: GoalSet) -> np.ndarray:
         """Return Algorithm 1's goals (K, 3), as ``unexplored_clusters(vmap, boundary, unreachable)``."""
         key = (boundary, vmap.resolution_m)
