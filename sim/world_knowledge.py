@@ -23,8 +23,11 @@ from sim.truth import TruthSettings, cache_dir, cached_explorable_volume, reacha
 class TrueWorldKnowledge(WorldKnowledge):
     """A world's truth as ``sim.truth`` computes it for the scoring."""
 
-    def __init__(self, world: World, settings: TruthSettings | None = None) -> None:
+    def __init__(
+        self, world: World, settings: TruthSettings | None = None, robots: int | None = None
+    ) -> None:
         self.world = world
+        self.robots = robots  # the fleet takes the world's first ``robots`` starts (None: not known)
         self.settings = settings = settings or TruthSettings()
         self.sensor = settings.sensor
         self.floor_cell_m = settings.floor_cell_m
@@ -36,6 +39,12 @@ class TrueWorldKnowledge(WorldKnowledge):
     def reachable_floor(self, clearance_m: float) -> tuple[np.ndarray, np.ndarray]:
         """Return the floor that a robot centre with ``clearance_m`` reaches from the starts."""
         return reachable_floor(self.world, dataclasses.replace(TruthSettings(), robot_radius_m=clearance_m))
+
+    def fleet_starts(self) -> np.ndarray | None:
+        """Return the starts of the fleet's robots (the sim gives robot i the world's start i), yaw in rad."""
+        if self.robots is None:
+            return None
+        return np.array([self.world.start_pose(i).as_tuple() for i in range(self.robots)])
 
     def raycaster(self) -> Raycaster:
         """Return an Open3D ray caster through the world's meshes."""

@@ -1,22 +1,213 @@
-"""oracle: set cover, 2-opt and grid distances on hand-made cases, and a tour that covers a small world."""
+"""oracle: the set cover, taut paths, the en-route pruning, the fleet split, yawed viewpoints and the turn to
+them, determinism; on hand-made fake worlds (a WorldKnowledge whose frames see a flat wedge, no occlusion),
+and one small real world through the simulator's truth."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
-from scipy.sparse.csgraph import dijkstra
 
+from shared.evaluation import ExplorableVolume
+from shared.geometry import Pose2D
 from shared.knowledge import WorldKnowledge
+from shared.strategies.base import ExplorationContext
 from shared.strategies.oracle import (
+    FloorRoads,
     Oracle,
-    greedy_set_cover,
+    OraclePlanner,
+    OracleSettings,
+    ViewSets,
+    greedy_cover,
     grid_graph,
-    nearest_neighbour_tour,
-    seen_voxels,
-    tour_length,
-    two_opt,
 )
 from shared.world import parse_world
+
+CELL_M = 0.05
+
+
+class WedgeKnowledge(WorldKnowledge):
+    """A fake truth: an open floor of ``size_m`` with voxels (one layer) only where ``targets`` says; a frame
+    sees the voxels within ``range_m`` and ``hfov_deg`` of the pose (nothing occludes)."""
+
+    floor_cell_m = CELL_M
+    sensor = None  # type: ignore[assignment]
+
+    def __init__(self, size_m, targets, starts, range_m=1.0, hfov_deg=60.0, res_m=0.1) -> None:
+        self.res_m, self.range_m, self.half_fov = res_m, range_m, math.radians(hfov_deg) / 2
+        nx, ny = round(size_m[0] / res_m), round(size_m[1] / res_m)
+        cx, cy = np.meshgrid((np.arange(nx) + 0.5) * res_m, (np.arange(ny) + 0.5) * res_m, indexing="ij")
+        self.centres = np.column_stack([cx.ravel(), cy.ravel()])
+        mask = targets(cx, cy)[:, :, None]
+        self.vol = ExplorableVolume((0, 0, 0), mask, res_m)
+        self.free = np.ones((round(size_m[0] / CELL_M), round(size_m[1] / CELL_M)), dtype=bool)
+        self.starts = np.asarray(starts, dtype=float)
+        self.memos: dict = {}
+
+    def explorable_volume(self):
+        return self.vol
+
+    def reachable_floor(self, clearance_m):
+        return self.free, np.zeros(2)
+
+    def raycaster(self):
+        raise AssertionError("the fake sees without rays")
+
+    def memo(self, key, compute):
+        if key not in self.memos:
+            self.memos[key] = compute()
+        return self.memos[key]
+
+    def fleet_starts(self):
+        return self.starts
+
+    def observed(self, poses):
+        rows = []
+        flat_mask = self.vol.mask.reshape(-1)
+        for x, y, yaw in np.asarray(poses, dtype=float).reshape(-1, 3):
+            d = self.centres - (x, y)
+            near = np.hypot(d[:, 0], d[:, 1]) <= self.range_m
+            off = (np.arctan2(d[:, 1], d[:, 0]) - yaw + np.pi) % (2 * np.pi) - np.pi
+            ahead = np.abs(off) <= self.half_fov
+            rows.append(np.flatnonzero(near & ahead & flat_mask))
+        v = ViewSets.of(rows)
+        return v.indptr, v.indices
+
+
+SETTINGS = OracleSettings(
+    spacing_m=0.5, headings=8, min_gain_voxels=3, solver_time_s=0.2, max_rounds=4, min_rate_m3ps=0.0
+)
+
+
+def corridor(starts, length_m=6.0) -> WedgeKnowledge:
+    """A 6 x 1 m strip whose walls' foot (voxels along both long sides) must be seen."""
+    return WedgeKnowledge(
+        (length_m, 1.0), lambda x, y: (y < 0.15) | (y > 0.85), starts, range_m=1.2, hfov_deg=90.0
+    )
+
+
+def test_greedy_cover_takes_the_biggest_gain_first_and_stops_below_the_least_gain() -> None:
+    views = ViewSets.of([np.arange(6), np.arange(4, 8), np.array([6, 7])])
+    none = np.zeros(8, dtype=bool)
+    assert greedy_cover(views, none, 1) == [0, 1]
+    assert greedy_cover(views, none, 3) == [0]
+    seen = none.copy()
+    seen[:6] = True
+    assert greedy_cover(views, seen, 1) == [1]  # what is seen already counts for nothing
+    assert greedy_cover(views, none, 1, among=[1, 2]) == [1]
+
+
+def test_taut_paths_go_round_walls_in_straight_legs() -> None:
+    """An open floor gives one straight leg; a wall across it gives a detour round its end."""
+    free = np.ones((40, 40), dtype=bool)
+    roads = FloorRoads(free, np.zeros(2), CELL_M, SETTINGS)
+    assert len(roads.corners((2, 2), (37, 30))) == 2
+    straight = roads.hop(np.array([0.1, 0.1, 0.0]), np.array([1.5, 0.1, 0.0]))
+    assert straight.time_s == pytest.approx(1.4 / SETTINGS.speed_mps + SETTINGS.stop_s)
+    turn = roads.hop(np.array([0.1, 0.1, 0.0]), np.array([0.1, 0.1, math.pi / 2])).time_s
+    assert turn == pytest.approx(math.pi / 2 / SETTINGS.yaw_rate_radps + 2 * SETTINGS.stop_s)
+    free[20, :35] = False
+    roads = FloorRoads(free, np.zeros(2), CELL_M, SETTINGS)
+    path = roads.corners((2, 2), (37, 2))
+    assert len(path) >= 3 and path[:, 1].max() > 35 * CELL_M
+    assert grid_graph(free, CELL_M).shape == (40 * 40, 40 * 40)
+
+
+def test_a_viewpoint_seen_on_the_way_is_dropped() -> None:
+    """Of a route start -> A (half-way, facing on) -> B (the far end), A sees nothing the way to B does not
+    see too: pruning drops A and keeps B."""
+    k = corridor([(0.3, 0.5, 0.0)])
+    p = OraclePlanner(k, k.fleet_starts(), SETTINGS)
+    a = int(np.argmin(np.hypot(*(p.cand[:, :2] - (3.0, 0.5)).T) + np.abs(p.cand[:, 2])))
+    b = int(np.argmin(np.hypot(*(p.cand[:, :2] - (5.7, 0.5)).T) + np.abs(p.cand[:, 2])))
+    routes = [[a, b]]
+    counts = p.counts_of(routes)
+    p.prune(routes, counts)
+    assert routes == [[b]]
+    assert np.array_equal(counts, p.counts_of(routes))
+
+
+def test_the_plan_covers_a_corridor_and_counts_the_way() -> None:
+    """One robot: the plan sees ≥ 99 % of the strip, with fewer viewpoints than frames along the way."""
+    k = corridor([(0.3, 0.5, 0.0)])
+    p = OraclePlanner(k, k.fleet_starts(), SETTINGS)
+    plan = p.plan()
+    assert plan.seen_voxels >= 0.99 * k.vol.count
+    assert 1 <= len(plan.routes[0]) <= 4  # driving down the strip sees its sides; few stops are needed
+    assert plan.makespan_s < 2 * 6.0 / SETTINGS.speed_mps
+
+
+def test_two_robots_split_the_viewpoints_into_disjoint_routes() -> None:
+    """Robots at both ends of the strip each take a route of their own; together they cover it, and the
+    makespan is below one robot's time."""
+    k2 = corridor([(0.3, 0.5, 0.0), (5.7, 0.5, math.pi)])
+    plan2 = OraclePlanner(k2, k2.fleet_starts(), SETTINGS).plan()
+    assert all(plan2.routes) and not set(plan2.routes[0]) & set(plan2.routes[1])
+    assert plan2.seen_voxels >= 0.99 * k2.vol.count
+    k1 = corridor([(0.3, 0.5, 0.0)])
+    plan1 = OraclePlanner(k1, k1.fleet_starts(), SETTINGS).plan()
+    assert plan2.makespan_s < 0.75 * plan1.makespan_s
+
+
+def test_viewpoints_carry_the_yaw_that_sees_their_voxels() -> None:
+    """A patch of voxels north of the start, out of the start scan's reach: the viewpoint that sees most of
+    it faces it (north, within one heading step), and a plan's route ends up seeing it."""
+    k = WedgeKnowledge((3.0, 3.0), lambda x, y: (y > 2.6) & (x > 1.2) & (x < 1.8), [(1.5, 0.3, 0.0)],
+                       range_m=1.0, hfov_deg=60.0)
+    k.free[:, round(2.3 / CELL_M) :] = False  # the robot cannot stand on the patch: it must look at it
+    p = OraclePlanner(k, k.fleet_starts(), SETTINGS)
+    first = greedy_cover(p.views, p.pre, 1)[0]
+    off = (p.cand[first, 2] - math.pi / 2 + math.pi) % (2 * math.pi) - math.pi
+    assert abs(off) <= 2 * math.pi / 8 + 1e-9
+    assert p.plan().seen_voxels >= 0.99 * k.vol.count
+
+
+def test_the_plan_is_the_same_every_time() -> None:
+    k = corridor([(0.3, 0.5, 0.0), (5.7, 0.5, math.pi)])
+    a = OraclePlanner(k, k.fleet_starts(), SETTINGS)
+    b = OraclePlanner(k, k.fleet_starts(), SETTINGS)
+    assert np.array_equal(a.table(a.plan()), b.table(b.plan()))
+
+
+def _ctx(x: float, y: float, yaw: float) -> ExplorationContext:
+    return ExplorationContext(None, Pose2D(x, y, yaw), None, None, 0.0, np.random.default_rng(0))
+
+
+def test_each_robot_follows_its_own_route_and_turns_to_each_yaw() -> None:
+    """Robot 2 of two gets its own rows of the joint plan, in its own frame; at a viewpoint it is sent a
+    short goal in the viewpoint's yaw unless it faces that way already."""
+    k = corridor([(0.3, 0.5, 0.0), (5.7, 0.5, math.pi)])
+    o1 = Oracle(SETTINGS, knowledge=k, initial_pose_world=(0.3, 0.5, 0.0))
+    o2 = Oracle(SETTINGS, knowledge=k, initial_pose_world=(5.7, 0.5, math.pi))
+    table = o1.cached_plan()
+    assert np.array_equal(table, o2.cached_plan())
+    mine = table[table[:, 0] == 1, 1:]
+    assert np.allclose(o2.route(), mine)
+    x, y, yaw = mine[0]
+    local = Pose2D(5.7, 0.5, math.pi).inverse()
+    goal = o2.candidates(_ctx(0.0, 0.0, 0.0))[0]
+    assert goal[:2] == pytest.approx(local.transform_point(x, y))
+    o2.on_finished(goal, None)
+    yaw_local = yaw - math.pi
+    turned = o2.candidates(_ctx(goal[0], goal[1], yaw_local + math.pi / 2))[0]
+    ahead = np.array([math.cos(yaw_local), math.sin(yaw_local)]) * SETTINGS.face_m
+    assert turned[:2] == pytest.approx(goal[:2] + ahead)
+    o2.on_finished(turned, None)
+    assert o2.next_index == 1
+    # Facing the yaw already: no turn goal, straight on to the next viewpoint (or done).
+    o2.next_index, o2.facing = 0, True
+    nxt = o2.candidates(_ctx(goal[0], goal[1], yaw_local))
+    assert o2.next_index == 1 and (len(nxt) == 0 or not np.allclose(nxt[0, :2], turned[:2]))
+
+
+def test_oracle_refuses_to_run_without_the_truth_or_off_the_fleets_starts() -> None:
+    with pytest.raises(ValueError, match="ground truth"):
+        Oracle()
+    k = corridor([(0.3, 0.5, 0.0)])
+    with pytest.raises(ValueError, match="none of the fleet's starts"):
+        Oracle(SETTINGS, knowledge=k, initial_pose_world=(2.0, 0.5, 0.0)).route()
+
 
 SMALL_WORLD = """\
 format: octofleet-world/1
@@ -27,86 +218,21 @@ obstacles:
   - {shape: box, center: [0.3, 0.2, 0.3], size: [0.5, 0.7, 0.6]}
 starts:
   - [-1.0, -1.0, 0]
+  - [1.0, 1.0, 180]
 """
 
 
-def test_greedy_set_cover_takes_the_biggest_gain_first() -> None:
-    """Sets {0..5}, {4..7}, {6, 7}: the first two cover everything; a gain below the minimum stops."""
-    sets = [np.arange(6), np.arange(4, 8), np.array([6, 7])]
-    assert greedy_set_cover(sets, 8, 1) == [0, 1]
-    assert greedy_set_cover(sets, 8, 3) == [0]
-
-
-def test_two_opt_removes_a_crossing() -> None:
-    """A tour that crosses itself is uncrossed; the first node stays first."""
-    pts = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 0.0]])
-    dist = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
-    crossed = [0, 2, 1, 3]
-    better = two_opt(crossed, dist)
-    assert better[0] == 0 and tour_length(better, dist) == pytest.approx(3.0)
-    assert nearest_neighbour_tour(dist, 0) == [0, 1, 2, 3]
-
-
-def test_grid_distances_go_round_walls_without_cutting_corners() -> None:
-    """Straight runs cost their length; a wall forces a detour; diagonals need both side cells free."""
-    free = np.ones((5, 5), dtype=bool)
-    g = grid_graph(free, 0.1)
-    assert dijkstra(g, indices=0)[4 * 5 + 0] == pytest.approx(0.4)
-    assert dijkstra(g, indices=0)[4 * 5 + 4] == pytest.approx(0.4 * np.sqrt(2))
-    free[1, 0:4] = False
-    d = dijkstra(grid_graph(free, 0.1), indices=0)[2 * 5 + 0]
-    assert d > 0.6
-
-
-def test_tour_covers_the_explorable_volume(monkeypatch, tmp_path) -> None:
-    """The viewpoints of the tour, with the start, see ≥ 99 % of the small world's explorable volume."""
+def test_a_real_worlds_plan_sees_its_explorable_volume(monkeypatch, tmp_path) -> None:
+    """Through the simulator's truth (real sensor, ray casting): the plan, its ways included, sees ≥ 99 %
+    of the small world's explorable volume when no rate limit cuts the tail, for one robot and for two."""
     monkeypatch.setenv("OCTOFLEET_CACHE", str(tmp_path))
-    from sim.raycast import Open3dRaycaster
-    from sim.truth import TruthSettings, cached_explorable_volume
     from sim.world_knowledge import TrueWorldKnowledge
 
     world = parse_world(SMALL_WORLD, "<test>")
-    oracle = Oracle(knowledge=TrueWorldKnowledge(world), initial_pose_world=world.start_pose(0).as_tuple())
-    tour = oracle.cached_tour()
-    assert len(tour) >= 1
-    explorable = cached_explorable_volume(world, TruthSettings())
-    points = np.vstack([np.array([world.starts[0][:2]]), tour])
-    seen = np.zeros(explorable.mask.size, dtype=bool)
-    for s in seen_voxels(Open3dRaycaster(world), points, oracle.headings, explorable, TruthSettings().sensor):
-        seen[s] = True
-    assert seen.sum() >= 0.99 * explorable.count
-    assert np.allclose(oracle.cached_tour(), tour)
-
-
-class FixedKnowledge(WorldKnowledge):
-    """A stand-in for the truth that no test here asks: the tour is set by hand."""
-
-    def __init__(self, world) -> None:
-        self.world = world
-
-    def explorable_volume(self):
-        raise AssertionError("not used")
-
-    def reachable_floor(self, clearance_m):
-        raise AssertionError("not used")
-
-    def raycaster(self):
-        raise AssertionError("not used")
-
-    def memo(self, key, compute):
-        return compute()
-
-
-def test_oracle_refuses_to_run_without_the_truth() -> None:
-    with pytest.raises(ValueError, match="ground truth"):
-        Oracle()
-
-
-def test_goals_are_in_the_robots_frame() -> None:
-    """A robot starting at (1, 2) facing +y gets world viewpoint (1, 3) as local (1, 0)."""
-    world = parse_world(SMALL_WORLD, "<test>")
-    oracle = Oracle(knowledge=FixedKnowledge(world), initial_pose_world=(1.0, 2.0, np.pi / 2))
-    oracle.tour_world = np.array([[1.0, 3.0]])
-    assert oracle.tour_local()[0, :2] == pytest.approx([1.0, 0.0])
-    oracle.on_finished(oracle.tour_local()[0], None)
-    assert oracle.tour_local().shape == (0, 3)
+    settings = OracleSettings(spacing_m=0.5, solver_time_s=0.2, min_rate_m3ps=0.0)
+    for robots in (1, 2):
+        k = TrueWorldKnowledge(world, robots=robots)
+        p = OraclePlanner(k, k.fleet_starts(), settings)
+        plan = p.plan()
+        assert plan.seen_voxels >= 0.99 * k.explorable_volume().count
+        assert len(plan.routes) == robots
