@@ -72,7 +72,7 @@ def build_episode(cfg: EpisodeConfig, truth_report: TruthReport | None = None) -
     check_robot_count(cfg.world, cfg.robots)
     strat = strategy_class(cfg.strategy)
     strategy_settings = STRATEGIES.settings(cfg.strategy, cfg.overrides.strategy)
-    knowledge = TrueWorldKnowledge(cfg.world) if strat.needs_world else None
+    knowledge = TrueWorldKnowledge(cfg.world, robots=cfg.robots) if strat.needs_world else None
     truth = cached_explorable_volume(
         cfg.world, TruthSettings.of_body(cfg.sim.body, sensor=cfg.sim.sensor), truth_report
     )
