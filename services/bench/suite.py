@@ -14,6 +14,8 @@ from tqdm import tqdm
 THESIS_SINGLE = "thesis-single"
 THESIS_MULTI = "thesis-multi"
 REFERENCE = "oracle"
+# A system whose strategy name ends so runs that strategy with ``run --charge-compute`` (issue 13).
+CHARGED_SUFFIX = "+charge-compute"
 
 
 @dataclass(frozen=True)
@@ -43,9 +45,17 @@ class Job:
 def thesis_systems() -> list[System]:
     """Return Table 5.1 (oens vs explore-lite, one robot) and Tables 5.2/5.3 (thesis-multi) systems."""
     t51 = [System("5.1", THESIS_SINGLE, 1, s) for s in ("oens", "explore-lite", REFERENCE)]
+    t51 += [System("5.1", THESIS_SINGLE, 1, s) for s in tour_systems()]
     t52 = [System("5.2", THESIS_MULTI, n, "oens") for n in (1, 2, 3)]
     t52 += [System("5.2", THESIS_MULTI, n, s) for s in ("burgard", "oens-independent") for n in (2, 3)]
     return t51 + t52 + [System("5.2", THESIS_MULTI, 1, REFERENCE)]
+
+
+def tour_systems() -> list[str]:
+    """Return ``tour`` both ways, free and with its compute charged, once it is registered."""
+    from shared.strategies import available_strategies
+
+    return ["tour", "tour" + CHARGED_SUFFIX] if "tour" in available_strategies() else []
 
 
 def comparison_systems(world: str, robots: list[int], strategies: list[str], table: str) -> list[System]:
@@ -77,9 +87,13 @@ def run_job(job: Job, out_root: str) -> dict:
     from services.worlds import load_world
 
     s = job.system
-    cfg = EpisodeConfig(load_world(s.world), s.robots, s.strategy, job.seed, max_sim_s=job.max_sim_s)
+    strategy, charged = s.strategy.removesuffix(CHARGED_SUFFIX), s.strategy.endswith(CHARGED_SUFFIX)
+    cfg = EpisodeConfig(
+        load_world(s.world), s.robots, strategy, job.seed, max_sim_s=job.max_sim_s, charge_compute=charged
+    )
     t0 = time.process_time()
     summary = run_episode(cfg, job.out_dir(Path(out_root)))
+    summary["strategy"] = s.strategy  # the table's column: a charged run is its own system
     summary["cpu_s"] = round(time.process_time() - t0, 3)
     summary["table"] = s.table
     summary["run_dir"] = job.out_dir(Path(out_root)).relative_to(out_root).as_posix()
