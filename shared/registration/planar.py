@@ -56,7 +56,9 @@ class RegistrationSettings:
     min_fitness: float = 0.6  # inliers / overlap cells
     max_rmse_m: float = 0.03  # inlier point-to-point RMSE
     min_constraint: float = 0.1  # weakest translation direction's share of the normals (corridor: ~0)
-    ambiguity_ratio: float = 0.75  # a distinct runner-up with this share of the best's inliers: refused
+    ambiguity_ratio: float = 0.9  # a distinct runner-up with this share of the best's score: refused ...
+    min_margin_cells: int = 50  # ... or less than this many cells (2.5 m of wall) behind it
+    max_conflict_share: float = 0.05  # source walls on the target's free space, per overlap cell
     attempts: int = 3  # independent attempts (seeds and feature subsets) that must agree
     attempt_subset: float = 0.8  # share of the source feature cells each attempt uses
     agree_m: float = 0.08  # attempts agree within this translation ...
@@ -86,6 +88,12 @@ class Fit:
     fitness: float  # inliers / overlap cells
     rmse_m: float
     constraint: float  # weakest translation direction's share of the normals (1/2 at best)
+    conflicts: int = 0  # source cells on the target's free space, away from its walls (evidence against)
+
+    @property
+    def score(self) -> int:
+        """Return the evidence for the transform: cells that agree minus cells that contradict."""
+        return self.inliers - self.conflicts
 
 
 @dataclass(frozen=True)
@@ -231,11 +239,14 @@ class TargetGrid:
     xy: np.ndarray
     normals: np.ndarray
     tree: cKDTree
+    free_tree: cKDTree | None = None  # the target's free cells (seen through), when known
 
     @classmethod
-    def build(cls, xy: np.ndarray, views: np.ndarray | None, k: int) -> TargetGrid:
-        """Return the grid with normals and tree."""
-        return cls(xy, cell_normals(xy, views, k), cKDTree(xy))
+    def build(cls, xy: np.ndarray, views: np.ndarray | None, k: int,
+              free: np.ndarray | None = None) -> TargetGrid:
+        """Return the grid with normals and trees."""
+        ft = cKDTree(free) if free is not None and len(free) else None
+        return cls(xy, cell_normals(xy, views, k), cKDTree(xy), ft)
 
 
 def icp_planar(src: np.ndarray, target: TargetGrid, T0: Pose2D, s: RegistrationSettings) -> Pose2D:
@@ -272,7 +283,13 @@ def evaluate_fit(src: np.ndarray, target: TargetGrid, T: Pose2D, s: Registration
     if n_in >= 3:
         nrm = target.normals[idx[inl]]
         constraint = float(np.linalg.eigvalsh(nrm.T @ nrm / n_in)[0])
-    return Fit(T, n_ov, n_in, n_in / n_ov if n_ov else 0.0, rmse, constraint)
+    conflicts = 0
+    if target.free_tree is not None:
+        off_walls = p[d > s.inlier_m]
+        if len(off_walls):
+            df, _ = target.free_tree.query(off_walls, distance_upper_bound=s.cell_m * 0.75)
+            conflicts = int(np.isfinite(df).sum())
+    return Fit(T, n_ov, n_in, n_in / n_ov if n_ov else 0.0, rmse, constraint, conflicts)
 
 
 # --- the registration --------------------------------------------------------------------------------------
@@ -302,15 +319,17 @@ def register_planar(
     seed: int = 0,
     source_views: np.ndarray | None = None,
     target_views: np.ndarray | None = None,
+    target_free: np.ndarray | None = None,
 ) -> Registration:
     """Return T_target_source (verified or refused) for two 2D cell sets (``band_cells``); ``*_views`` are
-    the (K, 2) sensor positions that saw each set (normal orientation)."""
+    the (K, 2) sensor positions that saw each set (normal orientation); ``target_free`` the target's free
+    cells (a wall laid on them is evidence against a transform)."""
     s = settings
     if len(source_cells) < s.min_source_cells or len(target_cells) < s.min_target_cells:
         return Registration(Verdict.TOO_LITTLE_STRUCTURE, detail=f"{len(source_cells)}/{len(target_cells)}")
     src = prepare(np.asarray(source_cells, dtype=float), source_views, s)
     tgt = prepare(np.asarray(target_cells, dtype=float), target_views, s)
-    grid = TargetGrid.build(tgt.cells, target_views, s.normal_neighbours)
+    grid = TargetGrid.build(tgt.cells, target_views, s.normal_neighbours, target_free)
     ftree = cKDTree(tgt.features)
     rng = np.random.default_rng(seed)
     results: list[Registration] = []
@@ -346,13 +365,18 @@ def _judge(src: np.ndarray, grid: TargetGrid, modes: list[tuple[int, Pose2D]],
                 if _same_mode(f.transform, g.transform, s.mode_separation_m, s.mode_separation_deg)]
         if not same:
             fits.append(f)
-        elif f.inliers > fits[same[0]].inliers:
+        elif f.score > fits[same[0]].score:
             fits[same[0]] = f
-    fits.sort(key=lambda f: -f.inliers)
+    fits.sort(key=lambda f: -f.score)
     best = fits[0]
-    ratio = fits[1].inliers / best.inliers if len(fits) > 1 and best.inliers else 0.0
-    return Registration(verify_fit(best, s), best, ratio) if ratio < s.ambiguity_ratio else Registration(
-        Verdict.AMBIGUOUS, best, ratio, f"runner-up {fits[1].transform.as_tuple()} at {ratio:.2f}")
+    if len(fits) < 2 or best.score <= 0:
+        return Registration(verify_fit(best, s), best, 0.0)
+    runner = fits[1]
+    ratio = max(runner.score, 0) / best.score
+    if ratio >= s.ambiguity_ratio or best.score - runner.score < s.min_margin_cells:
+        return Registration(Verdict.AMBIGUOUS, best, ratio,
+                            f"runner-up {runner.transform.as_tuple()} scores {runner.score} vs {best.score}")
+    return Registration(verify_fit(best, s), best, ratio)
 
 
 def verify_fit(f: Fit, s: RegistrationSettings) -> Verdict:
@@ -363,6 +387,8 @@ def verify_fit(f: Fit, s: RegistrationSettings) -> Verdict:
         return Verdict.POOR_FIT
     if f.constraint < s.min_constraint:
         return Verdict.DEGENERATE
+    if f.conflicts > s.max_conflict_share * f.overlap_cells:
+        return Verdict.POOR_FIT
     return Verdict.ACCEPTED
 
 
@@ -372,8 +398,10 @@ def check_transform(
     T: Pose2D,
     settings: RegistrationSettings = RegistrationSettings(),
     target_views: np.ndarray | None = None,
+    target_free: np.ndarray | None = None,
 ) -> Fit:
     """Return the fit of an accepted transform re-refined locally on the current maps (the ongoing check)."""
-    grid = TargetGrid.build(np.asarray(target_cells, dtype=float), target_views, settings.normal_neighbours)
+    grid = TargetGrid.build(np.asarray(target_cells, dtype=float), target_views, settings.normal_neighbours,
+                            target_free)
     src = np.asarray(source_cells, dtype=float)
     return evaluate_fit(src, grid, icp_planar(src, grid, T, settings), settings)

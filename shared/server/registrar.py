@@ -27,7 +27,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from shared.geometry import Pose2D
-from shared.mapping import OCCUPIED
+from shared.mapping import FREE, OCCUPIED
 from shared.mapping.voxel_map import VoxelMap
 from shared.merging import CloudFrame
 from shared.registration.planar import (
@@ -99,6 +99,7 @@ class RobotMaps:
     candidate: Pose2D | None = None  # a verified registration waiting for a confirming one
     frames_dropped: int = 0
     _cells: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    _free: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     _cells_scan: int = -1
 
     @property
@@ -115,10 +116,15 @@ class RobotMaps:
             if hi[0] > lo[0] and hi[1] > lo[1]:
                 grid, corner = self.map.project_2d(band_lo_m, band_hi_m, (lo[0] * res, lo[1] * res),
                                                    (hi[0] * res, hi[1] * res))
-                ij = np.argwhere(grid == OCCUPIED)
-                self._cells = corner + (ij + 0.5) * res
+                self._cells = corner + (np.argwhere(grid == OCCUPIED) + 0.5) * res
+                self._free = corner + (np.argwhere(grid == FREE) + 0.5) * res
             self._cells_scan = self.map.scan_count
         return self._cells
+
+    def free(self, band_lo_m: float, band_hi_m: float) -> np.ndarray:
+        """Return the (K, 2) centres of the cells seen free in the band (none occupied), own frame."""
+        self.cells(band_lo_m, band_hi_m)
+        return self._free
 
 
 @dataclass
@@ -203,6 +209,18 @@ class Registrar:
         r = self.s.registration
         return rec.cells(r.band_lo_m, r.band_hi_m)
 
+    def _free(self, rec: RobotMaps) -> np.ndarray:
+        """Return a robot's free band cells (own frame)."""
+        r = self.s.registration
+        return rec.free(r.band_lo_m, r.band_hi_m)
+
+    def placed_free(self, exclude: str | None = None) -> np.ndarray:
+        """Return the placed robots' free cells in the root frame (all but ``exclude``)."""
+        cm = self.s.registration.cell_m
+        parts = [np.zeros((0, 2))] + [transform_xy(r.T_root, self._free(r))
+                                      for n, r in sorted(self.robots.items()) if r.placed and n != exclude]
+        return (np.unique(np.floor(np.concatenate(parts) / cm).astype(np.int64), axis=0) + 0.5) * cm
+
     # --- the merged structure -----------------------------------------------------------------------------
 
     def placed_cells(self, exclude: str | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -239,11 +257,12 @@ class Registrar:
         if not due or root is None or not root.placed:
             return ev
         target, tviews = self.placed_cells()
+        tfree = self.placed_free()
         edges: list[Edge] = []
         for n in due:
             rec = self.robots[n]
             rec.last_try_s, rec.last_try_cells = now_s, len(self._cells(rec))
-            reg = self._register(rec, target, tviews, "merged", now_s)
+            reg = self._register(rec, target, tviews, "merged", now_s, tfree)
             if self._confirmed(rec, reg):
                 edges.append(Edge(self.root, n, reg.fit.transform, float(reg.fit.inliers)))
         edges += self._pairwise(now_s)
@@ -260,14 +279,14 @@ class Registrar:
                  or now_s - rec.last_try_s >= self.s.retry_anyway_s)
         )
 
-    def _register(self, rec: RobotMaps, target: np.ndarray, tviews: np.ndarray, against: str,
-                  now_s: float) -> Registration:
+    def _register(self, rec: RobotMaps, target: np.ndarray, tviews: np.ndarray | None, against: str,
+                  now_s: float, tfree: np.ndarray | None = None) -> Registration:
         """Run one registration of ``rec``'s cells against ``target`` and record it."""
         rec.attempts += 1
         seed = zlib.crc32(f"{rec.name}/{against}/{rec.attempts}".encode())
         t0 = self.stopwatch()
         reg = register_planar(self._cells(rec), target, self.s.registration, seed,
-                              np.asarray(rec.views) if rec.views else None, tviews)
+                              np.asarray(rec.views) if rec.views else None, tviews, tfree)
         wall_ms = (self.stopwatch() - t0) * 1e3
         self.attempts.append(Attempt(rec.name, against, now_s, reg.verdict.value, wall_ms))
         rec.last_verdict = reg.verdict.value
@@ -300,7 +319,7 @@ class Registrar:
                 if ra.last_try_s != now_s and rb.last_try_s != now_s:
                     continue
                 views = np.asarray(rb.views) if rb.views else None
-                reg = self._register(ra, self._cells(rb), views, b, now_s)
+                reg = self._register(ra, self._cells(rb), views, b, now_s, self._free(rb))
                 prev = self.pair_candidates.get((b, a))
                 if not reg.accepted:
                     self.pair_candidates.pop((b, a), None)
@@ -338,7 +357,7 @@ class Registrar:
         target, tviews = self.placed_cells(exclude=rec.name)
         if len(target) < r.min_target_cells:
             return True
-        fit = check_transform(self._cells(rec), target, rec.T_root, r, tviews)
+        fit = check_transform(self._cells(rec), target, rec.T_root, r, tviews, self.placed_free(rec.name))
         if fit.overlap_cells < r.min_overlap_cells:
             return True  # too little shared structure to judge either way
         d_m, d_deg = pose_distance(fit.transform, rec.T_root)
