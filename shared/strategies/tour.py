@@ -57,17 +57,21 @@ COST_GRID_FACTOR = 2
 class TourSettings:
     """Viewpoints, tour and goal keeping; metres, seconds, radians, voxel counts."""
 
-    # Below this a viewpoint is not worth driving to: twice the viewpoints' floor, since a trip costs the
-    # robot a stop and a turn (about 3 s) and what is left below it is a fraction of a percent of a room.
-    min_gain_voxels: int = 2 * MIN_VIEWPOINT_GAIN_VOXELS
+    # Below this a viewpoint is not worth driving to: four times the viewpoints' floor, since a trip costs
+    # the robot a stop and a turn (3 s or more), and what one such view leaves unseen is under 0.1 % of a
+    # room of the thesis's size (about 1e5 scored voxels at 5 cm).
+    min_gain_voxels: int = 4 * MIN_VIEWPOINT_GAIN_VOXELS
     # The gain's ray set and sampling, lighter than the done check's default (a decision within 50 ms).
     candidates_per_cluster: int = 12
     elevation_rays: int = 5
     keep_per_cluster: int = 3  # viewpoints per cluster offered to the local refinement
-    # Clusters in the TSP (the nearest by travel time). With the robot, 7 nodes: the solver's exact search
-    # (ortools_routing.EXACT_TSP_MAX_NODES), which, unlike its time-limited local search, gives the same
-    # order whatever the machine's load, so a run stays deterministic for its seed.
+    # Clusters in the TSP (the best by gain per travel time, below). With the robot, 7 nodes: the solver's
+    # exact search (ortools_routing.EXACT_TSP_MAX_NODES), which, unlike its time-limited local search,
+    # gives the same order whatever the machine's load, so a run stays deterministic for its seed.
     max_tour_clusters: int = 6
+    # Gain per second of travel ranks the clusters for the tour; this is added to the travel time (s): the
+    # stop and turn that any viewpoint costs, so that a near one is not worth infinitely much.
+    rate_offset_s: float = 3.0
     exact_pair_clusters: int = 6  # of those, the nearest whose pairwise costs are grid paths (else straight)
     tsp_time_limit_s: float = 0.02  # OR-Tools' budget per solve, for tours past the exact search
     refine_clusters: int = 3  # clusters along the tour whose viewpoint choice is refined together
@@ -266,7 +270,11 @@ class Tour(ExplorationStrategy):
         if not reach.any():
             return Plan.empty()
         reps = _best_reachable_per_cluster(vps, reach)
-        reps = reps[np.argsort(t_robot[reps], kind="stable")][: s.max_tour_clusters]
+        # The clusters worth most per second of travel make the tour (a small pocket next door waits: it is
+        # often seen on the way); the TSP then orders them.
+        rate = vps.gain[reps] / (t_robot[reps] + s.rate_offset_s)
+        reps = reps[np.argsort(-rate, kind="stable")][: s.max_tour_clusters]
+        reps = reps[np.argsort(t_robot[reps], kind="stable")]
         cost = self._tour_costs(vps, reps, t_robot)
         order = [reps[i - 1] for i in open_tsp_order(cost, 0, self.routing)[1:]]
         head = self._refine(vps, order, t_robot)

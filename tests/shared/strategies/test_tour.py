@@ -46,7 +46,7 @@ def test_tour_order_is_the_exhaustive_optimum_of_its_cost_matrix(seed):
     pose = Pose2D(-2.0, -2.0, 0.3)
     plan = tour._tour(vps, pose)
     t_robot = tour._times_from_robot(pose, xy, yaw)
-    reps = np.argsort(t_robot, kind="stable")
+    reps = np.argsort(t_robot, kind="stable")  # all six fit the tour
     cost = tour._tour_costs(vps, reps, t_robot)
     best = min(
         open_path_cost([0, *perm], cost) for perm in itertools.permutations(range(1, k + 1))
