@@ -48,8 +48,8 @@ class ServerConfig:
     body: RobotBody = RobotBody()  # the robots' bodies, cut out of each other's frames
     max_frames_per_cycle: int = 400
     robot_timeout_s: float = 10.0
-    # Several robots pass near a goal, so a goal that none of them explored goes stale sooner than alone.
-    stale: StaleGoalSettings = StaleGoalSettings(stale_after_s=12.0)
+    # Goals the robots' sensors looked at (not merely passed near) and that stayed unexplored are dropped.
+    stale: StaleGoalSettings = StaleGoalSettings()
     min_frames_before_done: int = 25  # 5 s of depth frames at 5 Hz: past the first full scan
     initial_poses: InitialPoses = InitialPoses.KNOWN  # UNKNOWN: robots without a known frame are registered
     registrar: RegistrarSettings = RegistrarSettings()
@@ -120,7 +120,9 @@ class ServerCore:
         self.map = VoxelMap(resolution_m=cfg.map_resolution_m)
         self.clusters = IncrementalClusters(cfg.clusters)  # Algorithm 1, evaluated where the map changed
         self.unreachable = GoalSet(cfg.unreachable_tolerance_m)
-        self.stale = StaleGoalFilter(cfg.stale.near_m, cfg.stale.stale_after_s)
+        self.stale = StaleGoalFilter(
+            cfg.stale.near_m, cfg.stale.stale_after_s, cluster_size_m=cfg.clusters.cluster_size_m
+        )
         self.area_root: Aabb | None = None  # operator boundary, root frame; None: the configured area
         self.manual_root: dict[str, np.ndarray] = {}
         self.pending: deque[CloudFrame] = deque()
@@ -268,8 +270,8 @@ class ServerCore:
             self.last_candidates = len(goals)
             return goals
         goals = self.clusters.goals(self.map, bound, self.unreachable)
-        robots_xy = [(r.pose_root.x, r.pose_root.y) for r in self.robots.values() if r.placed]
-        if self.stale.update(goals, robots_xy, now_s, self.unreachable):
+        viewers = [r.pose_root for r in self.robots.values() if r.placed]  # what their sensors look at
+        if self.stale.update(goals, viewers, now_s, self.unreachable, self.map):
             goals = self.unreachable.filter(goals)
         self.last_candidates = len(goals)
         return goals

@@ -44,6 +44,14 @@ def _frame(robot: str, seq: int, origin, hits=(), ends=()) -> CloudFrame:
     )
 
 
+def _ring_frame(robot: str = "r1", radius_m: float = 1.2) -> CloudFrame:
+    """A frame of max-range rays all round the robot's start: known free space with a frontier around it (a
+    wholly unknown map has no frontier, hence no goal)."""
+    a = np.linspace(0.0, 2.0 * math.pi, 72, endpoint=False)
+    ends = [[radius_m * math.cos(t), radius_m * math.sin(t), z] for t in a for z in (0.05, 0.15, 0.25, 0.35)]
+    return _frame(robot, 1, [0.0, 0.0, 0.35], ends=ends)
+
+
 def _centres(lo: float, hi: float) -> np.ndarray:
     i0, i1 = math.floor(lo / RES + 1e-9), math.ceil(hi / RES - 1e-9)
     return (np.arange(i0, i1) + 0.5) * RES
@@ -152,6 +160,7 @@ def test_voronoi_goals_in_own_frames_lie_in_the_area():
     s = _server()
     s.on_state("r1", P1, Pose2D(), 0.0)
     s.on_state("r2", P2, Pose2D(), 0.0)
+    s.on_cloud(_ring_frame())
     out = s.cycle(1.0)
     assert out.candidates > 0
     for name, initial in (("r1", P1), ("r2", P2)):
@@ -164,6 +173,7 @@ def test_voronoi_goals_in_own_frames_lie_in_the_area():
 def test_a_robot_joining_mid_run_gets_goals():
     s = _server()
     s.on_state("r1", P1, Pose2D(), 0.0)
+    s.on_cloud(_ring_frame())
     for k in range(3):
         out = s.cycle(k * 0.5)
         assert set(out.goals) == {"r1"}
@@ -184,6 +194,7 @@ def test_unreachable_goals_are_never_handed_out_again_to_anyone():
     s = _server()
     s.on_state("r1", P1, Pose2D(), 0.0)
     s.on_state("r2", P2, Pose2D(), 0.0)
+    s.on_cloud(_ring_frame())
     g_own = np.asarray(s.cycle(0.0).goals["r2"])
     g_fleet = _fleet(g_own, P2)
     assert s.on_unreachable("r2", g_own)
