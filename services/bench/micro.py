@@ -38,7 +38,10 @@ def bench_server(
     world: World, robot_counts: tuple[int, ...] = (1, 2, 3, 8), sim_s: float = 40.0, warmup_cycles: int = 3
 ) -> list[dict]:
     """Return median and p95 ServerCore cycle ms per robot count, fed wandering robots' real frames, with the
-    median of each stage (merge, Algorithm 1, assignment) and the clusters Algorithm 1 evaluated again."""
+    median of each stage (merge, Algorithm 1, assignment) and the clusters Algorithm 1 evaluated again. The
+    cycle's CPU time (this thread's) is reported too: on a shared machine, wall time also counts waiting."""
+    import time
+
     from services.bench.recorded_frames import wander_frames
     from services.server.service import build_server_core
     from services.server.settings import ServerSettings
@@ -47,7 +50,7 @@ def bench_server(
     for n in robot_counts:
         ev = world.evaluation
         core = build_server_core(ServerSettings(area_min=ev.lo, area_max=ev.hi, input_workers=0))
-        next_cycle_s, cycles_ms, stages, evaluated = 1.0, [], [], []
+        next_cycle_s, cycles_ms, stages, evaluated, cpu_ms = 1.0, [], [], [], []
         for now, starts, poses, frames in wander_frames(world, n, sim_s):
             for name, own in poses.items():
                 core.on_state(name, starts[name], own, now, "server")
@@ -55,7 +58,9 @@ def bench_server(
                 core.on_cloud(f)
             if now + 1e-9 >= next_cycle_s:
                 next_cycle_s = now + 1.0
+                cpu0 = time.thread_time()
                 core.cycle(now)
+                cpu_ms.append((time.thread_time() - cpu0) * 1e3)
                 t = core.timings[-1]
                 cycles_ms.append(t.merge_ms + t.evaluate_ms + t.assign_ms)
                 stages.append((t.merge_ms, t.evaluate_ms, t.assign_ms, t.frames))
@@ -68,6 +73,7 @@ def bench_server(
                 "cycles": len(ms),
                 "median_ms": float(np.median(ms)),
                 "p95_ms": float(np.percentile(ms, 95)),
+                "median_cpu_ms": float(np.median(cpu_ms[warmup_cycles:])),
                 "merge_median_ms": float(np.median(st[:, 0])),
                 "evaluate_median_ms": float(np.median(st[:, 1])),
                 "assign_median_ms": float(np.median(st[:, 2])),
@@ -77,6 +83,45 @@ def bench_server(
             }
         )
     return out
+
+
+def bench_registration(world: World, sim_s: float = 60.0, seed: int = 0) -> dict:
+    """Return the wall time per registration attempt (median, p95, max ms) of the server's registrar, fed two
+    wandering robots' real frames: r1 the root, r2 of unknown start; with the verdicts and r2's error."""
+    import time
+
+    from services.bench.recorded_frames import wander_frames
+    from shared.registration.planar import pose_distance
+    from shared.server.registrar import Registrar
+
+    reg = Registrar(stopwatch=time.perf_counter)
+    next_step_s, truth = 1.0, None
+    for now, starts, _poses, frames in wander_frames(world, 2, sim_s, seed=seed):
+        if truth is None:
+            reg.add_robot("r1", starts["r1"].inverse().compose(starts["r1"]), root=True)
+            reg.add_robot("r2", None)
+            truth = starts["r1"].inverse().compose(starts["r2"])
+        for f in frames:
+            reg.on_frame(f)
+        if now + 1e-9 >= next_step_s:
+            next_step_s = now + 1.0
+            reg.step(now)
+    ms = np.array([a.wall_ms for a in reg.attempts]) if reg.attempts else np.zeros(1)
+    verdicts: dict[str, int] = {}
+    for a in reg.attempts:
+        verdicts[a.verdict] = verdicts.get(a.verdict, 0) + 1
+    r2 = reg.robots["r2"]
+    err = None if r2.T_root is None else pose_distance(r2.T_root, truth)
+    return {
+        "attempts": len(reg.attempts),
+        "median_ms": float(np.median(ms)),
+        "p95_ms": float(np.percentile(ms, 95)),
+        "max_ms": float(np.max(ms)),
+        "verdicts": verdicts,
+        "merged_at_s": r2.accepted_at_s,
+        "error_m": None if err is None else err[0],
+        "error_deg": None if err is None else err[1],
+    }
 
 
 def bench_bus(world: World, n: int = 300) -> dict:

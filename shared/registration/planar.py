@@ -19,6 +19,7 @@ between independent attempts (other seeds and other feature subsets). Any doubt 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -320,10 +321,12 @@ def register_planar(
     source_views: np.ndarray | None = None,
     target_views: np.ndarray | None = None,
     target_free: np.ndarray | None = None,
+    possible: Callable[[Pose2D], bool] | None = None,
 ) -> Registration:
     """Return T_target_source (verified or refused) for two 2D cell sets (``band_cells``); ``*_views`` are
     the (K, 2) sensor positions that saw each set (normal orientation); ``target_free`` the target's free
-    cells (a wall laid on them is evidence against a transform)."""
+    cells (a wall laid on them is evidence against a transform); ``possible`` rules hypotheses out before
+    they are ranked (e.g. one that puts two robots in one place at one time is no hypothesis)."""
     s = settings
     if len(source_cells) < s.min_source_cells or len(target_cells) < s.min_target_cells:
         return Registration(Verdict.TOO_LITTLE_STRUCTURE, detail=f"{len(source_cells)}/{len(target_cells)}")
@@ -341,7 +344,7 @@ def register_planar(
                                         replace=False))
         _, match = ftree.query(src.features[subset])
         modes = ransac_hypotheses(src.feature_xy[subset], tgt.feature_xy[match], s, rng)
-        results.append(_judge(src.cells, grid, modes, s))
+        results.append(_judge(src.cells, grid, modes, s, possible))
         if not results[-1].accepted:
             return results[-1]
     best = results[0]
@@ -354,19 +357,21 @@ def register_planar(
 
 
 def _judge(src: np.ndarray, grid: TargetGrid, modes: list[tuple[int, Pose2D]],
-           s: RegistrationSettings) -> Registration:
-    """Refine each distinct hypothesis, keep the distinct refined fits, and verify the best of them."""
-    if not modes:
-        return Registration(Verdict.NO_HYPOTHESIS)
+           s: RegistrationSettings, possible: Callable[[Pose2D], bool] | None = None) -> Registration:
+    """Refine each distinct hypothesis, keep the distinct possible refined fits, verify the best of them."""
     fits: list[Fit] = []
     for _, T0 in modes:
         f = evaluate_fit(src, grid, icp_planar(src, grid, T0, s), s)
+        if possible is not None and not possible(f.transform):
+            continue
         same = [i for i, g in enumerate(fits)
                 if _same_mode(f.transform, g.transform, s.mode_separation_m, s.mode_separation_deg)]
         if not same:
             fits.append(f)
         elif f.score > fits[same[0]].score:
             fits[same[0]] = f
+    if not fits:
+        return Registration(Verdict.NO_HYPOTHESIS)
     fits.sort(key=lambda f: -f.score)
     best = fits[0]
     if len(fits) < 2 or best.score <= 0:

@@ -75,6 +75,10 @@ class RegistrarSettings:
     # Cells within this of a placed robot's path are a robot's body seen by another (it drove there): they
     # are left out of the target.
     path_clear_m: float = 0.25  # the body's radius (0.18 m) and a cell
+    # Two robots are never in one place at one time: a transform that puts this robot's path within this of
+    # a placed robot's at the same sim time (within ``same_time_s``) is impossible, however well it fits.
+    min_separation_m: float = 0.3  # two bodies of 0.18 m radius, less the SLAM noise
+    same_time_s: float = 0.25
     max_frames_kept: int = 50_000  # per robot (the rebuild's input): ~2.8 h at 5 Hz
     max_pairwise_robots: int = 4  # unplaced robots registered pairwise with each other (the pose graph)
 
@@ -97,6 +101,7 @@ class RobotMaps:
     last_check_s: float = -math.inf
     last_verdict: str = ""
     candidate: Pose2D | None = None  # a verified registration waiting for a confirming one
+    path: list[tuple[float, float, float]] = field(default_factory=list)  # (sim s, x, y) own frame, per frame
     frames_dropped: int = 0
     _cells: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     _free: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
@@ -196,6 +201,7 @@ class Registrar:
             rec.frames_dropped += 1  # counted: a rebuild would miss it
         else:
             rec.frames.append(frame)
+        rec.path.append((float(frame.stamp_s), float(frame.pose.x), float(frame.pose.y)))
         if rec.map is None:
             rec.map = VoxelMap(resolution_m=self.s.registration.cell_m)
         rec.map.insert_scan(np.asarray(frame.origin, dtype=float), frame.hits, frame.ends)
@@ -262,7 +268,7 @@ class Registrar:
         for n in due:
             rec = self.robots[n]
             rec.last_try_s, rec.last_try_cells = now_s, len(self._cells(rec))
-            reg = self._register(rec, target, tviews, "merged", now_s, tfree)
+            reg = self._register(rec, target, tviews, "merged", now_s, tfree, in_root=True)
             if self._confirmed(rec, reg):
                 edges.append(Edge(self.root, n, reg.fit.transform, float(reg.fit.inliers)))
         edges += self._pairwise(now_s)
@@ -280,13 +286,14 @@ class Registrar:
         )
 
     def _register(self, rec: RobotMaps, target: np.ndarray, tviews: np.ndarray | None, against: str,
-                  now_s: float, tfree: np.ndarray | None = None) -> Registration:
+                  now_s: float, tfree: np.ndarray | None = None, in_root: bool = False) -> Registration:
         """Run one registration of ``rec``'s cells against ``target`` and record it."""
         rec.attempts += 1
         seed = zlib.crc32(f"{rec.name}/{against}/{rec.attempts}".encode())
         t0 = self.stopwatch()
         reg = register_planar(self._cells(rec), target, self.s.registration, seed,
-                              np.asarray(rec.views) if rec.views else None, tviews, tfree)
+                              np.asarray(rec.views) if rec.views else None, tviews, tfree,
+                              (lambda T: not self.collides(rec, T)) if in_root else None)
         wall_ms = (self.stopwatch() - t0) * 1e3
         self.attempts.append(Attempt(rec.name, against, now_s, reg.verdict.value, wall_ms))
         rec.last_verdict = reg.verdict.value
@@ -295,9 +302,38 @@ class Registrar:
                      reg.detail)
         return reg
 
+    def collides(self, rec: RobotMaps, T_root: Pose2D) -> str:
+        """Return the placed robot that ``rec``'s path, placed by ``T_root``, meets at one time ("" if none):
+        such a transform is impossible."""
+        if not rec.path:
+            return ""
+        mine = np.asarray(rec.path)
+        mine_xy = transform_xy(T_root, mine[:, 1:])
+        for n, other in sorted(self.robots.items()):
+            if n == rec.name or not other.placed or not other.path:
+                continue
+            theirs = np.asarray(other.path)
+            j = np.clip(np.searchsorted(theirs[:, 0], mine[:, 0]), 1, len(theirs) - 1)
+            j = np.where(np.abs(theirs[j - 1, 0] - mine[:, 0]) < np.abs(theirs[j, 0] - mine[:, 0]), j - 1, j)
+            if len(theirs) == 1:
+                j = np.zeros(len(mine), dtype=int)
+            same = np.abs(theirs[j, 0] - mine[:, 0]) <= self.s.same_time_s
+            their_xy = transform_xy(other.T_root, theirs[j, 1:])
+            near = np.hypot(*(mine_xy - their_xy).T) < self.s.min_separation_m
+            if np.any(same & near):
+                return n
+        return ""
+
     def _confirmed(self, rec: RobotMaps, reg: Registration) -> bool:
-        """Return True when a verified registration agrees with the previous one (on a smaller map); keep
-        it as the candidate either way (a refusal clears it)."""
+        """Return True when a verified registration agrees with the previous one (on a smaller map) and puts
+        the robot nowhere another robot was at the same time; keep it as the candidate (refusals clear it)."""
+        if reg.accepted:
+            hit = self.collides(rec, reg.fit.transform)
+            if hit:
+                log.info("registration %s: refused, it would put %s on %s's path", rec.name, rec.name, hit)
+                rec.last_verdict = "collides"
+                rec.candidate = None
+                return False
         if not reg.accepted:
             rec.candidate = None
             return False

@@ -51,3 +51,17 @@ def observe(points: np.ndarray, T_world_robot: Pose2D, keep: np.ndarray | None =
     pts = points if keep is None else points[keep]
     own = transform_xy(T_world_robot.inverse(), pts) + rng.normal(0.0, noise_m, (len(pts), 2))
     return grid_cells(own, CELL_M)
+
+
+def twin_rooms_scene() -> tuple[np.ndarray, np.ndarray]:
+    """Return (room A's points, room B's points) of two rooms alike under a half turn about the origin: a
+    12 x 6 m hall split at x = 0 by a wall with a 1 m door at y in [-0.5, 0.5]; room A alone holds a marker
+    (a small box by its south wall), the only thing that tells the rooms apart."""
+    def room(sign: float) -> list[tuple[float, float, float, float]]:
+        segs = [(0.0, -3.0, 6.0, -3.0), (6.0, -3.0, 6.0, 3.0), (6.0, 3.0, 0.0, 3.0),  # room B's outer walls
+                (0.0, 3.0, 0.0, 0.5), (0.0, -0.5, 0.0, -3.0)]  # the dividing wall, either side of the door
+        segs += box(3.0, -1.5, 0.8, 0.4) + box(4.5, 1.5, 0.6, 0.6)
+        return [(sign * a, sign * b, sign * c, sign * d) for a, b, c, d in segs]
+
+    a, b = segments_points(room(-1.0) + box(-1.5, -2.6, 0.5, 0.4)), segments_points(room(1.0))
+    return a, b

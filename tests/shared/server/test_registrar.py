@@ -13,13 +13,14 @@ from shared.merging import CloudFrame
 from shared.registration.planar import pose_distance
 from shared.server.registrar import MergeState, Registrar, RegistrarSettings
 from shared.server.server_core import InitialPoses, ServerConfig, ServerCore
-from tests.shared.registration.scenes import office_scene
+from tests.shared.registration.scenes import office_scene, twin_rooms_scene
 
 AREA = Aabb((-4.0, -3.0, 0.0), (4.0, 3.0, 0.5))
 ROOT = Pose2D(-2.0, -1.5, 0.4)  # true start poses in the fleet frame
 JOINER = Pose2D(1.5, 1.0, 2.5)
 TRUTH = ROOT.inverse().compose(JOINER)  # T_root_joiner
 PATCH_M = 2.0  # each synthetic frame sees the walls within this distance of a point
+NO_MOVE = Pose2D()
 
 
 def _frames(robot: str, start: Pose2D, n: int, seed: int) -> list[CloudFrame]:
@@ -51,16 +52,17 @@ def _server() -> ServerCore:
 
 
 def _feed(core: ServerCore, frames_by_robot: dict[str, list[CloudFrame]], t0: float, steps: int) -> list:
-    outs = []
-    for k in range(steps):
-        now = t0 + k
-        core.on_state("r1", ROOT, Pose2D(), now, "exploring", frame_known=True)
-        core.on_state("r2", Pose2D(), Pose2D(), now, "exploring", frame_known=False)
-        for frames in frames_by_robot.values():
-            for f in frames[k * 4:(k + 1) * 4]:  # 4 frames a second
-                core.on_cloud(f)
-        outs.append(core.cycle(now))
-    return outs
+    return [_feed_at(core, frames_by_robot, k, t0 + k) for k in range(steps)]
+
+
+def _feed_at(core: ServerCore, frames_by_robot: dict[str, list[CloudFrame]], k: int, now: float):
+    """Feed second ``k`` of each robot's frames (4 a second) and run a cycle at ``now``."""
+    core.on_state("r1", ROOT, Pose2D(), now, "exploring", frame_known=True)
+    core.on_state("r2", Pose2D(), Pose2D(), now, "exploring", frame_known=False)
+    for frames in frames_by_robot.values():
+        for f in frames[k * 4:(k + 1) * 4]:
+            core.on_cloud(f)
+    return core.cycle(now)
 
 
 def test_unknown_robot_gets_no_goal_until_placed_then_is_placed_accurately() -> None:
@@ -111,3 +113,54 @@ def test_registrar_waits_for_structure() -> None:
     for f in _frames("r2", JOINER, 1, 5)[:1]:
         reg.on_frame(CloudFrame(f.robot, 0, 0.0, f.origin, f.hits[:50], f.ends, f.pose))
     assert reg.step(10.0).accepted == [] and reg.robots["r2"].attempts == 0
+
+
+def _room_frames(robot: str, start: Pose2D, points: np.ndarray, t0: float, n: int, seed: int,
+                 pose_own: Pose2D = NO_MOVE) -> list[CloudFrame]:
+    """Frames of a robot standing at ``pose_own`` (own frame), seeing patches of ``points`` from 2 m up."""
+    rng = np.random.default_rng(seed)
+    own = start.inverse()
+    out = []
+    for k in range(n):
+        c = points[rng.integers(len(points))]
+        near = points[np.hypot(points[:, 0] - c[0], points[:, 1] - c[1]) < PATCH_M]
+        pick = near[rng.choice(len(near), min(len(near), 400), replace=False)]
+        local = own.transform_points(np.column_stack([pick, np.zeros(len(pick))]))
+        local[:, 2] = rng.uniform(0.1, 0.4, len(local))
+        local[:, :2] += rng.normal(0.0, 0.01, (len(local), 2))
+        room_centre = np.array([np.sign(c[0]) * 3.0, 0.0])
+        v = c + 0.6 * (room_centre - c) / max(float(np.hypot(*(room_centre - c))), 1e-6)
+        ox, oy = own.transform_point(float(v[0]), float(v[1]))
+        out.append(CloudFrame(robot, k, t0 + 0.25 * k, np.array([ox, oy, 2.0]), local, np.zeros((0, 3)),
+                              pose_own))
+    return out
+
+
+def test_twin_rooms_never_merge_wrong_and_merge_right_once_told_apart() -> None:
+    """Rooms alike under a half turn: the joiner's map of its room fits the root's room perfectly, at the
+    wrong place (the root's own spot). It is refused (two robots at one place at one time), and the joiner
+    is placed right only once the rooms are told apart (it sees into the root's room, with its marker)."""
+    room_a, room_b = twin_rooms_scene()
+    root_start, joiner_start = Pose2D(-3.0, 0.0, 0.0), Pose2D(3.0, 0.0, math.pi)
+    truth = root_start.inverse().compose(joiner_start)
+    cfg = ServerConfig(area_fleet=AREA, root_robot="r1", initial_poses=InitialPoses.UNKNOWN,
+                       registrar=RegistrarSettings(retry_anyway_s=3.0))
+    core = ServerCore(cfg, VoronoiCoordinator(VoronoiSettings(min_goal_distance_m=0.0)))
+    first = {"r1": _room_frames("r1", root_start, room_a, 0.0, 60, 1),
+             "r2": _room_frames("r2", joiner_start, room_b, 0.0, 60, 2)}
+    _feed(core, first, 0.0, 15)
+    maps = core.registrar.robots["r2"]
+    assert maps.state is MergeState.UNMERGED and maps.attempts > 0
+    assert maps.last_verdict != "accepted", core.merge_states()
+    # The joiner drives to the door (own frame: 2.4 m ahead) and sees into room A, marker and all.
+    door = Pose2D(2.4, 0.0, 0.0)
+    later = {"r1": _room_frames("r1", root_start, room_a, 20.0, 80, 3),
+             "r2": _room_frames("r2", joiner_start, room_a, 20.0, 80, 4, pose_own=door)}
+    for k in range(20):
+        _feed_at(core, later, k, 20.0 + k)
+        if maps.placed:
+            d_m, d_deg = pose_distance(maps.T_root, truth)
+            assert d_m <= 0.3 and d_deg <= 5.0, ("a wrong transform was accepted", maps.T_root)
+    assert maps.state is MergeState.MERGED
+    d_m, d_deg = pose_distance(maps.T_root, truth)
+    assert d_m <= 0.05 and d_deg <= 1.0, (d_m, d_deg)
