@@ -157,7 +157,11 @@ def no_stopwatch() -> float:
 
 
 class Registrar:
-    """Places robots of unknown frames by registration and watches the placed ones."""
+    """Places robots of unknown frames by registration and watches the placed ones.
+
+    Size: intake, the merged structure (cells, free cells), the step (try, confirm, rule out collisions,
+    pairwise, place, re-check, withdraw) and the status: one lifecycle over one set of per-robot maps; the
+    registration itself and the pose graph live in shared/registration/."""
 
     def __init__(self, settings: RegistrarSettings = RegistrarSettings(),
                  stopwatch: Callable[[], float] = no_stopwatch) -> None:

@@ -106,7 +106,11 @@ def no_stopwatch() -> float:
 
 class ServerCore:
     """The server system without I/O. ``stopwatch`` returns seconds (the service passes a wall clock, only
-    to report how long each stage of a cycle takes)."""
+    to report how long each stage of a cycle takes).
+
+    Size: one method per input kind and per stage of the cycle, plus the four that hand robots of unknown
+    start to the registrar (shared/server/registrar.py holds that logic) and rebuild the map after a
+    withdrawal; split further, the cycle would read across files."""
 
     def __init__(
         self, cfg: ServerConfig, coordinator: Coordinator, stopwatch: Callable[[], float] = no_stopwatch
