@@ -41,7 +41,7 @@ from shared.robot.phase import Phase
 from shared.robot.right_of_way import RightOfWaySettings
 from shared.robot.safety import Corridor, CorridorProbe, CorridorSettings, SweptArea
 from shared.robot.stall_watch import StallSettings, StallWatch
-from shared.robot.stuck_watch import StuckAction, StuckWatch
+from shared.robot.stuck_watch import ProgressWatch, StuckAction, StuckWatch
 from shared.robot.yielding import HoldVerdict, Yielder
 from shared.sensor import SensorSpec, ranges_to_points
 from shared.strategies.base import ExplorationStrategy
@@ -133,6 +133,9 @@ class RobotSystem:
         self.peek = Peek(probe, cfg.peek_back_m, cfg.peek_interval_s, cfg.peek)
         self.stall_watch = StallWatch(cfg.stall_s, cfg.stall)
         self.stuck_watch = StuckWatch(cfg.stuck_replan_s, cfg.stuck_abandon_s, cfg.robot_wait_abandon_s)
+        self.progress_watch = ProgressWatch()
+        self.recoveries = 0  # times it made no progress while goals were left, and backed out
+        self.last_recovery_s: float | None = None
         self.phase = Phase.START
         self.frames_integrated = 0  # also the sequence number of the last cloud frame
         self.stalls = self.peeks = self.boxed_in = self.yields = 0
@@ -226,6 +229,7 @@ class RobotSystem:
             self._advance(now_s)
         blocked = self._look_ahead(now_s)
         self._watch_stuck(now_s, blocked)
+        self._watch_progress(now_s)
         backing = self.follower.mode is Mode.BACKWARD  # the direction _look_ahead checked
         cmd = self.follower.update(
             self.pose, dt_s, blocked_ahead=blocked and not backing, blocked_behind=blocked and backing
@@ -350,6 +354,24 @@ class RobotSystem:
             self.pursuit.abandon(now_s)
         self.yielder.end()
         self._enter(Phase.BACKOUT, self.stall_watch.back_off(p, cmd[0]))
+
+    def _watch_progress(self, now_s: float) -> None:
+        """No progress for a minute while goals are left (wedged in a gap, or looping between a stall's
+        back-off and the same goal): give the goal up, back out the way the robot came, then select another
+        goal; counted in ``recoveries`` with the time in ``last_recovery_s``."""
+        p = self.pose
+        working = self.phase not in (Phase.START, Phase.DONE, Phase.WAIT)
+        if not self.progress_watch.update(now_s, p.x, p.y, working):
+            return
+        self.recoveries += 1
+        self.last_recovery_s = now_s
+        self.pursuit.abandon(now_s)
+        self.yielder.end()
+        way = self.progress_watch.way_back(p.x, p.y)
+        if way:
+            self._enter(Phase.BACKOUT, Route(way, reverse=True))
+        else:
+            self._enter(Phase.SCAN)
 
     def _watch_stuck(self, now_s: float, blocked: bool) -> None:
         """Replan, then give the goal up, when the look-ahead keeps the robot stopped (a yielding robot
