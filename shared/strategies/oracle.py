@@ -7,16 +7,18 @@ from the simulator), for the whole fleet from every robot's start:
    footprint reaches, at ``headings`` yaws each;
 2. what each sees: one noise-free frame of the real sensor (its field of view and range), integrated as the
    robots integrate frames, intersected with the explorable volume; the robots' start scans come free;
-3. greedy set cover: the viewpoint that sees the most not-yet-covered voxels, until the best gains less
-   than ``min_gain_voxels``;
-4. routes: travel times are drive time (taut shortest paths over the reachable floor) plus turn time plus
-   a stop per sharp turn; an open asymmetric TSP for one robot, vehicle routing that minimises the
-   makespan for several (shared/routing/ortools_routing.py);
-5. what is seen on the way: the sensor is simulated along each planned route (a frame every
-   ``frame_step_m`` heading along the path, and every ``frame_turn_rad`` while turning); viewpoints that
-   the way already satisfies are dropped, what is no longer seen is covered again, and the routes are
-   solved again until the viewpoints stop changing. The plan with the least makespan that covers as much
-   as the first (within ``coverage_slack``) is kept.
+3. a greedy, cost-aware set cover: viewpoints are inserted into the routes, the most unseen voxels per
+   second of added travel first (travel times from shared/planning/path_costs.py; the gain counts the
+   viewpoint's frame and, as an estimate, the lattice frames along its ways in and out), until none adds
+   ``min_gain_voxels`` or ``min_rate_m3ps``;
+4. routes over exact travel times (drive time along taut shortest paths over the reachable floor, turn
+   time, and a stop per sharp turn): an open asymmetric TSP for one robot, vehicle routing that minimises
+   the makespan for several (shared/routing/ortools_routing.py);
+5. what is seen on the way: the sensor is simulated along each route (a frame every ``frame_step_m``
+   heading along the path, and every ``frame_turn_rad`` while turning); viewpoints whose removal leaves
+   fewer than ``min_gain_voxels`` unseen (or too few per second saved) are dropped, what the new ways miss
+   is covered again (3), and the routes are solved again (4), until they stop changing. The plan with the
+   least makespan that sees as much as the best (within ``coverage_slack``) is kept.
 Every robot's oracle computes the same joint plan (it is cached per world, settings and starts) and
 follows its own route: to each viewpoint, then it turns to the viewpoint's yaw (a short goal ahead in
 that direction) unless it already faces it. No full-circle scan on arrival.
@@ -24,7 +26,6 @@ that direction) unless it already faces it. No full-circle scan on arrival.
 
 from __future__ import annotations
 
-import heapq
 import math
 from dataclasses import astuple, dataclass
 
@@ -111,41 +112,6 @@ class ViewSets:
         indptr[1:] = np.cumsum([len(s) for s in sets])
         indices = np.concatenate(sets).astype(np.int64) if sets else np.zeros(0, dtype=np.int64)
         return cls(indptr, indices)
-
-
-def greedy_cover(
-    views: ViewSets, covered: np.ndarray, min_gain: int, among: list[int] | None = None
-) -> list[int]:
-    """Return viewpoints (of ``among``, default all) chosen greedily, most newly covered voxels first, until
-    the best gains < ``min_gain``; ``covered`` (bool, not changed) is seen already. Lazy: gains only
-    shrink, so a stale gain is an upper bound. Ties go to the lower index."""
-    covered = covered.copy()
-    rows = range(len(views)) if among is None else among
-    heap = [(-int(np.count_nonzero(~covered[views.row(k)])), k) for k in rows]
-    heapq.heapify(heap)
-    chosen: list[int] = []
-    floor = max(min_gain, 1)
-    while heap:
-        neg, k = heapq.heappop(heap)
-        if -neg < floor:
-            break
-        gain = int(np.count_nonzero(~covered[views.row(k)]))
-        if heap and (-gain, k) > heap[0]:
-            heapq.heappush(heap, (-gain, k))  # stale: another may gain more now
-            continue
-        if gain < floor:
-            break
-        chosen.append(k)
-        covered[views.row(k)] = True
-    return chosen
-
-
-def union_of(views: ViewSets, rows: list[int], size: int) -> np.ndarray:
-    """Return the bool mask of what viewpoints ``rows`` see together."""
-    seen = np.zeros(size, dtype=bool)
-    for k in rows:
-        seen[views.row(k)] = True
-    return seen
 
 
 # --- travel over the true floor ---------------------------------------------------------------------------

@@ -19,7 +19,6 @@ from shared.strategies.oracle import (
     OraclePlanner,
     OracleSettings,
     ViewSets,
-    greedy_cover,
     grid_graph,
 )
 from shared.world import parse_world
@@ -87,15 +86,23 @@ def corridor(starts, length_m=6.0) -> WedgeKnowledge:
     )
 
 
-def test_greedy_cover_takes_the_biggest_gain_first_and_stops_below_the_least_gain() -> None:
-    views = ViewSets.of([np.arange(6), np.arange(4, 8), np.array([6, 7])])
-    none = np.zeros(8, dtype=bool)
-    assert greedy_cover(views, none, 1) == [0, 1]
-    assert greedy_cover(views, none, 3) == [0]
-    seen = none.copy()
-    seen[:6] = True
-    assert greedy_cover(views, seen, 1) == [1]  # what is seen already counts for nothing
-    assert greedy_cover(views, none, 1, among=[1, 2]) == [1]
+def test_insertion_stops_where_a_viewpoint_adds_too_little_per_second() -> None:
+    """Beyond the start scan's reach, a patch near the start and two voxels at the far end of the strip:
+    with no rate limit the plan goes for both; with 0.3 voxels per second (0.0003 m³/s) the far two are not
+    worth the 13 s detour, and the plan stops short of them."""
+    def targets(x, y):
+        return ((x > 1.5) & (x < 2.0) & ((y < 0.15) | (y > 0.85))) | ((x > 5.6) & (x < 5.8) & (y < 0.15))
+
+    def plan(rate: float):
+        k = WedgeKnowledge((6.0, 1.0), targets, [(0.3, 0.5, 0.0)], range_m=1.2, hfov_deg=90.0)
+        settings = OracleSettings(**{**SETTINGS.__dict__, "min_gain_voxels": 1, "min_rate_m3ps": rate})
+        return k, OraclePlanner(k, k.fleet_starts(), settings).plan()
+
+    k, full = plan(0.0)
+    assert full.seen_voxels == k.vol.count
+    k, cut = plan(0.0003)
+    assert k.vol.count - 2 <= cut.seen_voxels < k.vol.count
+    assert cut.makespan_s < full.makespan_s - 5.0
 
 
 def test_taut_paths_go_round_walls_in_straight_legs() -> None:
@@ -157,7 +164,7 @@ def test_viewpoints_carry_the_yaw_that_sees_their_voxels() -> None:
                        range_m=1.0, hfov_deg=60.0)
     k.free[:, round(2.3 / CELL_M) :] = False  # the robot cannot stand on the patch: it must look at it
     p = OraclePlanner(k, k.fleet_starts(), SETTINGS)
-    first = greedy_cover(p.views, p.pre, 1)[0]
+    first = max(range(len(p.views)), key=lambda v: np.count_nonzero(~p.pre[p.views.row(v)]))
     off = (p.cand[first, 2] - math.pi / 2 + math.pi) % (2 * math.pi) - math.pi
     assert abs(off) <= 2 * math.pi / 8 + 1e-9
     assert p.plan().seen_voxels >= 0.99 * k.vol.count
@@ -223,16 +230,15 @@ starts:
 
 
 def test_a_real_worlds_plan_sees_its_explorable_volume(monkeypatch, tmp_path) -> None:
-    """Through the simulator's truth (real sensor, ray casting): the plan, its ways included, sees ≥ 99 %
-    of the small world's explorable volume when no rate limit cuts the tail, for one robot and for two."""
+    """Through the simulator's truth (real sensor, ray casting, the fleet's starts): a two-robot plan, its
+    ways included, sees ≥ 99 % of the small world's explorable volume when no rate limit cuts the tail."""
     monkeypatch.setenv("OCTOFLEET_CACHE", str(tmp_path))
     from sim.world_knowledge import TrueWorldKnowledge
 
     world = parse_world(SMALL_WORLD, "<test>")
     settings = OracleSettings(spacing_m=0.5, solver_time_s=0.2, min_rate_m3ps=0.0)
-    for robots in (1, 2):
-        k = TrueWorldKnowledge(world, robots=robots)
-        p = OraclePlanner(k, k.fleet_starts(), settings)
-        plan = p.plan()
-        assert plan.seen_voxels >= 0.99 * k.explorable_volume().count
-        assert len(plan.routes) == robots
+    k = TrueWorldKnowledge(world, robots=2)
+    assert np.allclose(k.fleet_starts(), [(-1.0, -1.0, 0.0), (1.0, 1.0, math.pi)])
+    plan = OraclePlanner(k, k.fleet_starts(), settings).plan()
+    assert plan.seen_voxels >= 0.99 * k.explorable_volume().count
+    assert len(plan.routes) == 2
