@@ -58,10 +58,13 @@ class CoordinationContext:
 
 @dataclass
 class Assignment:
-    """One goal (3,) or None per robot, and the yaw (rad, root frame) to face there for robots given one."""
+    """One goal (3,) or None per robot, the yaw (rad, root frame) to face there for robots given one, and
+    the goals found unexplorable from up close."""
 
     goals: dict[str, np.ndarray | None]
     yaw_rad: dict[str, float] = field(default_factory=dict)
+    # Goals (3,) a robot reached and saw that stayed unexplorable: the server stops offering them.
+    observed: list[np.ndarray] = field(default_factory=list)
 
 
 class Coordinator(ABC):

@@ -10,8 +10,10 @@ makespan (the time until the last robot is done), and send each robot to the fir
 - Solver: ``min_makespan_routes`` (OR-Tools, shared/routing/ortools_routing.py), open routes.
 - When: again every ``solve_period_s``; at once when a robot joins or drops, or when a robot's goal is no
   longer a viewpoint (it was seen, or found unreachable). Between solves each robot keeps its goal.
-- Hysteresis: a robot's current goal costs it ``keep_fraction`` less plus ``keep_s`` seconds less, so two
-  (nearly) equal choices do not make it flap between them.
+- Hysteresis: each solve also routes with every robot first finishing its current goal (a viewpoint
+  still within ``keep_radius_m`` of it; the goal's position stays as sent, so the robot need not plan
+  again); the free routes replace those only when their makespan is shorter by ``keep_fraction`` and
+  ``keep_s``, so two (nearly) equal choices do not make a robot flap between them.
 """
 
 from __future__ import annotations
@@ -43,7 +45,10 @@ class RoutingCoordinatorSettings:
     solve_period_s: float = 1.0
     keep_fraction: float = 0.25  # a robot's current goal costs it this fraction less ...
     keep_s: float = 2.0  # ... and this many seconds less
-    keep_radius_m: float = 0.5  # a viewpoint this close to a robot's goal is that goal, moved a little
+    keep_radius_m: float = 1.0  # a viewpoint this close to a robot's goal is that goal, moved a little
+    arrived_m: float = 0.35  # a robot this close to its goal, facing its yaw, has reached it ...
+    facing_rad: float = 0.35
+    observe_s: float = 2.0  # ... and a viewpoint still there this long after was seen and is unexplorable
     max_speed_mps: float = _LIMITS.max_speed_mps  # straight-line fallback only (no context)
     max_yaw_rate_radps: float = _LIMITS.max_yaw_rate_radps
     time_limit_s: float = 0.05
@@ -109,6 +114,7 @@ class RoutingCoordinator(Coordinator):
         self.solves = 0
         self.last_routes: Routes | None = None  # the last solve's routes, over ``last_nodes``
         self.last_nodes = np.zeros(0, dtype=np.int64)  # goal indices of the last solve's nodes
+        self.reached: list[tuple[np.ndarray, float]] = []  # goals robots reached (root xyz, when)
 
     def assign(
         self, goals: np.ndarray, robots: dict[str, tuple[float, float]]
@@ -125,9 +131,12 @@ class RoutingCoordinator(Coordinator):
         if not names or len(goals) == 0:
             self.current = {n: None for n in names}
             return Assignment({n: None for n in names})
+        arrived = self._arrivals(robots, names, context)
+        observed = self._observed(goals, context.now_s)
         matches = self._match_kept(goals, names)
         due = (
-            set(names) != set(self.current)
+            arrived
+            or set(names) != set(self.current)
             or context.now_s - self.last_solve_s >= self.settings.solve_period_s - 1e-9
             or any(self.current.get(n) is not None and matches[n] is None for n in names)
         )
@@ -135,7 +144,42 @@ class RoutingCoordinator(Coordinator):
             self._solve(goals, robots, names, context, matches)
         else:
             self._follow(goals, context, matches)
-        return self._assignment(names)
+        out = self._assignment(names)
+        out.observed = observed
+        return out
+
+    def _arrivals(
+        self, robots: dict[str, tuple[float, float]], names: list[str], ctx: CoordinationContext
+    ) -> bool:
+        """Release the goals that robots reached (near it, facing its yaw); return whether any was."""
+        s = self.settings
+        any_reached = False
+        for n in names:
+            kept = self.current.get(n)
+            if kept is None or math.dist(robots[n], kept.xyz[:2]) > s.arrived_m:
+                continue
+            yaw = ctx.robot_yaw_rad.get(n)
+            turning = kept.yaw_rad is not None and yaw is not None
+            if turning and abs(math.remainder(yaw - kept.yaw_rad, 2.0 * math.pi)) > s.facing_rad:
+                continue
+            self.reached.append((kept.xyz.copy(), ctx.now_s))
+            self.current[n] = None
+            any_reached = True
+        return any_reached
+
+    def _observed(self, goals: np.ndarray, now_s: float) -> list[np.ndarray]:
+        """Return the viewpoints still offered near a goal reached observe_s ago: seen from there, they stay
+        unexplorable (the server stops offering them); forget reached goals that old."""
+        s = self.settings
+        out, left = [], []
+        for xyz, t in self.reached:
+            if now_s - t < s.observe_s:
+                left.append((xyz, t))
+                continue
+            near = np.hypot(goals[:, 0] - xyz[0], goals[:, 1] - xyz[1]) <= s.keep_radius_m
+            out.extend(goals[k].copy() for k in np.flatnonzero(near))
+        self.reached = left
+        return out
 
     # --- one solve -------------------------------------------------------------------------------------
 
@@ -149,6 +193,10 @@ class RoutingCoordinator(Coordinator):
     ) -> None:
         """Route the robots over the node viewpoints and keep each robot's first stop."""
         nodes = self._nodes(goals, ctx, matches)
+        if len(nodes) == 0:  # every viewpoint is near a goal just reached: wait for its frames
+            self.current = {n: None for n in names}
+            self.last_solve_s = ctx.now_s
+            return
         goal_yaw = None if ctx.goal_yaw_rad is None else np.asarray(ctx.goal_yaw_rad, dtype=float)
         node_yaw = None if goal_yaw is None else goal_yaw[nodes]
         robot_xy = np.array([robots[n] for n in names], dtype=float).reshape(-1, 2)
@@ -167,25 +215,68 @@ class RoutingCoordinator(Coordinator):
                 ]
             )
         start_cost, cost = times[: len(names)], times[len(names) :]
-        for r, n in enumerate(names):  # hysteresis: the goal a robot drives to is cheaper for it
-            k = matches[n]
-            if k is not None:
-                j = int(np.flatnonzero(nodes == k)[0])
-                start_cost[r, j] = max(
-                    0.0, start_cost[r, j] * (1.0 - self.settings.keep_fraction) - self.settings.keep_s
-                )
-        routes = min_makespan_routes(start_cost, cost, self.routing)
-        self.current = {}
+        kept = {
+            r: int(np.flatnonzero(nodes == matches[n])[0])
+            for r, n in enumerate(names)
+            if matches[n] is not None
+        }
+        routes, firsts = self._route(start_cost, cost, kept)
+        previous, self.current = self.current, {}
         for r, n in enumerate(names):
-            route = routes.routes[r]
-            if not route or start_cost[r, route[0]] >= UNREACHABLE_COST_S:
+            j = firsts[r]
+            if j is None:
                 self.current[n] = None
-                continue
-            k = int(nodes[route[0]])
-            self.current[n] = _Kept(goals[k].copy(), None if goal_yaw is None else float(goal_yaw[k]))
+            elif r in kept and j == kept[r]:
+                self.current[n] = self._kept_goal(previous[n], ctx, int(nodes[j]))  # the same: no re-plan
+            else:
+                k = int(nodes[j])
+                self.current[n] = _Kept(goals[k].copy(), None if goal_yaw is None else float(goal_yaw[k]))
         self.last_routes, self.last_nodes = routes, nodes
         self.last_solve_s = ctx.now_s
         self.solves += 1
+
+    def _route(
+        self, start_cost: np.ndarray, cost: np.ndarray, kept: dict[int, int]
+    ) -> tuple[Routes, list[int | None]]:
+        """Return the routes and each robot's first node (None: no reachable one). Hysteresis: the free
+        solution replaces the one where every robot first finishes its current goal only when its makespan
+        is shorter by keep_fraction and keep_s."""
+        free = min_makespan_routes(start_cost, cost, self.routing)
+        free_first = [
+            route[0] if route and start_cost[r, route[0]] < UNREACHABLE_COST_S else None
+            for r, route in enumerate(free.routes)
+        ]
+        if not kept:
+            return free, free_first
+        rest = np.array([v for v in range(cost.shape[0]) if v not in set(kept.values())], dtype=np.int64)
+        sc = start_cost[:, rest].copy()
+        lead_s = np.zeros(len(start_cost))
+        for r, j in kept.items():  # this robot starts from its goal, that far away
+            lead_s[r] = start_cost[r, j]
+            sc[r] = start_cost[r, j] + cost[j, rest]
+        held = min_makespan_routes(sc, cost[np.ix_(rest, rest)], self.routing)
+        held_makespan = max(
+            c if route else lead_s[r]
+            for r, (route, c) in enumerate(zip(held.routes, held.route_costs_s, strict=True))
+        )
+        s = self.settings
+        if free.makespan_s < held_makespan * (1.0 - s.keep_fraction) - s.keep_s:
+            return free, free_first
+        held_first: list[int | None] = []
+        for r, route in enumerate(held.routes):
+            if r in kept:
+                held_first.append(kept[r])
+            else:
+                ok = route and sc[r, route[0]] < UNREACHABLE_COST_S
+                held_first.append(int(rest[route[0]]) if ok else None)
+        routes = Routes(
+            [
+                ([kept[r]] if r in kept else []) + [int(rest[v]) for v in route]
+                for r, route in enumerate(held.routes)
+            ],
+            list(held.route_costs_s),
+        )
+        return routes, held_first
 
     def _times(
         self,
@@ -211,6 +302,10 @@ class RoutingCoordinator(Coordinator):
         gain = np.ones(n) if ctx.goal_gain is None else np.asarray(ctx.goal_gain, dtype=float)
         cluster = np.arange(n) if ctx.goal_cluster is None else np.asarray(ctx.goal_cluster)
         order = np.lexsort((np.arange(n), -gain))  # highest gain first, index order on ties
+        fresh = np.ones(n, dtype=bool)  # not near a goal just reached: what it sees is being merged
+        for xyz, _ in self.reached:
+            fresh &= np.hypot(goals[:, 0] - xyz[0], goals[:, 1] - xyz[1]) > self.settings.keep_radius_m
+        order = order[fresh[order]]
         _, first = np.unique(cluster[order], return_index=True)
         best = order[np.sort(first)][: self.settings.max_viewpoints]
         kept = [k for k in matches.values() if k is not None]
@@ -232,11 +327,17 @@ class RoutingCoordinator(Coordinator):
         return out
 
     def _follow(self, goals: np.ndarray, ctx: CoordinationContext, matches: dict[str, int | None]) -> None:
-        """Move each kept goal to where its viewpoint is now (it may shift a little between cycles)."""
+        """Keep each robot's goal where it is (a moved goal would make the robot plan again), with the yaw
+        of the viewpoint that matches it now."""
         for n, k in matches.items():
             if k is not None:
-                yaw = None if ctx.goal_yaw_rad is None else float(ctx.goal_yaw_rad[k])
-                self.current[n] = _Kept(goals[k].copy(), yaw)
+                self.current[n] = self._kept_goal(self.current[n], ctx, k)
+
+    @staticmethod
+    def _kept_goal(kept: _Kept, ctx: CoordinationContext, k: int) -> _Kept:
+        """Return the kept goal where it was sent, with the yaw of its matching viewpoint ``k`` now."""
+        yaw = None if ctx.goal_yaw_rad is None else float(ctx.goal_yaw_rad[k])
+        return _Kept(kept.xyz.copy(), yaw)
 
     def _assignment(self, names: list[str]) -> Assignment:
         """Return the kept goals as an Assignment."""

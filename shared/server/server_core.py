@@ -287,6 +287,8 @@ class ServerCore:
         poses = {n: self.robots[n].pose_root for n in auto}
         robots_xy = {n: (p.x, p.y) for n, p in poses.items()}
         plan = self.coordinator.plan(goals, robots_xy, self._context(poses, now_s))
+        for g in plan.observed:  # seen from up close and still unexplorable: offered no more
+            self.unreachable.add(np.asarray(g, dtype=float))
         chosen = plan.goals
         chosen.update({n: g for n, g in self.manual_root.items() if n in self.robots})
         out: dict[str, tuple[float, float, float] | None] = {}

@@ -236,3 +236,21 @@ def test_the_server_keeps_clusters_and_no_yaws_for_voronoi():
     out = server.cycle(1.0)
     assert server.goal_source is GoalSource.CLUSTERS and server.merged_planning is None
     assert out.yaws == {}
+
+
+def test_a_reached_goal_is_released_then_reported_if_it_stays():
+    goals = np.array([[2.0, 0.0, 0.3], [-3.0, 0.0, 0.3]])
+    yaws = np.array([0.5, 0.0])
+    coord = RoutingCoordinator()
+    ctx = CoordinationContext(travel_times=euclid_times, goal_yaw_rad=yaws, robot_yaw_rad={"r1": 0.0})
+    np.testing.assert_array_equal(coord.plan(goals, {"r1": (1.0, 0.0)}, ctx).goals["r1"], goals[0])
+    ctx.now_s, ctx.robot_yaw_rad = 0.5, {"r1": 0.0}  # at the goal, not yet turned to its yaw: kept
+    np.testing.assert_array_equal(coord.plan(goals, {"r1": (2.0, 0.0)}, ctx).goals["r1"], goals[0])
+    ctx.now_s, ctx.robot_yaw_rad = 1.0, {"r1": 0.45}  # turned: reached, the next goal at once
+    out = coord.plan(goals, {"r1": (2.0, 0.0)}, ctx)
+    np.testing.assert_array_equal(out.goals["r1"], goals[1])
+    assert out.observed == []
+    ctx.now_s = 3.5  # still offered after observe_s: seen from up close and unexplorable
+    out = coord.plan(goals, {"r1": (1.0, 0.0)}, ctx)
+    assert len(out.observed) == 1
+    np.testing.assert_array_equal(out.observed[0], goals[0])
