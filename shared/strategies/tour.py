@@ -30,6 +30,7 @@ import numpy as np
 
 from shared.control.waypoint_follower import ControlLimits
 from shared.coordination.coordinator import GoalSource as ServerGoalSource
+from shared.exploration.goal_set import DropReason
 from shared.exploration.viewpoints import (
     MIN_VIEWPOINT_GAIN_VOXELS,
     ViewpointFinder,
@@ -239,7 +240,8 @@ class Tour(ExplorationStrategy):
         yaw = float(self.plan.yaws[k]) if k is not None else 0.0
         if self.finder.gain_at(float(goal[0]), float(goal[1]), yaw) >= self.settings.min_gain_voxels:
             self.finder.give_up_seen(float(goal[0]), float(goal[1]), yaw)
-            ctx.unreachable.add(goal)
+            with ctx.unreachable.dropping_as(DropReason.OBSERVED_UNEXPLORABLE):
+                ctx.unreachable.add(goal)
         self._plan_s = -math.inf  # plan afresh for the next goal
 
     # -- one planning round --------------------------------------------------------------------------

@@ -133,3 +133,22 @@ def test_tour_is_registered_with_the_routing_coordinator_and_no_arrival_scan():
     assert s.name == "tour" and s.coordinator == "routing" and s.scan_on_arrival is False
     with pytest.raises(ValueError):
         TourSettings(min_gain_voxels=0)
+
+
+def test_a_viewpoint_reached_that_still_promises_its_gain_is_dropped_as_observed():
+    from shared.boundary import Boundary
+    from shared.exploration.goal_set import GoalSet
+    from shared.mapping.voxel_map import VoxelMap
+    from shared.strategies.base import ExplorationContext
+    from tests.shared.exploration.scan_world import scan
+
+    vmap = VoxelMap(0.05)
+    scan(vmap, -1.5, 0.0, 0.0)
+    tour = Tour()
+    ctx = ExplorationContext(vmap, Pose2D(-1.5, 0.0, 0.0), Boundary(AREA), GoalSet(0.15), 0.0,
+                             np.random.default_rng(0))
+    goals = tour.candidates(ctx)
+    assert len(goals) > 0 and tour.goal_yaw(goals[0]) is not None
+    tour.on_finished(goals[0], ctx)  # nothing new was seen from it: its promise was not kept
+    assert ctx.unreachable.contains(goals[0])
+    assert ctx.unreachable.dropped_counts()["observed_unexplorable"] == 1
