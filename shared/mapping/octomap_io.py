@@ -61,9 +61,7 @@ def _node_pyramid(states: np.ndarray, lo_index) -> tuple[list[np.ndarray], list[
     lo_key = np.asarray(lo_index, dtype=np.int64) + KEY_OFFSET
     if np.any(lo_key < 0) or np.any(lo_key + np.asarray(states.shape) > 2 * KEY_OFFSET):
         raise ValueError("voxel indices exceed OctoMap's 16-bit key range")
-    codes = np.zeros(states.shape, dtype=np.uint8)
-    codes[states == FREE] = FREE_LEAF
-    codes[states == OCCUPIED] = OCCUPIED_LEAF
+    codes = _leaf_codes(np.ascontiguousarray(states, dtype=np.int8))
     levels, keys_lo = [codes], [lo_key]
     for _ in range(TREE_DEPTH):
         codes, lo_key = _merge_octants(codes, lo_key)
@@ -72,17 +70,49 @@ def _node_pyramid(states: np.ndarray, lo_index) -> tuple[list[np.ndarray], list[
     return levels, keys_lo
 
 
+@numba.njit(cache=True)
+def _leaf_codes(states):
+    """Return the leaf code of every voxel: FREE_LEAF, OCCUPIED_LEAF, or UNKNOWN_NODE for the rest."""
+    codes = np.zeros(states.shape, dtype=np.uint8)
+    flat_states, flat_codes = states.reshape(-1), codes.reshape(-1)
+    for i in range(flat_states.size):
+        if flat_states[i] == FREE:
+            flat_codes[i] = FREE_LEAF
+        elif flat_states[i] == OCCUPIED:
+            flat_codes[i] = OCCUPIED_LEAF
+    return codes
+
+
 def _merge_octants(codes: np.ndarray, lo_key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Return the parent level: a pruned leaf where all 8 children share a leaf code, else an inner node."""
+    """Return the parent level: a pruned leaf where all 8 children share a leaf code, else an inner node.
+
+    Children outside the grid (the level's lowest key may be odd) count as unknown."""
     pad_before = lo_key % 2
-    pad_after = (lo_key + np.asarray(codes.shape)) % 2
-    padded = np.pad(codes, list(zip(pad_before, pad_after, strict=True)), constant_values=UNKNOWN_NODE)
-    nx, ny, nz = (s // 2 for s in padded.shape)
-    octants = padded.reshape(nx, 2, ny, 2, nz, 2).transpose(0, 2, 4, 1, 3, 5).reshape(nx, ny, nz, 8)
-    lo, hi = octants.min(axis=-1), octants.max(axis=-1)
-    # All children equal: unknown stays absent, equal leaves prune, all-inner stays inner.
-    parent = np.where(lo == hi, lo, INNER_NODE).astype(np.uint8)
+    shape = (np.asarray(codes.shape) + pad_before + (lo_key + np.asarray(codes.shape)) % 2) // 2
+    parent = _merge_octants_kernel(codes, pad_before, shape)
     return parent, (lo_key - pad_before) // 2
+
+
+@numba.njit(cache=True)
+def _merge_octants_kernel(codes, pad_before, shape):
+    """Return the parents' codes: their children's code when all 8 agree, else INNER_NODE."""
+    parent = np.empty((shape[0], shape[1], shape[2]), dtype=np.uint8)
+    nx, ny, nz = codes.shape
+    for px in range(shape[0]):
+        for py in range(shape[1]):
+            for pz in range(shape[2]):
+                lo, hi = 255, 0
+                for pos in range(8):
+                    x = 2 * px + (pos & 1) - pad_before[0]
+                    y = 2 * py + ((pos >> 1) & 1) - pad_before[1]
+                    z = 2 * pz + ((pos >> 2) & 1) - pad_before[2]
+                    c = 0
+                    if 0 <= x < nx and 0 <= y < ny and 0 <= z < nz:
+                        c = codes[x, y, z]
+                    lo, hi = min(lo, c), max(hi, c)
+                # All children equal: unknown stays absent, equal leaves prune, all-inner stays inner.
+                parent[px, py, pz] = lo if lo == hi else INNER_NODE
+    return parent
 
 
 @numba.njit(cache=True)

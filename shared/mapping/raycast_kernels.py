@@ -2,8 +2,9 @@
 
 Conventions shared with OctoMap (OcTreeBaseImpl / OccupancyOcTreeBase): voxel index i = floor(x * (1/res))
 along each axis (OctoMap key = i + 32768), voxel centre (i + 0.5) * res. The grid holds float32 log-odds,
-NaN for never-observed voxels. ``stamp`` records the id of the last scan that updated each voxel, which is
-how each voxel gets at most one update per scan without building OctoMap's key sets.
+NaN for never-observed voxels. Each voxel gets at most one update per scan without building OctoMap's key
+sets: a byte mask over the scan's box collects what the rays hit and pass, then applies it once (``stamp``,
+the id of the last scan that updated each voxel, deduplicates the rare voxel outside that box).
 
 Argument bundles: ``grid_lo`` is the (x, y, z) global index of grid voxel [0, 0, 0]; ``model`` is the
 float32 log-odds (hit, miss, clamp_lo, clamp_hi); points are (x, y, z) tuples in metres.
@@ -15,6 +16,12 @@ import math
 
 import numba
 import numpy as np
+
+# Bits of the per-scan byte mask: a voxel some ray ends in (occupied), a voxel some ray passes (free).
+MARK_HIT = np.uint8(2)
+MARK_MISS = np.uint8(1)
+# Voxels of margin around the scan's reach in the mask: a walk may step past its end voxel by rounding.
+MARK_MARGIN_VOXELS = 2
 
 
 @numba.njit(cache=True)
@@ -51,10 +58,12 @@ def _nearest_border_axis(t_x, t_y, t_z):
 
 
 @numba.njit(cache=True)
-def _clear_ray(logodds, stamp, scan_id, grid_lo, res, start, end, model):
-    """Miss-update every voxel the segment start->end traverses, the end voxel excluded (computeRayKeys).
+def _clear_ray(logodds, stamp, scan_id, grid_lo, res, start, end, model, mark, mark_lo):
+    """Mark every voxel the segment start->end traverses, the end voxel excluded (computeRayKeys), as missed.
 
-    Voxels off the grid (outside the z range) are skipped; voxels already updated this scan are left alone.
+    Voxels inside the scan's mark box only get their MISS bit (applied later, once per voxel); a voxel
+    outside it (the box has a margin, so only a walk that rounding sent astray) is miss-updated at once,
+    deduplicated by ``stamp``. Voxels off the grid (outside the z range) are skipped.
     """
     kx, ky, kz = _voxel_index(start, res)
     end_x, end_y, end_z = _voxel_index(end, res)
@@ -70,14 +79,15 @@ def _clear_ray(logodds, stamp, scan_id, grid_lo, res, start, end, model):
     step_x, t_x, dt_x = _axis_setup(start[0], dx / norm, kx, res)
     step_y, t_y, dt_y = _axis_setup(start[1], dy / norm, ky, res)
     step_z, t_z, dt_z = _axis_setup(start[2], dz / norm, kz, res)
-    gx, gy, gz = grid_lo
-    nx, ny, nz = logodds.shape
+    mx, my, mz = mark_lo
+    mnx, mny, mnz = mark.shape
     while True:
-        # The per-voxel update stays inline: a call taking the arrays costs refcounting on every voxel.
-        x, y, z = kx - gx, ky - gy, kz - gz
-        if 0 <= x < nx and 0 <= y < ny and 0 <= z < nz and stamp[x, y, z] != scan_id:
-            stamp[x, y, z] = scan_id
-            logodds[x, y, z] = _updated_logodds(logodds[x, y, z], model[1], model)
+        # The per-voxel work stays inline: a call taking the arrays costs refcounting on every voxel.
+        lx, ly, lz = kx - mx, ky - my, kz - mz
+        if 0 <= lx < mnx and 0 <= ly < mny and 0 <= lz < mnz:
+            mark[lx, ly, lz] |= MARK_MISS
+        else:
+            _miss_update_now(logodds, stamp, scan_id, grid_lo, kx, ky, kz, model)
         dim = _nearest_border_axis(t_x, t_y, t_z)
         if dim == 0:
             kx += step_x
@@ -93,6 +103,16 @@ def _clear_ray(logodds, stamp, scan_id, grid_lo, res, start, end, model):
         # Rounding can make the walk miss the end voxel; stop once past the segment's length.
         if min(t_x, t_y, t_z) > length:
             return
+
+
+@numba.njit(cache=True)
+def _miss_update_now(logodds, stamp, scan_id, grid_lo, kx, ky, kz, model):
+    """Miss-update global voxel (kx, ky, kz) unless it is off the grid or this scan updated it already."""
+    x, y, z = kx - grid_lo[0], ky - grid_lo[1], kz - grid_lo[2]
+    nx, ny, nz = logodds.shape
+    if 0 <= x < nx and 0 <= y < ny and 0 <= z < nz and stamp[x, y, z] != scan_id:
+        stamp[x, y, z] = scan_id
+        logodds[x, y, z] = _updated_logodds(logodds[x, y, z], model[1], model)
 
 
 @numba.njit(cache=True)
@@ -113,26 +133,81 @@ def _cut_at_max_range(start, end, max_range):
 
 
 @numba.njit(cache=True)
+def _mark_box(origin, res, hits, max_range_ends, max_range):
+    """Return the lowest global voxel index and the shape of the box holding every ray of the scan (cut at
+    ``max_range``) with MARK_MARGIN_VOXELS of margin."""
+    start = (origin[0], origin[1], origin[2])
+    ox, oy, oz = _voxel_index(start, res)
+    lo_x, lo_y, lo_z, hi_x, hi_y, hi_z = ox, oy, oz, ox, oy, oz
+    for rays in (hits, max_range_ends):
+        for i in range(rays.shape[0]):
+            end = _cut_at_max_range(start, (rays[i, 0], rays[i, 1], rays[i, 2]), max_range)
+            ex, ey, ez = _voxel_index(end, res)
+            lo_x, lo_y, lo_z = min(lo_x, ex), min(lo_y, ey), min(lo_z, ez)
+            hi_x, hi_y, hi_z = max(hi_x, ex), max(hi_y, ey), max(hi_z, ez)
+    m = MARK_MARGIN_VOXELS
+    lo = (lo_x - m, lo_y - m, lo_z - m)
+    shape = (hi_x - lo_x + 1 + 2 * m, hi_y - lo_y + 1 + 2 * m, hi_z - lo_z + 1 + 2 * m)
+    return lo, shape
+
+
+@numba.njit(cache=True)
 def integrate_scan(logodds, stamp, scan_id, grid_lo, res, origin, hits, max_range_ends, max_range, model):
     """Integrate one scan like OctoMap's insertPointCloud(cloud, origin, max_range, False, False).
 
     Hits within ``max_range`` (metres, < 0 for unlimited) mark their end voxel occupied and the voxels before
     it free; longer hits and all ``max_range_ends`` only clear, cut at ``max_range``. Each voxel is updated at
-    most once and an occupied end voxel wins over free space, because hits are applied before any clearing.
+    most once and an occupied end voxel wins over free space.
+
+    Two passes over a byte mask of the scan's box: the walks set HIT and MISS bits, then every marked voxel
+    on the grid is updated once (HIT wins). The result does not depend on the order of the updates, so it is
+    the one-pass walk's (update as visited, deduplicated by ``stamp``), with the walks touching a small mask
+    instead of the whole grid.
     """
     start = (origin[0], origin[1], origin[2])
-    gx, gy, gz = grid_lo
-    nx, ny, nz = logodds.shape
+    mark_lo, mark_shape = _mark_box(origin, res, hits, max_range_ends, max_range)
+    mark = np.zeros(mark_shape, dtype=np.uint8)
+    mx, my, mz = mark_lo
     for i in range(hits.shape[0]):
         end = (hits[i, 0], hits[i, 1], hits[i, 2])
         if _beyond_range(start, end, max_range):
             continue
         kx, ky, kz = _voxel_index(end, res)
-        x, y, z = kx - gx, ky - gy, kz - gz
-        if 0 <= x < nx and 0 <= y < ny and 0 <= z < nz and stamp[x, y, z] != scan_id:
-            stamp[x, y, z] = scan_id
-            logodds[x, y, z] = _updated_logodds(logodds[x, y, z], model[0], model)
+        mark[kx - mx, ky - my, kz - mz] = MARK_HIT
     for rays in (hits, max_range_ends):
         for i in range(rays.shape[0]):
             end = _cut_at_max_range(start, (rays[i, 0], rays[i, 1], rays[i, 2]), max_range)
-            _clear_ray(logodds, stamp, scan_id, grid_lo, res, start, end, model)
+            _clear_ray(logodds, stamp, scan_id, grid_lo, res, start, end, model, mark, mark_lo)
+    _apply_marks(logodds, grid_lo, mark, mark_lo, model)
+
+
+@numba.njit(cache=True)
+def _apply_marks(logodds, grid_lo, mark, mark_lo, model):
+    """Update every marked voxel of the mask that lies on the grid once: hit if HIT is set, else miss."""
+    gx, gy, gz = grid_lo
+    mx, my, mz = mark_lo
+    nx, ny, nz = logodds.shape
+    x0, x1 = max(mx - gx, 0), min(mx + mark.shape[0] - gx, nx)
+    y0, y1 = max(my - gy, 0), min(my + mark.shape[1] - gy, ny)
+    z0, z1 = max(mz - gz, 0), min(mz + mark.shape[2] - gz, nz)
+    for x in range(x0, x1):
+        for y in range(y0, y1):
+            for z in range(z0, z1):
+                m = mark[x + gx - mx, y + gy - my, z + gz - mz]
+                if m != 0:
+                    delta = model[0] if m & MARK_HIT else model[1]
+                    logodds[x, y, z] = _updated_logodds(logodds[x, y, z], delta, model)
+
+
+@numba.njit(cache=True)
+def classify_into(values, threshold, unknown, free, occupied, out):
+    """Write each float32 log-odds value's state into ``out`` (same size, int8): NaN unknown, >= threshold
+    occupied (OctoMap's isNodeOccupied), else free."""
+    for i in range(values.size):
+        v = values[i]
+        if np.isnan(v):
+            out[i] = unknown
+        elif v >= threshold:
+            out[i] = occupied
+        else:
+            out[i] = free

@@ -15,7 +15,7 @@ import numpy as np
 
 from shared.mapping import FREE, OCCUPIED, UNKNOWN
 from shared.mapping.octomap_io import states_to_bt_bytes
-from shared.mapping.raycast_kernels import integrate_scan
+from shared.mapping.raycast_kernels import classify_into, integrate_scan
 
 # Grid growth step in x and y, in voxels; extents stay multiples of it so that growth is rare.
 CHUNK_VOXELS = 64
@@ -279,8 +279,10 @@ class VoxelMap:
 
     def _classify(self, logodds_values: np.ndarray) -> np.ndarray:
         """Return int8 states for log-odds values: NaN unknown, >= threshold occupied (isNodeOccupied)."""
-        occupied = np.where(logodds_values >= self._threshold, OCCUPIED, FREE)
-        return np.where(np.isnan(logodds_values), UNKNOWN, occupied).astype(np.int8)
+        values = np.ascontiguousarray(logodds_values, dtype=np.float32)
+        states = np.empty(values.shape, dtype=np.int8)
+        classify_into(values.reshape(-1), self._threshold, UNKNOWN, FREE, OCCUPIED, states.reshape(-1))
+        return states
 
     def _logodds_block(self, lo_index: np.ndarray, shape: np.ndarray) -> np.ndarray:
         """Return log-odds over a global index box, NaN where it lies outside the allocated grid."""
