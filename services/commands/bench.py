@@ -88,7 +88,8 @@ def bench_server() -> int:
     for world, counts in (("thesis-multi", (1, 2, 3, 8)), (SCALE_WORLD, (SCALE_ROBOTS,))):
         for r in measure(load_world(world), counts):
             print(
-                f"server {world} 5 cm, {r['robots']} robot(s): median {r['median_ms']:.1f} ms, "
+                f"server {world} 5 cm, {r['robots']} robot(s): median {r['median_ms']:.1f} ms "
+                f"(CPU {r['median_cpu_ms']:.1f} ms), "
                 f"p95 {r['p95_ms']:.1f} ms over {r['cycles']} cycles (merge {r['merge_median_ms']:.1f}, "
                 f"Algorithm 1 {r['evaluate_median_ms']:.1f} over {r['clusters_evaluated_median']:.0f} of "
                 f"{r['clusters_total']} cluster columns, assign {r['assign_median_ms']:.1f} ms; "
