@@ -51,7 +51,7 @@ class RoutingCoordinatorSettings:
     observe_s: float = 2.0  # ... and a viewpoint still there this long after was seen and is unexplorable
     max_speed_mps: float = _LIMITS.max_speed_mps  # straight-line fallback only (no context)
     max_yaw_rate_radps: float = _LIMITS.max_yaw_rate_radps
-    time_limit_s: float = 0.05
+    time_limit_s: float = 0.04  # per solve; a solve with held goals runs two
 
     def __post_init__(self) -> None:
         if self.max_viewpoints < 1 or self.solve_period_s <= 0.0 or not 0.0 <= self.keep_fraction < 1.0:
