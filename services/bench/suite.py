@@ -76,6 +76,21 @@ def all_systems(other_worlds: list[str], max_robots: dict[str, int]) -> list[Sys
     return [s for s in out if not (s.robots == 1 and s.strategy in ("burgard", "oens-independent"))]
 
 
+SCALE_WORLD = "campus-20x20"  # the scaling suite's 20 x 20 m world
+SCALE_COUNTS = [1, 2, 4, 8]
+SCALE_STRATEGIES = ("oens", "burgard", "tour", REFERENCE)  # tour once it is registered (the planner issue)
+
+
+def scale_strategies(known: list[str]) -> list[str]:
+    """Return the scaling suite's strategies that are registered, in SCALE_STRATEGIES order."""
+    return [s for s in SCALE_STRATEGIES if s in known]
+
+
+def scale_systems(strategies: list[str], counts: list[int]) -> list[System]:
+    """Return every strategy at every robot count on the scaling world (the oracle too: it plans fleets)."""
+    return [System("scale", SCALE_WORLD, n, s) for s in strategies for n in counts]
+
+
 def jobs_for(systems: list[System], runs: int, max_sim_s: float) -> list[Job]:
     """Return ``runs`` seeded jobs (seeds 1..runs) per system."""
     return [Job(s, seed, max_sim_s) for s in systems for seed in range(1, runs + 1)]
