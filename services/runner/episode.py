@@ -239,6 +239,9 @@ def summary_from_metrics(
         "per_robot": m["per_robot"],
         "strategy_settings": strategy_settings,
         "merge": m.get("merge"),  # initial poses unknown: each robot's registration against the truth
+        # Gained later (the contract only gains fields): what the collisions touched.
+        "collisions_robot_total": m.get("collisions_robot_total", 0),
+        "collisions_world_total": m.get("collisions_world_total", 0),
     }
 
 
