@@ -23,8 +23,8 @@ def world():
 def _sim(world, mode: str = "known") -> SimService:
     net = InMemoryNetwork()
     backend = PyBulletSim(world, seed=0)
-    return SimService(SimServiceSettings(fleet="t", world=world.name, initial_poses=mode), net.endpoint("sim"),
-                      backend, world)
+    settings = SimServiceSettings(fleet="t", world=world.name, initial_poses=mode)
+    return SimService(settings, net.endpoint("sim"), backend, world)
 
 
 @pytest.mark.parametrize(
