@@ -3,7 +3,10 @@ voxels for the 3D view."""
 
 from __future__ import annotations
 
+import hashlib
 import math
+import threading
+from collections import OrderedDict
 from typing import Annotated, Literal
 
 import numpy as np
@@ -11,7 +14,7 @@ from fastapi import APIRouter, Depends, HTTPException, Query
 from fastapi.responses import Response
 
 from services.dashboard.deps import ViewDep, query_params
-from services.dashboard.fleet_view import FleetView
+from services.dashboard.fleet_view import FleetView, Map2D
 from services.dashboard.models import VoxelsOut
 from services.dashboard.render import map_headers, render_png
 
@@ -32,6 +35,26 @@ VoxelFormat = Annotated[
 
 router = APIRouter(prefix="/api", tags=["read"])
 
+# Pictures kept, by (map, scale): the server's 2D map changes once per cycle, and pages poll faster.
+PNG_CACHE_SIZE = 4
+_png_cache: OrderedDict[tuple, bytes] = OrderedDict()
+_png_lock = threading.Lock()
+
+
+def cached_png(m: Map2D, scale: int) -> bytes:
+    """Return render_png(m, scale), made once per distinct map and scale (the last PNG_CACHE_SIZE kept)."""
+    key = (hashlib.blake2b(m.cells.tobytes(), digest_size=16).digest(), m.cells.shape, m.origin, m.res, scale)
+    with _png_lock:
+        if key in _png_cache:
+            _png_cache.move_to_end(key)
+            return _png_cache[key]
+    png = render_png(m, scale)
+    with _png_lock:
+        _png_cache[key] = png
+        while len(_png_cache) > PNG_CACHE_SIZE:
+            _png_cache.popitem(last=False)
+    return png
+
 
 def _no_map(view: FleetView) -> HTTPException:
     """Return the 503 for a server that did not answer the map query."""
@@ -51,7 +74,7 @@ def map_png(view: ViewDep, scale: Scale = DEFAULT_SCALE) -> Response:
         raise _no_map(view)
     if m.cells.size == 0:
         raise HTTPException(404, "the merged map is empty")
-    return Response(render_png(m, scale), media_type=PNG, headers=map_headers(m))
+    return Response(cached_png(m, scale), media_type=PNG, headers=map_headers(m))
 
 
 @router.get(
