@@ -58,10 +58,11 @@ COST_GRID_FACTOR = 2
 class TourSettings:
     """Viewpoints, tour and goal keeping; metres, seconds, radians, voxel counts."""
 
-    # Below this a viewpoint is not worth driving to: four times the viewpoints' floor, since a trip costs
-    # the robot a stop and a turn (3 s or more), and what one such view leaves unseen is under 0.1 % of a
-    # room of the thesis's size (about 1e5 scored voxels at 5 cm).
-    min_gain_voxels: int = 4 * MIN_VIEWPOINT_GAIN_VOXELS
+    # Below this a viewpoint is not worth driving to: twice the viewpoints' floor, since a trip costs the
+    # robot a stop and a turn (3 s or more). Counts are ray-sampled (10 degree azimuths): the shadow of a
+    # 0.5 m box seen from 2 m counts about 50, so a higher floor ends a cluttered hall early (4x ended
+    # cluttered-hall at 94.8 %).
+    min_gain_voxels: int = 2 * MIN_VIEWPOINT_GAIN_VOXELS
     # The gain's ray set and sampling, lighter than the done check's default (a decision within 50 ms).
     candidates_per_cluster: int = 12
     elevation_rays: int = 5
