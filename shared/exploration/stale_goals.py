@@ -129,14 +129,14 @@ class StaleGoalFilter:
         dt = 0.0 if self._last_s is None else min(now_s - self._last_s, MAX_LOOK_PER_CALL_S)
         self._last_s = now_s
         poses = [r for r in robots if isinstance(r, Pose2D)]
-        if len(goals) == 0 or not poses or vmap is None or dt == 0.0:
+        if len(goals) == 0 or not poses or vmap is None:
             return 0
         marked = 0
         seen = goals_in_view(goals, poses, vmap, self.sensor, self.near_m, self.cluster_size_m)
         for goal in goals[seen]:
             key = goal_key(goal)
-            self._seen_s[key] = self._seen_s.get(key, 0.0) + dt
-            if self._seen_s[key] >= self.stale_after_s:
+            self._seen_s[key] = self._seen_s.get(key, 0.0) + dt  # a first look (dt 0) is recorded too
+            if dt > 0.0 and self._seen_s[key] >= self.stale_after_s:
                 marked += int(unreachable.add(goal, DropReason.OBSERVED_UNEXPLORABLE))
         return marked
 
