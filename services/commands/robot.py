@@ -37,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--pose", default=None, metavar="X,Y,YAW",
                    help="ask the sim to spawn this robot at world x, y (m) and yaw (degrees), known to the "
                    "fleet or not (with --initial-poses unknown the server registers it); refused if "
-                   "outside the world or in collision")
+                   "outside the world or in collision (a negative X: --pose=-1,2,0)")
     add_strategy_settings_flags(p)
     names = p.add_mutually_exclusive_group()
     names.add_argument("--name-from-hostname", action="store_true",
