@@ -256,9 +256,11 @@ class ViewpointFinder:
         return self.caster.gain_at(self.frontier, x, y, yaw_rad)
 
     def give_up_seen(self, x: float, y: float, yaw_rad: float) -> int:
-        """The robot looked from pose (x, y, yaw): give up on the unknown voxels it should have seen there
-        and did not (they count no gain from now on); return how many."""
-        return self.frontier.give_up(self.caster.seen(self.frontier, x, y, yaw_rad))
+        """The robot looked from pose (x, y, yaw): give up on the frontier voxels it should have seen there
+        and did not (they count no gain from now on); return how many. Only the frontier: the unknown
+        behind it was never in plain view, and giving it up too ended a cluttered hall at 94.8 %."""
+        seen = self.caster.seen(self.frontier, x, y, yaw_rad)
+        return self.frontier.give_up(seen & self.frontier.frontier)
 
     def _recast_near(self, cand: _Candidates, box: tuple) -> _Candidates:
         """Cast again the best poses (those that could be returned) that see into the changed ``box``: the

@@ -91,7 +91,10 @@ def test_giving_up_what_a_viewpoint_should_see_removes_its_gain():
     vp = finder.find(vmap, AREA, GoalSet(0.15), stand)
     b = int(np.argmax(vp.gain))
     x, y, _ = vp.xyz[b]
-    assert finder.give_up_seen(x, y, vp.yaw_rad[b]) > 0
+    before = finder.frontier.frontier_count()
+    given = finder.give_up_seen(x, y, vp.yaw_rad[b])
+    assert given > 0
     again = finder.find(vmap, AREA, GoalSet(0.15), stand)
-    assert finder.gain_at(x, y, vp.yaw_rad[b]) == 0
+    assert finder.frontier.frontier_count() == before - given  # those frontier voxels are gone for good
+    assert finder.gain_at(x, y, vp.yaw_rad[b]) < vp.gain[b]
     assert again.gain.sum() < vp.gain.sum()
