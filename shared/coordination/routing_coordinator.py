@@ -11,9 +11,9 @@ makespan (the time until the last robot is done), and send each robot to the fir
 - When: again every ``solve_period_s``; at once when a robot joins or drops, or when a robot's goal is no
   longer a viewpoint (it was seen, or found unreachable). Between solves each robot keeps its goal.
 - Hysteresis: each solve also routes with every robot first finishing its current goal (a viewpoint
-  still within ``keep_radius_m`` of it; the goal's position stays as sent, so the robot need not plan
-  again); the free routes replace those only when their makespan is shorter by ``keep_fraction`` and
-  ``keep_s``, so two (nearly) equal choices do not make a robot flap between them.
+  still within ``keep_radius_m`` of it, sent where it is now); the free routes replace those only when
+  their makespan is shorter by ``keep_fraction`` and ``keep_s``, so two (nearly) equal choices do not
+  make a robot flap between them.
 """
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ class RoutingCoordinatorSettings:
     solve_period_s: float = 1.0
     keep_fraction: float = 0.25  # a robot's current goal costs it this fraction less ...
     keep_s: float = 2.0  # ... and this many seconds less
-    keep_radius_m: float = 1.0  # a viewpoint this close to a robot's goal is that goal, moved a little
+    keep_radius_m: float = 0.5  # a viewpoint this close to a robot's goal is that goal, moved a little
     arrived_m: float = 0.35  # a robot this close to its goal, facing its yaw, has reached it ...
     facing_rad: float = 0.35
     observe_s: float = 2.0  # ... and a viewpoint still there this long after was seen and is unexplorable
@@ -115,6 +115,7 @@ class RoutingCoordinator(Coordinator):
         self.last_routes: Routes | None = None  # the last solve's routes, over ``last_nodes``
         self.last_nodes = np.zeros(0, dtype=np.int64)  # goal indices of the last solve's nodes
         self.reached: list[tuple[np.ndarray, float]] = []  # goals robots reached (root xyz, when)
+        self._goals = np.zeros((0, 3))  # this call's goals
 
     def assign(
         self, goals: np.ndarray, robots: dict[str, tuple[float, float]]
@@ -131,6 +132,7 @@ class RoutingCoordinator(Coordinator):
         if not names or len(goals) == 0:
             self.current = {n: None for n in names}
             return Assignment({n: None for n in names})
+        self._goals = goals
         arrived = self._arrivals(robots, names, context)
         observed = self._observed(goals, context.now_s)
         matches = self._match_kept(goals, names)
@@ -227,7 +229,7 @@ class RoutingCoordinator(Coordinator):
             if j is None:
                 self.current[n] = None
             elif r in kept and j == kept[r]:
-                self.current[n] = self._kept_goal(previous[n], ctx, int(nodes[j]))  # the same: no re-plan
+                self.current[n] = self._kept_goal(previous[n], ctx, int(nodes[j]))  # held
             else:
                 k = int(nodes[j])
                 self.current[n] = _Kept(goals[k].copy(), None if goal_yaw is None else float(goal_yaw[k]))
@@ -333,11 +335,12 @@ class RoutingCoordinator(Coordinator):
             if k is not None:
                 self.current[n] = self._kept_goal(self.current[n], ctx, k)
 
-    @staticmethod
-    def _kept_goal(kept: _Kept, ctx: CoordinationContext, k: int) -> _Kept:
-        """Return the kept goal where it was sent, with the yaw of its matching viewpoint ``k`` now."""
+    def _kept_goal(self, kept: _Kept, ctx: CoordinationContext, k: int) -> _Kept:
+        """Return the kept goal as its matching viewpoint ``k`` is now. (Holding the position as sent
+        stalled a fleet: a goal the robot found unreachable, and so ignored, kept being sent while a
+        viewpoint stayed near it.)"""
         yaw = None if ctx.goal_yaw_rad is None else float(ctx.goal_yaw_rad[k])
-        return _Kept(kept.xyz.copy(), yaw)
+        return _Kept(self._goals[k].copy(), yaw)
 
     def _assignment(self, names: list[str]) -> Assignment:
         """Return the kept goals as an Assignment."""
