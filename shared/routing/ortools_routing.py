@@ -22,8 +22,10 @@ COST_SCALE = 1000.0
 UNREACHABLE_COST_S = 1e6
 # Exhaustive search below this many nodes (open TSP: (n-1)! orders; 7! = 5040 is instant).
 EXACT_TSP_MAX_NODES = 8
-# Exhaustive makespan search below this many (assignment, order) pairs: R^V * V!.
-EXACT_VRP_MAX_ASSIGNMENTS = 5000
+# Exact makespan routing up to this many viewpoints: Held-Karp per robot (2^V V^2), then a subset DP over
+# the robots (R 3^V), in Python: 6 viewpoints for 8 robots take a few ms, 8 take ~0.3 s. OR-Tools'
+# time-limited search misses the optimum on such small instances, and its result depends on the load.
+EXACT_VRP_MAX_VIEWPOINTS = 6
 # Costs compared to this many decimals (s) when ranking exhaustive solutions, so float noise is no tie-break.
 COST_DIGITS = 9
 
@@ -136,25 +138,68 @@ def route_costs(routes: list[list[int]], start_cost: np.ndarray, cost: np.ndarra
     return out
 
 
+def _subset_paths(first_cost: np.ndarray, cost: np.ndarray) -> tuple[np.ndarray, list[list[int]]]:
+    """Held-Karp over subsets: each subset's least open-path cost from a start, and that path."""
+    n_v = len(first_cost)
+    full = 1 << n_v
+    g = np.full((full, n_v), math.inf)  # g[S, j]: least cost covering S, ending at j
+    back = np.full((full, n_v), -1, dtype=np.int64)
+    for j in range(n_v):
+        g[1 << j, j] = first_cost[j]
+    for mask in range(1, full):
+        for j in range(n_v):
+            if not mask >> j & 1 or mask == 1 << j:
+                continue
+            prev = mask ^ (1 << j)
+            cand = g[prev] + cost[:, j]
+            i = int(np.argmin(cand))
+            g[mask, j], back[mask, j] = cand[i], i
+    best = g.min(axis=1)
+    best[0] = 0.0
+    paths: list[list[int]] = [[]]
+    for mask in range(1, full):
+        j, m, path = int(np.argmin(g[mask])), mask, []
+        while j >= 0:
+            path.append(j)
+            j, m = int(back[m, j]), m ^ (1 << j)
+        paths.append(path[::-1])
+    return best, paths
+
+
 def _exact_min_makespan(start_cost: np.ndarray, cost: np.ndarray) -> list[list[int]]:
+    """Exact: each robot's best path per subset (Held-Karp), then the partition of least (makespan, total)."""
     n_r, n_v = start_cost.shape
-    best_key, best_routes = (math.inf, math.inf), [[] for _ in range(n_r)]
-    for assign in itertools.product(range(n_r), repeat=n_v):
-        routes = []
-        for r in range(n_r):
-            mine = [v for v in range(n_v) if assign[v] == r]
-            best_r, best_c = [], 0.0
-            if mine:
-                best_c = math.inf
-                for perm in itertools.permutations(mine):
-                    cst = float(start_cost[r, perm[0]]) + open_path_cost(list(perm), cost)
-                    if round(cst, COST_DIGITS) < round(best_c, COST_DIGITS):
-                        best_r, best_c = list(perm), cst
-            routes.append((best_r, best_c))
-        key = (round(max(c for _, c in routes), COST_DIGITS), round(sum(c for _, c in routes), COST_DIGITS))
-        if key < best_key:
-            best_key, best_routes = key, [r for r, _ in routes]
-    return best_routes
+    full = 1 << n_v
+    per_robot = [_subset_paths(start_cost[r], cost) for r in range(n_r)]
+    # h[S]: best (makespan, total) covering S with the robots so far, and the subset the last robot took.
+    h: list[tuple[float, float]] = [(0.0, 0.0)] + [(math.inf, math.inf)] * (full - 1)
+    choices: list[list[int]] = []
+    for r in range(n_r):
+        cost_r = per_robot[r][0]
+        nh: list[tuple[float, float]] = [(math.inf, math.inf)] * full
+        pick = [0] * full
+        for mask in range(full):
+            sub = mask
+            while True:  # every submask (the robot's share), including the empty one
+                rest = h[mask ^ sub]
+                key = (
+                    round(max(rest[0], float(cost_r[sub])), COST_DIGITS),
+                    round(rest[1] + float(cost_r[sub]), COST_DIGITS),
+                )
+                if key < nh[mask]:
+                    nh[mask], pick[mask] = key, sub
+                if sub == 0:
+                    break
+                sub = (sub - 1) & mask
+        h = nh
+        choices.append(pick)
+    routes: list[list[int]] = [[] for _ in range(n_r)]
+    mask = full - 1
+    for r in range(n_r - 1, -1, -1):
+        sub = choices[r][mask]
+        routes[r] = per_robot[r][1][sub] if sub else []
+        mask ^= sub
+    return routes
 
 
 def min_makespan_routes(
@@ -184,15 +229,11 @@ def min_makespan_routes(
         full[1:, 0] = UNREACHABLE_COST_S
         order = [v - 1 for v in open_tsp_order(full, 0, s)[1:]]
         return Routes([order], route_costs([order], sc, c))
-    if s.exact_small and _assignments(n_r, n_v) <= EXACT_VRP_MAX_ASSIGNMENTS:
+    if s.exact_small and n_v <= EXACT_VRP_MAX_VIEWPOINTS:
         routes = _exact_min_makespan(sc, c)
         return Routes(routes, route_costs(routes, sc, c))
     routes = _solve_vrp(sc, c, s)
     return Routes(routes, route_costs(routes, sc, c))
-
-
-def _assignments(n_r: int, n_v: int) -> float:
-    return float(n_r) ** n_v * math.factorial(n_v)
 
 
 def _solve_vrp(sc: np.ndarray, c: np.ndarray, s: RoutingSettings) -> list[list[int]]:

@@ -53,11 +53,10 @@ def brute_force_makespan(robots_xy: np.ndarray, goals_xy: np.ndarray) -> float:
 
 
 @pytest.mark.parametrize("seed", range(3))
-def test_makespan_matches_brute_force_for_3_robots_and_6_viewpoints(seed, monkeypatch):
-    # The shared solver's guided local search misses the optimum on some such instances (measured in
-    # docs/results/routing/FINDINGS.md); this checks what the coordinator adds (nodes, costs, first stops)
-    # with the solver's exhaustive path opened to this size.
-    monkeypatch.setattr(ortools_routing, "EXACT_VRP_MAX_ASSIGNMENTS", 3**6 * math.factorial(6))
+def test_makespan_matches_brute_force_for_3_robots_and_6_viewpoints(seed):
+    # Six viewpoints are within the shared solver's exact range (its guided local search missed the optimum
+    # on such instances: docs/results/routing/FINDINGS.md), so this checks the coordinator end to end.
+    assert ortools_routing.EXACT_VRP_MAX_VIEWPOINTS >= 6
     rng = np.random.default_rng(seed)
     robots_xy = rng.uniform(-4, 4, (3, 2))
     goals = np.column_stack([rng.uniform(-4, 4, (6, 2)), np.full(6, 0.3)])

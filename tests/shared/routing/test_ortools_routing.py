@@ -70,18 +70,29 @@ def _brute_makespan(sc: np.ndarray, c: np.ndarray) -> float:
 
 
 @pytest.mark.parametrize("seed", range(3))
-def test_makespan_routes_match_brute_force_three_robots_six_viewpoints(seed: int) -> None:
-    rng = np.random.default_rng(100 + seed)
-    full = _asymmetric(9, seed + 50)
+def test_makespan_search_path_gives_valid_routes_no_worse_than_one_robot(seed: int) -> None:
+    # Beyond the exact range OR-Tools' search is a heuristic under a time limit: it must return a valid
+    # split whose makespan is no worse than one robot doing everything (the split it starts from can be).
+    full = _asymmetric(14, seed + 50)
     sc, c = full[:3, 3:], full[3:, 3:]
-    sc = sc + rng.uniform(0, 1, size=sc.shape)
     routes = min_makespan_routes(sc, c, SOLVER)
+    assert sorted(v for r in routes.routes for v in r) == list(range(11))
+    assert routes.route_costs_s == pytest.approx(route_costs(routes.routes, sc, c))
+    alone = min(min_makespan_routes(sc[[r]], c, SOLVER).makespan_s for r in range(3))
+    assert routes.makespan_s <= alone + 1e-6
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_makespan_exact_path_matches_brute_force_three_robots_six_viewpoints(seed: int) -> None:
+    full = _asymmetric(9, seed + 70)
+    sc, c = full[:3, 3:], full[3:, 3:]
+    routes = min_makespan_routes(sc, c)  # 6 viewpoints: the exact subset DP, as the coordinator gets it
     assert sorted(v for r in routes.routes for v in r) == list(range(6))
     assert routes.route_costs_s == pytest.approx(route_costs(routes.routes, sc, c))
-    assert routes.makespan_s == pytest.approx(_brute_makespan(sc, c), rel=1e-6)
+    assert routes.makespan_s == pytest.approx(_brute_makespan(sc, c))
 
 
-def test_makespan_exact_path_for_tiny_instances() -> None:
+def test_makespan_exact_path_for_two_robots() -> None:
     full = _asymmetric(6, 3)
     sc, c = full[:2, 2:], full[2:, 2:]
     assert min_makespan_routes(sc, c).makespan_s == pytest.approx(_brute_makespan(sc, c))
