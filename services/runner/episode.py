@@ -45,6 +45,7 @@ class EpisodeConfig:
     overrides: StrategyOverrides = field(default_factory=StrategyOverrides)  # strategy/coordinator settings
     record: Path | None = None  # an MCAP file to record the bus to (services/recording)
     initial_poses: str = "known"  # "unknown": the server registers the robots (issue 15)
+    charge_compute: bool = False  # decisions' wall time as sim time (compute_charge.py); nondeterministic
 
 
 @dataclass
@@ -58,6 +59,7 @@ class Episode:
     evaluator: EvaluatorService
     timeline: list[dict] = field(default_factory=list)
     observers: list = field(default_factory=list)  # stepped after the services; they only watch (recorder)
+    charged: list = field(default_factory=list)  # --charge-compute: the robots and server as ChargedService
 
     def services(self) -> list:
         """Return the services stepped after the sim, in a fixed order."""
@@ -152,10 +154,11 @@ def _run(ep: Episode) -> str:
     """Step every service in lockstep until done; return the done reason."""
     cfg = ep.cfg
     next_sample_s = 0.0
+    stepped = _charged_services(ep) if cfg.charge_compute else ep.services()
     while True:
         ep.sim.step()
         now = ep.sim.time_s
-        for svc in ep.services():
+        for svc in stepped:
             svc.step(now)
         for obs in ep.observers:
             obs.step(now)
@@ -168,6 +171,25 @@ def _run(ep: Episode) -> str:
             return "explored"
         if now >= cfg.max_sim_s:
             return "timeout"
+
+
+def _charged_services(ep: Episode) -> list:
+    """Return the services to step with the robots' and the server's compute charged (the evaluator not)."""
+    from services.runner.compute_charge import ChargedService
+
+    ep.charged = [ChargedService(r.settings.name, r, r.shell.bus) for r in ep.robots]
+    if ep.server is not None:
+        ep.charged.append(ChargedService("server", ep.server, ep.server.shell.bus))
+    return [*ep.charged, ep.evaluator]
+
+
+def goals_dropped(ep: Episode) -> tuple[dict, dict[str, dict]]:
+    """Return the goals dropped into the unreachable sets by reason: the fleet's total (robots and server)
+    and each robot's. The server counts the goals its robots report (no path, or reached and scanned)."""
+    per_robot = {r.settings.name: r.system.unreachable.dropped_counts() for r in ep.robots}
+    counts = list(per_robot.values()) + ([ep.server.core.unreachable.dropped_counts()] if ep.server else [])
+    total = {k: sum(c[k] for c in counts) for k in (counts[0] if counts else {})}
+    return total, per_robot
 
 
 def _sample(ep: Episode, now: float) -> None:
@@ -189,6 +211,12 @@ def _sample(ep: Episode, now: float) -> None:
 
 def _summary(ep: Episode, reason: str, wall_s: float) -> dict:
     c = ep.cfg
+    dropped, dropped_by_robot = goals_dropped(ep)
+    m = ep.evaluator.metrics()
+    for row in m["per_robot"]:
+        if row.get("name") in dropped_by_robot:
+            row["goals_dropped"] = dropped_by_robot[row["name"]]
+    charged = {s.name: s.summary() for s in ep.charged} if c.charge_compute else None
     return summary_from_metrics(
         c.world.name,
         c.robots,
@@ -197,8 +225,10 @@ def _summary(ep: Episode, reason: str, wall_s: float) -> dict:
         reason,
         ep.sim.time_s,
         wall_s,
-        ep.evaluator.metrics(),
+        m,
         effective_settings(c.strategy, c.overrides, with_coordinator=ep.server is not None),
+        goals_dropped=dropped,
+        compute_charged=charged,
     )
 
 
@@ -213,11 +243,14 @@ def summary_from_metrics(
     m: dict,
     strategy_settings: dict | None = None,
     time_to_explore_s: float | None = None,
+    goals_dropped: dict | None = None,
+    compute_charged: dict | None = None,
 ) -> dict:
     """Return the run summary (the ``octofleet run`` and ``up`` contract) from evaluator metrics.
 
     ``time_to_explore_s`` defaults to ``sim_s`` (the run ended when it was done); ``octofleet up`` passes the
-    sim time at which the fleet was done when it was stopped later."""
+    sim time at which the fleet was done when it was stopped later. ``goals_dropped`` (by reason) and
+    ``compute_charged`` (per service, with --charge-compute) are None where the caller cannot see them."""
     return {
         "world": world,
         "robots": robots,
@@ -242,6 +275,10 @@ def summary_from_metrics(
         # Gained later (the contract only gains fields): what the collisions touched.
         "collisions_robot_total": m.get("collisions_robot_total", 0),
         "collisions_world_total": m.get("collisions_world_total", 0),
+        # Gained later: goals dropped by reason {unreachable, observed_unexplorable, other} (fleet total;
+        # each robot's in per_robot), and the compute charged as sim time (--charge-compute, else None).
+        "goals_dropped": goals_dropped,
+        "compute_charged": compute_charged,
     }
 
 
