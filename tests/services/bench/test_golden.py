@@ -11,11 +11,11 @@ import pytest
 from services.bench.golden import collect, comparable, differences, main, run_key
 
 STORED = Path(__file__).with_name("golden") / "thesis-seeds-1-3.json"
-# A sample cheap enough for every test run: each thesis table's systems on seed 1.
+# A sample cheap enough for every test run: each thesis table's systems on seed 1. Not the oracle: its plan
+# comes from OR-Tools' time-limited search (cached per machine), so a fresh plan can differ with the load.
 SAMPLE = [
     ("thesis-single", 1, "oens"),
     ("thesis-single", 1, "explore-lite"),
-    ("thesis-single", 1, "oracle"),
     ("thesis-multi", 2, "oens"),
     ("thesis-multi", 3, "burgard"),
 ]
