@@ -58,40 +58,44 @@ def _axis(o, d, lo, res):
 
 
 @numba.njit(cache=True)
+def _ray_unknowns(states, lo_m, res, ox, oy, oz, d, min_range_m, max_range_m, buf):
+    """Walk one ray (DDA) and put the UNKNOWN voxels it crosses in ``buf``; return their count, or -1 when
+    the ray hits an obstacle closer than ``min_range_m`` (the sensor returns nothing: the ray counts none)."""
+    nx, ny, nz = states.shape
+    x, sx, tx, ddx = _axis(ox, d[0], lo_m[0], res)
+    y, sy, ty, ddy = _axis(oy, d[1], lo_m[1], res)
+    z, sz, tz, ddz = _axis(oz, d[2], lo_m[2], res)
+    t_in = 0.0  # where the ray enters the current voxel (m)
+    n = 0
+    for _ in range(buf.shape[0]):
+        if 0 <= x < nx and 0 <= y < ny and 0 <= z < nz:
+            s = states[x, y, z]
+            if s == OCCUPIED:
+                return n if t_in >= min_range_m else -1
+            if s == UNKNOWN:
+                buf[n, 0], buf[n, 1], buf[n, 2] = x, y, z
+                n += 1
+        if tx < ty and tx < tz:
+            t_in, x, tx = tx, x + sx, tx + ddx
+        elif ty < tz:
+            t_in, y, ty = ty, y + sy, ty + ddy
+        else:
+            t_in, z, tz = tz, z + sz, tz + ddz
+        if t_in > max_range_m:
+            break
+    return n
+
+
+@numba.njit(cache=True)
 def _cast_gains(states, lo_m, res, origins, dirs, bins, n_bins, min_range_m, max_range_m, out, seen, buf):
     """Fill ``out`` (P, n_bins) with each pose's unknown voxels per azimuth bin (see the module doc)."""
-    nx, ny, nz = states.shape
-    max_steps = buf.shape[0]
     for p in range(origins.shape[0]):
         mark = p + 1
-        ox, oy, oz = origins[p, 0], origins[p, 1], origins[p, 2]
         for r in range(dirs.shape[0]):
-            dx, dy, dz = dirs[r, 0], dirs[r, 1], dirs[r, 2]
-            x, sx, tx, ddx = _axis(ox, dx, lo_m[0], res)
-            y, sy, ty, ddy = _axis(oy, dy, lo_m[1], res)
-            z, sz, tz, ddz = _axis(oz, dz, lo_m[2], res)
-            t_in = 0.0  # where the ray enters the current voxel (m)
-            n = 0
-            counts = True
-            for _ in range(max_steps):
-                if 0 <= x < nx and 0 <= y < ny and 0 <= z < nz:
-                    s = states[x, y, z]
-                    if s == OCCUPIED:
-                        counts = t_in >= min_range_m
-                        break
-                    if s == UNKNOWN and seen[x, y, z] != mark:
-                        buf[n, 0], buf[n, 1], buf[n, 2] = x, y, z
-                        n += 1
-                if tx < ty and tx < tz:
-                    t_in, x, tx = tx, x + sx, tx + ddx
-                elif ty < tz:
-                    t_in, y, ty = ty, y + sy, ty + ddy
-                else:
-                    t_in, z, tz = tz, z + sz, tz + ddz
-                if t_in > max_range_m:
-                    break
-            if not counts:
-                continue
+            n = _ray_unknowns(
+                states, lo_m, res, origins[p, 0], origins[p, 1], origins[p, 2], dirs[r], min_range_m,
+                max_range_m, buf,
+            )
             b = bins[r]
             for i in range(n):
                 vx, vy, vz = buf[i, 0], buf[i, 1], buf[i, 2]
@@ -103,38 +107,11 @@ def _cast_gains(states, lo_m, res, origins, dirs, bins, n_bins, min_range_m, max
 @numba.njit(cache=True)
 def _mark_seen(states, lo_m, res, origin, dirs, min_range_m, max_range_m, marks, buf):
     """Set ``marks`` on every UNKNOWN voxel the rays from ``origin`` would count (see ``_cast_gains``)."""
-    nx, ny, nz = states.shape
-    max_steps = buf.shape[0]
-    ox, oy, oz = origin[0], origin[1], origin[2]
     for r in range(dirs.shape[0]):
-        x, sx, tx, ddx = _axis(ox, dirs[r, 0], lo_m[0], res)
-        y, sy, ty, ddy = _axis(oy, dirs[r, 1], lo_m[1], res)
-        z, sz, tz, ddz = _axis(oz, dirs[r, 2], lo_m[2], res)
-        t_in = 0.0
-        n = 0
-        counts = True
-        for _ in range(max_steps):
-            if 0 <= x < nx and 0 <= y < ny and 0 <= z < nz:
-                s = states[x, y, z]
-                if s == OCCUPIED:
-                    counts = t_in >= min_range_m
-                    break
-                if s == UNKNOWN:
-                    buf[n, 0], buf[n, 1], buf[n, 2] = x, y, z
-                    n += 1
-            if tx < ty and tx < tz:
-                t_in, x, tx = tx, x + sx, tx + ddx
-            elif ty < tz:
-                t_in, y, ty = ty, y + sy, ty + ddy
-            else:
-                t_in, z, tz = tz, z + sz, tz + ddz
-            if t_in > max_range_m:
-                break
-        if counts:
-            for i in range(n):
-                marks[buf[i, 0], buf[i, 1], buf[i, 2]] = True
-
-
+        n = _ray_unknowns(states, lo_m, res, origin[0], origin[1], origin[2], dirs[r], min_range_m,
+                          max_range_m, buf)
+        for i in range(n):
+            marks[buf[i, 0], buf[i, 1], buf[i, 2]] = True
 def seen_voxels(
     states: np.ndarray,
     lo_corner_m: np.ndarray,
