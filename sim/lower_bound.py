@@ -8,11 +8,8 @@ caches the result per world, robots, sensor, body and speed beside the truth cac
 from __future__ import annotations
 
 import dataclasses
-import hashlib
-import json
 import math
 import time
-from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +28,7 @@ from shared.lower_bound import (
 from shared.world import Box, World
 from sim.pybullet_sim import SimSettings
 from sim.raycast import ROUND_SEGMENTS, wall_boxes
-from sim.truth import TruthSettings, cache_dir, cached_explorable_volume, reachable_floor
+from sim.truth import TruthSettings, cache_dir, cached_explorable_volume, reachable_floor, world_cache_key
 
 LOWER_BOUND_VERSION = 1
 SIM = SimSettings()
@@ -114,15 +111,5 @@ def cached_lower_bound(world: World, inputs: BoundInputs = BoundInputs()) -> Low
 
 def cache_path(world: World, inputs: BoundInputs) -> Path:
     """Return the cache file of ``world``'s bound for ``inputs``."""
-    key = hashlib.sha256(
-        json.dumps(
-            {
-                "v": LOWER_BOUND_VERSION,
-                "world": repr(world.__class__(**{**world.__dict__, "source": ""})),
-                "inputs": asdict(inputs),
-            },
-            sort_keys=True,
-            default=str,
-        ).encode()
-    ).hexdigest()[:20]
+    key = world_cache_key(world, LOWER_BOUND_VERSION, "inputs", inputs)
     return cache_dir().parent / "lower_bound" / f"{world.name}-{inputs.robots}r-{key}.npz"

@@ -234,17 +234,22 @@ def cached_explorable_volume(
     return vol
 
 
-def cache_path(world: World, s: TruthSettings) -> Path:
-    """Return the cache file of ``world``'s explorable volume with settings ``s``."""
-    key = hashlib.sha256(
+def world_cache_key(world: World, version: int, field: str, inputs: object) -> str:
+    """Return a short hash of ``world`` (not where it was read from), a cache ``version`` and the
+    dataclass ``inputs`` stored under ``field``: the name part of a cache file."""
+    return hashlib.sha256(
         json.dumps(
             {
-                "v": TRUTH_VERSION,
+                "v": version,
                 "world": repr(world.__class__(**{**world.__dict__, "source": ""})),
-                "settings": asdict(s),
+                field: asdict(inputs),
             },
             sort_keys=True,
             default=str,
         ).encode()
     ).hexdigest()[:20]
-    return cache_dir() / f"{world.name}-{key}.npz"
+
+
+def cache_path(world: World, s: TruthSettings) -> Path:
+    """Return the cache file of ``world``'s explorable volume with settings ``s``."""
+    return cache_dir() / f"{world.name}-{world_cache_key(world, TRUTH_VERSION, 'settings', s)}.npz"
