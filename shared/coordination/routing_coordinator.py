@@ -87,6 +87,54 @@ def _abs_angle(a_rad: np.ndarray) -> np.ndarray:
     return np.abs((a_rad + np.pi) % (2.0 * np.pi) - np.pi)
 
 
+def routes_with_hysteresis(
+    start_cost: np.ndarray,
+    cost: np.ndarray,
+    kept: dict[int, int],
+    routing: RoutingSettings,
+    keep_fraction: float,
+    keep_s: float,
+) -> tuple[Routes, list[int | None]]:
+    """Return the routes and each robot's first node (None: no reachable one). Hysteresis: the free
+    solution replaces the one where every robot first finishes its current goal (``kept``: robot row to
+    node) only when its makespan is shorter by ``keep_fraction`` and ``keep_s`` (s)."""
+    free = min_makespan_routes(start_cost, cost, routing)
+    free_first = [
+        route[0] if route and start_cost[r, route[0]] < UNREACHABLE_COST_S else None
+        for r, route in enumerate(free.routes)
+    ]
+    if not kept:
+        return free, free_first
+    rest = np.array([v for v in range(cost.shape[0]) if v not in set(kept.values())], dtype=np.int64)
+    sc = start_cost[:, rest].copy()
+    lead_s = np.zeros(len(start_cost))
+    for r, j in kept.items():  # this robot starts from its goal, that far away
+        lead_s[r] = start_cost[r, j]
+        sc[r] = start_cost[r, j] + cost[j, rest]
+    held = min_makespan_routes(sc, cost[np.ix_(rest, rest)], routing)
+    held_makespan = max(
+        c if route else lead_s[r]
+        for r, (route, c) in enumerate(zip(held.routes, held.route_costs_s, strict=True))
+    )
+    if free.makespan_s < held_makespan * (1.0 - keep_fraction) - keep_s:
+        return free, free_first
+    held_first: list[int | None] = []
+    for r, route in enumerate(held.routes):
+        if r in kept:
+            held_first.append(kept[r])
+        else:
+            ok = route and sc[r, route[0]] < UNREACHABLE_COST_S
+            held_first.append(int(rest[route[0]]) if ok else None)
+    routes = Routes(
+        [
+            ([kept[r]] if r in kept else []) + [int(rest[v]) for v in route]
+            for r, route in enumerate(held.routes)
+        ],
+        list(held.route_costs_s),
+    )
+    return routes, held_first
+
+
 @dataclass(frozen=True)
 class _Kept:
     """A robot's goal from the last solve (root frame)."""
@@ -222,7 +270,10 @@ class RoutingCoordinator(Coordinator):
             for r, n in enumerate(names)
             if matches[n] is not None
         }
-        routes, firsts = self._route(start_cost, cost, kept)
+        s = self.settings
+        routes, firsts = routes_with_hysteresis(
+            start_cost, cost, kept, self.routing, s.keep_fraction, s.keep_s
+        )
         previous, self.current = self.current, {}
         for r, n in enumerate(names):
             j = firsts[r]
@@ -236,49 +287,6 @@ class RoutingCoordinator(Coordinator):
         self.last_routes, self.last_nodes = routes, nodes
         self.last_solve_s = ctx.now_s
         self.solves += 1
-
-    def _route(
-        self, start_cost: np.ndarray, cost: np.ndarray, kept: dict[int, int]
-    ) -> tuple[Routes, list[int | None]]:
-        """Return the routes and each robot's first node (None: no reachable one). Hysteresis: the free
-        solution replaces the one where every robot first finishes its current goal only when its makespan
-        is shorter by keep_fraction and keep_s."""
-        free = min_makespan_routes(start_cost, cost, self.routing)
-        free_first = [
-            route[0] if route and start_cost[r, route[0]] < UNREACHABLE_COST_S else None
-            for r, route in enumerate(free.routes)
-        ]
-        if not kept:
-            return free, free_first
-        rest = np.array([v for v in range(cost.shape[0]) if v not in set(kept.values())], dtype=np.int64)
-        sc = start_cost[:, rest].copy()
-        lead_s = np.zeros(len(start_cost))
-        for r, j in kept.items():  # this robot starts from its goal, that far away
-            lead_s[r] = start_cost[r, j]
-            sc[r] = start_cost[r, j] + cost[j, rest]
-        held = min_makespan_routes(sc, cost[np.ix_(rest, rest)], self.routing)
-        held_makespan = max(
-            c if route else lead_s[r]
-            for r, (route, c) in enumerate(zip(held.routes, held.route_costs_s, strict=True))
-        )
-        s = self.settings
-        if free.makespan_s < held_makespan * (1.0 - s.keep_fraction) - s.keep_s:
-            return free, free_first
-        held_first: list[int | None] = []
-        for r, route in enumerate(held.routes):
-            if r in kept:
-                held_first.append(kept[r])
-            else:
-                ok = route and sc[r, route[0]] < UNREACHABLE_COST_S
-                held_first.append(int(rest[route[0]]) if ok else None)
-        routes = Routes(
-            [
-                ([kept[r]] if r in kept else []) + [int(rest[v]) for v in route]
-                for r, route in enumerate(held.routes)
-            ],
-            list(held.route_costs_s),
-        )
-        return routes, held_first
 
     def _times(
         self,

@@ -27,6 +27,7 @@ that direction) unless it already faces it. No full-circle scan on arrival.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import astuple, dataclass
 
 import numpy as np
@@ -298,6 +299,45 @@ MIN_INSERTION_S = 0.5
 SHORTLIST = 24
 
 
+class InsertionEstimates:
+    """Estimated travel times (s, shared/planning/path_costs.py) from and to a plan's node for every
+    candidate, cached per node: what inserting a candidate next to that node would add."""
+
+    def __init__(
+        self,
+        free: np.ndarray,
+        corner: np.ndarray,
+        cell_m: float,
+        cand: np.ndarray,
+        pose: Callable[[int], np.ndarray],
+        s: OracleSettings,
+    ) -> None:
+        self.free, self.corner, self.cell, self.cand, self.pose, self.s = free, corner, cell_m, cand, pose, s
+        self._out: dict[int, np.ndarray] = {}
+        self._in: dict[int, np.ndarray] = {}
+
+    def _times(self, src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+        """Return the estimated times (s) from each src pose (x, y, yaw) to each dst pose, a stop included."""
+        s = self.s
+        t = travel_time_matrix(
+            self.free, self.cell, tuple(self.corner), src[:, :2], src[:, 2], dst[:, :2], dst[:, 2],
+            s.speed_mps, s.yaw_rate_radps,
+        )
+        return t + s.stop_s
+
+    def out_times(self, node: int) -> np.ndarray:
+        """Return the estimated times (s) from a node to every candidate."""
+        if node not in self._out:
+            self._out[node] = self._times(self.pose(node)[None, :], self.cand)[0]
+        return self._out[node]
+
+    def in_times(self, node: int) -> np.ndarray:
+        """Return the estimated times (s) from every candidate to a node."""
+        if node not in self._in:
+            self._in[node] = self._times(self.cand, self.pose(node)[None, :])[:, 0]
+        return self._in[node]
+
+
 class OraclePlanner:
     """The joint plan of a fleet from the truth: viewpoints added by gain per inserted travel time, routed
     for the least makespan, and dropped when the routes' ways see what they would.
@@ -328,8 +368,7 @@ class OraclePlanner:
         self.pre = knowledge.observed_union(np.array(scans))
         self._hops: dict[tuple[int, int], Hop] = {}
         self._ways: dict[tuple[int, int], np.ndarray] = {}
-        self._out: dict[int, np.ndarray] = {}
-        self._in: dict[int, np.ndarray] = {}
+        self.estimates = InsertionEstimates(self.free, self.corner, self.cell, self.cand, self.pose, s)
         self.rounds: list[FleetPlan] = []
 
     # --- nodes and hops ---
@@ -378,28 +417,6 @@ class OraclePlanner:
         times = [self.route_time(r, x) for r, x in enumerate(routes)]
         return FleetPlan([list(r) for r in routes], times, seen)
 
-    # --- estimated insertion costs (shared/planning/path_costs.py) ---
-
-    def _times(self, src: np.ndarray, dst: np.ndarray) -> np.ndarray:
-        s = self.s
-        t = travel_time_matrix(
-            self.free, self.cell, tuple(self.corner), src[:, :2], src[:, 2], dst[:, :2], dst[:, 2],
-            s.speed_mps, s.yaw_rate_radps,
-        )
-        return t + s.stop_s
-
-    def out_times(self, node: int) -> np.ndarray:
-        """Return the estimated times (s) from a node to every candidate."""
-        if node not in self._out:
-            self._out[node] = self._times(self.pose(node)[None, :], self.cand)[0]
-        return self._out[node]
-
-    def in_times(self, node: int) -> np.ndarray:
-        """Return the estimated times (s) from every candidate to a node."""
-        if node not in self._in:
-            self._in[node] = self._times(self.cand, self.pose(node)[None, :])[:, 0]
-        return self._in[node]
-
     # --- the phases ---
 
     def add(self, routes: list[list[int]], counts: np.ndarray) -> None:
@@ -419,10 +436,10 @@ class OraclePlanner:
                 delta = np.full(len(self.cand), np.inf)
                 where = np.zeros(len(self.cand), dtype=int)
                 for i, a in enumerate(nodes):
-                    d = self.out_times(a).copy()
+                    d = self.estimates.out_times(a).copy()
                     if i + 1 < len(nodes):
                         b = nodes[i + 1]
-                        d += self.in_times(b) - self.hop(a, b).time_s
+                        d += self.estimates.in_times(b) - self.hop(a, b).time_s
                     better = d < delta
                     delta[better], where[better] = d[better], i + 1
                 eff = delta + np.maximum(times[r] + delta - span, 0.0)
