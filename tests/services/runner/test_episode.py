@@ -53,9 +53,14 @@ SUMMARY_FIELDS = [
     "wall_s",
     "per_robot",
     "strategy_settings",
+    # Gained later (the contract only gains fields), in this order after the original ones.
+    "merge",
+    "collisions_robot_total",
+    "collisions_world_total",
+    "goals_dropped",
+    "compute_charged",
 ]
-# Fields the contract gained later (it only gains fields): present, after the original ones.
-GAINED_FIELDS = ["collisions_robot_total", "collisions_world_total"]
+GAINED_FIELDS = SUMMARY_FIELDS[SUMMARY_FIELDS.index("merge") :]
 PER_ROBOT_FIELDS = {
     "name", "path_length_m", "lateral_stress", "tangential_stress", "collisions", "collisions_robot",
     "collisions_world",
