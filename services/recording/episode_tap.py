@@ -95,9 +95,12 @@ class EpisodeRecorder:
         record_replies(self.rec, self.view, sample_replies(self.bus, self.keys), sim_ns(now_s))
 
     def finish(self, summary: dict) -> None:
-        """Remember where the run ended, for the end record."""
+        """Remember where the run ended, for the end record, with what the bus does not carry and ``score``
+        needs: the goals dropped (fleet total and per robot) and the compute charged (--charge-compute)."""
+        by_robot = {r["name"]: r["goals_dropped"] for r in summary["per_robot"] if "goals_dropped" in r}
         self._end = {"sim_s": self.ep.sim.time_s, "done_reason": summary["done_reason"],
-                     "messages": self.rec.messages}
+                     "messages": self.rec.messages, "goals_dropped": summary["goals_dropped"],
+                     "goals_dropped_by_robot": by_robot, "compute_charged": summary["compute_charged"]}
 
     def close(self) -> None:
         """Leave the bus and complete the file."""

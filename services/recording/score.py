@@ -3,7 +3,11 @@
 The recorded puts are put again, in their recorded order, on a fresh in-memory bus where an
 ``EvaluatorService`` listens, exactly as it listened in the run; it is stepped at each recorded sim time, as
 the runner stepped it. The world, the robots, the strategy, the seed, the run's limits and the effective
-strategy settings come from the recording's ``octofleet`` metadata, and the end time from ``octofleet.end``.
+strategy settings come from the recording's ``octofleet`` metadata, and the end time from ``octofleet.end``,
+with what the bus does not carry: the goals the robots and the server dropped (``goals_dropped``, and each
+robot's in ``goals_dropped_by_robot``) and the compute charged (``compute_charged``). A recording without
+them (made before they were recorded, or by ``up``) scores them as null, and its robots' rows without
+``goals_dropped``, as ``octofleet up`` reports them.
 The done reason is recomputed by the run's rules: ``no_goals`` when the evaluator sees the fleet done, else
 ``explored`` when ``--stop-at-percent`` was reached, else ``timeout`` (``up`` recordings: ``no_goals`` only
 with ``--exit-when-done``, ``timeout`` at ``--max-sim-s``, else ``interrupted``).
@@ -76,7 +80,19 @@ def score_recording(path: str) -> dict:
     explore_s = evaluator.done_at_s if meta.get("origin") == "up" and reason == "no_goals" else None
     return summary_from_metrics(str(meta.get("world") or world.name), robots, str(meta.get("strategy")),
                                 int(meta.get("seed") or 0), reason, sim_s, time.perf_counter() - wall0,
-                                metrics, meta.get("strategy_settings"), time_to_explore_s=explore_s)
+                                metrics, meta.get("strategy_settings"), time_to_explore_s=explore_s,
+                                goals_dropped=_end_object(rec, "goals_dropped"),
+                                compute_charged=_end_object(rec, "compute_charged"),
+                                goals_dropped_by_robot=_end_object(rec, "goals_dropped_by_robot"))
+
+
+def _end_object(rec: RecordingReader, key: str) -> dict | None:
+    """Return an object the end record carries for the summary (None when absent: an older recording, or
+    ``up``'s, which does not see it). Raises RecordingError for a value that is not an object."""
+    value = (rec.end or {}).get(key)
+    if value is None or isinstance(value, dict):
+        return value
+    raise RecordingError(f"{rec.path}: the end record's {key!r} is not an object: {str(value)[:80]!r}")
 
 
 def _end_s(rec: RecordingReader) -> float | None:

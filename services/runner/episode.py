@@ -213,9 +213,6 @@ def _summary(ep: Episode, reason: str, wall_s: float) -> dict:
     c = ep.cfg
     dropped, dropped_by_robot = goals_dropped(ep)
     m = ep.evaluator.metrics()
-    for row in m["per_robot"]:
-        if row.get("name") in dropped_by_robot:
-            row["goals_dropped"] = dropped_by_robot[row["name"]]
     charged = {s.name: s.summary() for s in ep.charged} if c.charge_compute else None
     return summary_from_metrics(
         c.world.name,
@@ -229,6 +226,7 @@ def _summary(ep: Episode, reason: str, wall_s: float) -> dict:
         effective_settings(c.strategy, c.overrides, with_coordinator=ep.server is not None),
         goals_dropped=dropped,
         compute_charged=charged,
+        goals_dropped_by_robot=dropped_by_robot,
     )
 
 
@@ -245,12 +243,21 @@ def summary_from_metrics(
     time_to_explore_s: float | None = None,
     goals_dropped: dict | None = None,
     compute_charged: dict | None = None,
+    goals_dropped_by_robot: dict[str, dict] | None = None,
 ) -> dict:
     """Return the run summary (the ``octofleet run`` and ``up`` contract) from evaluator metrics.
 
     ``time_to_explore_s`` defaults to ``sim_s`` (the run ended when it was done); ``octofleet up`` passes the
     sim time at which the fleet was done when it was stopped later. ``goals_dropped`` (by reason) and
-    ``compute_charged`` (per service, with --charge-compute) are None where the caller cannot see them."""
+    ``compute_charged`` (per service, with --charge-compute) are None where the caller cannot see them;
+    ``goals_dropped_by_robot`` (name: by reason) adds each named robot's to its ``per_robot`` row."""
+    per_robot = m["per_robot"]
+    if goals_dropped_by_robot:
+        by_robot = goals_dropped_by_robot
+        per_robot = [
+            {**row, "goals_dropped": by_robot[row["name"]]} if row.get("name") in by_robot else row
+            for row in per_robot
+        ]
     return {
         "world": world,
         "robots": robots,
@@ -269,7 +276,7 @@ def summary_from_metrics(
         "collisions_total": m["collisions_total"],
         "sim_s": round(sim_s, 4),
         "wall_s": round(wall_s, 3),
-        "per_robot": m["per_robot"],
+        "per_robot": per_robot,
         "strategy_settings": strategy_settings,
         "merge": m.get("merge"),  # initial poses unknown: each robot's registration against the truth
         # Gained later (the contract only gains fields): what the collisions touched.
