@@ -198,16 +198,24 @@ def test_run_prints_the_summary_as_the_last_stdout_line(cache_dir, world_file, t
         ("negative-max-sim-s", ["--world", "{good}", "--max-sim-s", "-5"], "--max-sim-s"),
     ],
 )
-def test_run_bad_input_exits_2(case, args, message, cache_dir, world_file, tmp_path):
+def test_run_bad_input_exits_2(case, args, message, cache_dir, world_file, tmp_path, monkeypatch, capsys):
+    """In-process (the console script's own exit code: the two subprocess tests around this one)."""
+    from services.cli import main
+
+    monkeypatch.setenv("OCTOFLEET_CACHE", str(cache_dir))
     bad = tmp_path / "bad.yaml"
     bad.write_text(WORLD_YAML.replace("format: octofleet-world/1", "format: octofleet-world/9"))
     args = [a.replace("{bad}", str(bad)).replace("{good}", str(world_file)) for a in args]
     if "--max-sim-s" not in args:
         args += ["--max-sim-s", "2"]
-    r = _octofleet(["run", *args], cache_dir)
-    assert r.returncode == 2, (case, r.stdout, r.stderr)
-    assert message in r.stderr
-    assert r.stdout.strip() == "" or not r.stdout.strip().splitlines()[-1].startswith("{")
+    try:
+        code = main(["run", *args])
+    except SystemExit as exc:  # argparse's own errors
+        code = exc.code
+    out, err = capsys.readouterr()
+    assert code == 2, (case, out, err)
+    assert message in err
+    assert out.strip() == "" or not out.strip().splitlines()[-1].startswith("{")
 
 
 def test_python_dash_m_services_cli_bad_input_exits_2(cache_dir):
