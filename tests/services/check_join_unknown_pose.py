@@ -69,8 +69,6 @@ class FramesWatch:
             return None if self.last is None else self.last.states.get(robot)
 
 
-@pytest.mark.xfail(strict=False, reason="not yet seen passing: on the loaded machine (load 50) r3 joined "
-                   "and the bad pose was refused, but server/frames did not list r3 within 60 s")
 def test_a_robot_joining_at_an_unknown_pose_explores_alone_until_placed(tmp_path: Path) -> None:
     fleet, runs = _fleet(), tmp_path / "runs"
     up = _start(["up", "--world", "thesis-multi", "--robots", "2", "--no-dashboard", "--rtf", RTF,
