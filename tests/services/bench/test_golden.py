@@ -1,5 +1,9 @@
-"""Stored thesis-suite summaries: the checker finds a difference, and today's code reproduces a sample of the
-stored runs byte for byte (the whole suite: ``make golden``)."""
+"""Stored thesis-suite summaries: the checker finds a difference, and today's code reproduces the first
+seconds of each thesis table's systems byte for byte (the whole episodes of the whole suite: ``make golden``,
+~20 min; a whole thesis-multi episode takes minutes, too much for every test run).
+
+Re-record the short sample after a change that is meant to alter behaviour (say so in the commit):
+``.venv/bin/python tests/services/bench/test_golden.py``."""
 
 from __future__ import annotations
 
@@ -11,8 +15,10 @@ import pytest
 from services.bench.golden import collect, comparable, differences, main, run_key
 
 STORED = Path(__file__).with_name("golden") / "thesis-seeds-1-3.json"
-# A sample cheap enough for every test run: each thesis table's systems on seed 1. Not the oracle: its plan
-# comes from OR-Tools' time-limited search (cached per machine), so a fresh plan can differ with the load.
+SHORT = Path(__file__).with_name("golden") / "thesis-seed1-first-20s.json"
+SHORT_MAX_SIM_S = 20.0  # sim seconds: every system has started, planned and moved, merged maps included
+# Each thesis table's systems on seed 1, cut at SHORT_MAX_SIM_S. Not the oracle: its plan comes from
+# OR-Tools' time-limited search (cached per machine), so a fresh plan can differ with the load.
 SAMPLE = [
     ("thesis-single", 1, "oens"),
     ("thesis-single", 1, "explore-lite"),
@@ -59,12 +65,28 @@ def test_stored_copy_covers_the_thesis_suite():
     assert all(set(s) >= {"time_to_explore_s", "per_robot"} for s in stored.values())
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize(("world", "robots", "strategy"), SAMPLE)
-def test_todays_code_reproduces_the_stored_summary(world, robots, strategy):
+def _short_run(world: str, robots: int, strategy: str) -> dict:
+    """Return the comparable summary of seed 1 of a system, cut at SHORT_MAX_SIM_S."""
     from services.runner.episode import EpisodeConfig, run_episode
     from services.worlds import load_world
 
-    stored = json.loads(STORED.read_text())
-    summary = run_episode(EpisodeConfig(load_world(world), robots, strategy, seed=1))
-    assert comparable(summary) == stored[run_key(summary)]
+    cfg = EpisodeConfig(load_world(world), robots, strategy, seed=1, max_sim_s=SHORT_MAX_SIM_S)
+    return comparable(run_episode(cfg))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("world", "robots", "strategy"), SAMPLE)
+def test_todays_code_reproduces_the_stored_first_seconds(world, robots, strategy):
+    stored = json.loads(SHORT.read_text())
+    summary = _short_run(world, robots, strategy)
+    assert summary["sim_s"] == pytest.approx(SHORT_MAX_SIM_S, abs=0.5)  # cut, not done
+    assert differences({run_key(summary): stored[run_key(summary)]}, {run_key(summary): summary}) == []
+
+
+if __name__ == "__main__":
+    short = {}
+    for system in SAMPLE:
+        summary = _short_run(*system)
+        short[run_key(summary)] = summary
+    SHORT.write_text(json.dumps(short, indent=1, sort_keys=True) + "\n")
+    print(f"stored {len(short)} summaries in {SHORT}")
