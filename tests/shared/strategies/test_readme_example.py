@@ -15,6 +15,16 @@ import pytest
 ROOT = Path(__file__).resolve().parents[3]
 EXAMPLE = re.compile(r"<!-- example-strategy -->\n```python\n(.*?)```\n<!-- /example-strategy -->", re.S)
 RUN_TIMEOUT_S = 300
+ROOM_YAML = """\
+format: octofleet-world/1
+name: example-room
+arena: {min: [0.0, 0.0], max: [3.0, 3.0]}
+evaluation: {min: [0.2, 0.2, 0.0], max: [2.8, 2.8, 0.5]}
+obstacles:
+  - {shape: box, center: [1.9, 1.9, 0.2], size: [0.4, 0.4, 0.4]}
+starts:
+  - [0.6, 0.6, 30]
+"""
 
 
 def example_source() -> str:
@@ -29,8 +39,11 @@ def tree(tmp_path_factory) -> Path:
     """Return a copy of the packages with the README's file added as shared/strategies/farthest_first.py."""
     root = tmp_path_factory.mktemp("tree")
     for pkg in ("shared", "sim", "services"):
-        shutil.copytree(ROOT / pkg, root / pkg, ignore=shutil.ignore_patterns("__pycache__"))
+        # __pycache__ too (copy2 keeps the sources' times): numba's compiled kernels are found again rather
+        # than compiled anew for the copy, most of this file's time before
+        shutil.copytree(ROOT / pkg, root / pkg)
     (root / "shared" / "strategies" / "farthest_first.py").write_text(example_source())
+    (root / "room.yaml").write_text(ROOM_YAML)
     return root
 
 
@@ -61,13 +74,13 @@ def test_the_example_is_one_file_that_the_registry_finds(tree):
 
 @pytest.mark.slow
 def test_the_example_drives_a_robot(tree):
-    out = _octofleet(tree, "run", "--world", "thesis-single", "--strategy", "farthest-first", "--seed", "1",
-                     "--max-sim-s", "30", "--strategy-set", "max_goals=2")
+    out = _octofleet(tree, "run", "--world", "room.yaml", "--strategy", "farthest-first", "--seed", "1",
+                     "--max-sim-s", "15", "--strategy-set", "max_goals=2")
     assert out.returncode == 0, out.stderr[-2000:]
     summary = json.loads(out.stdout.strip().splitlines()[-1])
     assert summary["strategy"] == "farthest-first"
     assert summary["strategy_settings"]["settings"] == {"max_goals": 2, "unknown_fraction": 0.5}
     assert summary["path_length_total_m"] > 0.5  # it chose goals and the robot drove to them
-    bad = _octofleet(tree, "run", "--world", "thesis-single", "--strategy", "farthest-first",
+    bad = _octofleet(tree, "run", "--world", "room.yaml", "--strategy", "farthest-first",
                      "--strategy-set", "max_goal=2")
     assert bad.returncode == 2 and "max_goal" in bad.stderr
