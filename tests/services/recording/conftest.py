@@ -11,7 +11,7 @@ import pytest
 from services.runner.episode import EpisodeConfig, run_episode
 from services.worlds import load_world
 
-MAX_SIM_S = 20.0
+MAX_SIM_S = 12.0  # sim seconds: two map samples (every 5 s) on the server run
 
 
 @dataclass(frozen=True)

@@ -30,6 +30,9 @@ WANTED = {"/tf": "foxglove.FrameTransforms", "/map/grid": "foxglove.Grid",
           "/map/occupied": "foxglove.PointCloud", "/robots": "foxglove.SceneUpdate",
           "/goals": "foxglove.SceneUpdate"}
 SUBSCRIBE = ((1, "/tf"), (2, "/map/grid"))  # (subscription id, topic)
+# Sim seconds the fleet runs: at rtf 2 at least 20 s wall, time for the client to connect and hear a pose
+# and a map (it connects as soon as the Foxglove server is up, before the robots start).
+MAX_SIM_S = "40"
 CLIENT_S = 240  # connecting and hearing a pose and a map: at most this long, wall
 
 
@@ -74,7 +77,7 @@ def test_live_foxglove_channels_while_the_fleet_runs(tmp_path: Path) -> None:
     fleet, runs, port = new_fleet(), tmp_path / "runs", free_tcp_port()
     record = tmp_path / "up.mcap"
     proc = start(["up", "--world", "thesis-single", "--robots", "1", "--no-dashboard", "--rtf", "2",
-                  "--fleet", fleet, "--runs-dir", str(runs), "--max-sim-s", "120", "--exit-when-done",
+                  "--fleet", fleet, "--runs-dir", str(runs), "--max-sim-s", MAX_SIM_S, "--exit-when-done",
                   "--foxglove-port", str(port), "--record", str(record)], tmp_path / "up")
     try:
         with _connect(port) as ws:

@@ -17,6 +17,7 @@ from services.recording.mcap_file import RecordingReader
 from services.recording.schemas import PUT
 
 from ..fleet_helpers import kill_group, wait_for
+from .conftest import MAX_SIM_S
 
 pytestmark = pytest.mark.slow
 
@@ -46,7 +47,7 @@ def test_replay_shows_the_robots_on_the_dashboard(recorded_runs, tmp_path: Path)
                           and s.get("server_reachable") and s, 60, 0.5)
         assert status["root"] == "r1"
         wait_for("the last states", lambda: all(
-            r["stamp_s"] >= 19.0 for r in (_get(port, "/api/robots") or [])), 60, 0.5)
+            r["stamp_s"] >= MAX_SIM_S - 1.0 for r in (_get(port, "/api/robots") or [])), 60, 0.5)
         with urllib.request.urlopen(f"http://127.0.0.1:{port}/api/map.png", timeout=5) as r:
             assert r.status == 200 and r.headers["X-Map-Cells"]
         proc.send_signal(signal.SIGINT)

@@ -38,7 +38,7 @@ pytestmark = [
 ]
 
 ROBOTS = ["r1", "r2", "r3"]
-MAX_SIM_S = 20.0
+MAX_SIM_S = 10.0  # sim seconds: the three robots are on the map from the start
 # The page's robot colours (services/dashboard/static/app.js COLOURS), in name order.
 MARKER_RGB = {"r1": (0x4D, 0xAB, 0xF7), "r2": (0xFF, 0x92, 0x2B), "r3": (0x51, 0xCF, 0x66)}
 FOXGLOVE_TOPICS = {"/tf", "/robots", "/goals", "/map/occupied", "/map/grid", *(f"/paths/{r}" for r in ROBOTS)}
