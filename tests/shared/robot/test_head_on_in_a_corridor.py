@@ -82,8 +82,8 @@ def meet(world: World, row: RightOfWaySettings = DEFAULT_ROW, t_end_s: float = 1
                     gap[n] = min(gap[n], math.hypot(p.x - goals_world[n][0], p.y - goals_world[n][1]))
                     if gap[n] >= 0.4:  # once there, the goal is reported as done: that is no give-up
                         reports[n] += len(r.take_unreachable_reports())
-                if all(g < 0.4 for g in gap.values()):
-                    break
+                if all(g < 0.4 for g in gap.values()) or any(reports.values()):
+                    break  # both there, or a goal given up: what every test asks is decided
             sim.step()
             steps += 1
             a, b = sim.truth("r1").pose, sim.truth("r2").pose
