@@ -65,7 +65,7 @@ PER_ROBOT_FIELDS = {
     "name", "path_length_m", "lateral_stress", "tangential_stress", "collisions", "collisions_robot",
     "collisions_world",
 }
-MAX_SIM_S = 40.0
+MAX_SIM_S = 25.0  # sim seconds: both robots have scanned and driven, the server has run its cycles
 
 
 @pytest.fixture(scope="module")
