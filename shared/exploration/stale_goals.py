@@ -1,18 +1,21 @@
-"""Dropping candidate goals that stay unexplored although the sensor has looked at them for a while.
+"""Dropping candidate goals that stay unexplored after the depth sensor has looked at them.
 
-A cluster that is still "unexplored" after the depth sensor looked at it for ``stale_after_s`` holds voxels
-no pose can see (behind an obstacle's surface, under a sphere, in a wall corner). Visiting it would cost a
-trip and a scan for nothing, so it joins the unreachable set instead (reason: observed-unexplorable).
+A cluster that is still "unexplored" ``stale_after_s`` after the sensor first looked at it holds voxels
+that pose could not see (behind an obstacle's surface, under a sphere, in a wall corner). Visiting it would
+cost a trip and a scan for nothing, so it joins the unreachable set instead (reason: observed-unexplorable).
 
 "Looked at" is strict (issue 13: being near is not enough). From a sensor pose, a goal counts as in view
-when its centre lies in the sensor's field of view, between its minimum range and ``near_m``, and the
-straight line from the sensor to the goal's cluster crosses only known-free voxels of the map in use
-(``goals_in_view``). A robot that merely drives past a doorway, looking along the corridor, does not look
-at the frontier behind the doorway, so that frontier is kept.
+when its centre lies in the sensor's field of view, between its minimum range and ``near_m`` (by default the
+sensor's maximum range: its rays reach that far), and the straight line from the sensor to the goal's
+cluster crosses only known-free voxels of the map in use (``goals_in_view``). A robot that merely drives
+past a doorway, looking along the corridor, does not look at the frontier behind the doorway, so that
+frontier is kept.
 
-The time is accounted between calls: at each call, the time since the previous one, but at most
-``MAX_LOOK_PER_CALL_S``, goes to the goals in view now (the callers run at about 1 Hz, so this samples
-the time in view; a long gap between calls is no evidence of a long look).
+The wait after the first look is not a look time: one depth frame from a pose in view sends rays into the
+cluster's box (80 x 60 rays over 57 x 43 degrees: 4 cm apart at 3 m, finer than a cluster), but the frame
+reaches the map in use some time after the pose was read (the robot's map within a depth period, the
+server's after the cloud's trip). ``stale_after_s`` covers that delay, so the verdict reads a map that holds
+the look. The callers run at about 1 Hz: a goal goes at the first call at least that long after its look.
 """
 
 from __future__ import annotations
@@ -30,18 +33,19 @@ from shared.sensor import SensorSpec
 
 # Goals are matched across calls on a 1 cm lattice (keys per metre).
 KEY_PER_M = 100
+# Sim times are sums of steps: a wait of exactly stale_after_s may read a hair shorter (s).
+TIME_TOLERANCE_S = 1e-6
 # Samples along a line of sight per voxel edge (2: the line skips no voxel but by a corner).
 SIGHT_SAMPLES_PER_VOXEL = 2
-# The most look time one call accounts (s): the callers' period (a robot reconsiders its goal at 1 Hz).
-MAX_LOOK_PER_CALL_S = 1.0
 
 
 @dataclass(frozen=True)
 class StaleGoalSettings:
-    """The farthest range (m) a look counts from, and for how long (s) a goal must have been looked at."""
+    """The farthest range (m) a look counts from, and how long (s) after its first look a goal that is still
+    a candidate is dropped."""
 
-    near_m: float = 1.5
-    stale_after_s: float = 3.0  # about three separate looks (MAX_LOOK_PER_CALL_S each)
+    near_m: float = SensorSpec.max_range_m  # the depth sensor's reach
+    stale_after_s: float = 1.0  # > the map's delay behind the sensor (5 Hz frames, cloud latency < 1 s)
 
 
 def goals_in_view(
@@ -94,7 +98,7 @@ def _clear_line(
 
 
 class StaleGoalFilter:
-    """Accumulates, per candidate goal, the time the sensor spent looking at it (see the module's doc).
+    """Remembers, per candidate goal, when the sensor first looked at it (see the module's doc).
 
     Called without a map (or with bare (x, y) positions), it cannot tell what the sensor looked at, so it
     drops nothing: being near a goal is no evidence against it."""
@@ -110,7 +114,7 @@ class StaleGoalFilter:
         self.stale_after_s = stale_after_s
         self.sensor = sensor or SensorSpec()
         self.cluster_size_m = cluster_size_m
-        self._seen_s: dict[tuple[int, int, int], float] = {}
+        self._first_look_s: dict[tuple[int, int, int], float] = {}
         self._last_s: float | None = None
 
     def update(
@@ -121,34 +125,29 @@ class StaleGoalFilter:
         unreachable: GoalSet,
         vmap: VoxelMap | None = None,
     ) -> int:
-        """Account the time since the last call to the goals in view of a robot's sensor (``robots``: base
-        poses, Pose2D); mark those looked at long enough unreachable (observed-unexplorable). Return how
-        many goals were marked."""
+        """Record the goals in view of a robot's sensor now (``robots``: base poses, Pose2D); mark those
+        first looked at ``stale_after_s`` ago or more, and still candidates, unreachable
+        (observed-unexplorable). Return how many goals were marked."""
         if self._last_s is not None and now_s < self._last_s:
-            return 0  # out of time order (a clockless caller): account nothing, keep the clock
-        dt = 0.0 if self._last_s is None else min(now_s - self._last_s, MAX_LOOK_PER_CALL_S)
+            return 0  # out of time order (a clockless caller): judge nothing, keep the clock
         self._last_s = now_s
         poses = [r for r in robots if isinstance(r, Pose2D)]
         if len(goals) == 0 or not poses or vmap is None:
             return 0
-        marked = 0
         seen = goals_in_view(goals, poses, vmap, self.sensor, self.near_m, self.cluster_size_m)
-        for goal in goals[seen]:
+        marked = 0
+        for goal, in_view in zip(goals, seen, strict=True):
             key = goal_key(goal)
-            self._seen_s[key] = self._seen_s.get(key, 0.0) + dt  # a first look (dt 0) is recorded too
-            if dt > 0.0 and self._seen_s[key] >= self.stale_after_s:
+            first_s = self._first_look_s.get(key)
+            if first_s is None and in_view:
+                self._first_look_s[key] = now_s
+            elif first_s is not None and now_s - first_s >= self.stale_after_s - TIME_TOLERANCE_S:
                 marked += int(unreachable.add(goal, DropReason.OBSERVED_UNEXPLORABLE))
         return marked
 
-    def note_view(self, goals: np.ndarray, pose: Pose2D, vmap: VoxelMap) -> None:
-        """Record (with no time) which of ``goals`` the sensor at ``pose`` looks at now."""
-        seen = goals_in_view(goals, [pose], vmap, self.sensor, self.near_m, self.cluster_size_m)
-        for goal in np.asarray(goals)[seen]:
-            self._seen_s.setdefault(goal_key(goal), 0.0)
-
     def was_seen(self, goal: np.ndarray) -> bool:
         """Return True when ``goal`` was in view of the sensor at some call."""
-        return goal_key(goal) in self._seen_s
+        return goal_key(goal) in self._first_look_s
 
 
 def goal_key(goal: np.ndarray) -> tuple[int, int, int]:

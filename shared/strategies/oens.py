@@ -6,12 +6,15 @@ the fleet also runs the server (stage 2, Voronoi assignment), whose goals win in
 ``oens-independent`` is the same robot logic with no server: the baseline that shows what coordination buys.
 
 Dropping goals (our addition to the thesis, issue 13: no early "done"). A candidate is dropped only when
-the sensor looked at it and it stayed unexplored (shared/exploration/stale_goals.py), or when planning to it
-failed on the robot's current map (the pursuit's ``on_unreachable``); being near it is not enough. A goal
-reached and scanned without ever having been in view is dropped only after ``MAX_UNSEEN_VISITS`` such
-visits (reason "other"). The robot is done only when, besides Algorithm 1 giving no candidate, no reachable
+the sensor looked at it and it stayed unexplored, or when planning to it failed on the robot's current map
+(the pursuit's ``on_unreachable``); being near it is not enough. Two kinds of look count: the stale filter's
+(shared/exploration/stale_goals.py: in the field of view and range, over a known-free line of sight, for a
+while), and the arrival scan: a goal reached and scanned a full circle there was looked at from its own
+viewpoint, every bearing of it, so one still unexplored after that is dropped (observed-unexplorable), as
+Algorithm 4 drops it. The robot is done only when, besides Algorithm 1 giving no candidate, no reachable
 viewpoint with a gain of at least ``DONE_CHECK_MIN_GAIN_VOXELS`` is left on its map
-(shared/exploration/viewpoints.py): while one is, the nearest is the next goal (driven to and scanned).
+(shared/exploration/viewpoints.py): while one is, the nearest is the next goal (driven to and scanned), so a
+goal dropped wrongly cannot end the run while the room behind it is unseen.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import numpy as np
 
 from shared.exploration.goal_set import DropReason, GoalSet
 from shared.exploration.nearest_goal import order_nearest_observable
-from shared.exploration.stale_goals import StaleGoalFilter, StaleGoalSettings, goal_key
+from shared.exploration.stale_goals import StaleGoalFilter, StaleGoalSettings
 from shared.exploration.unexplored_clusters import ClusterGoalSettings, unexplored_clusters
 from shared.exploration.viewpoints import MIN_VIEWPOINT_GAIN_VOXELS, find_viewpoints, stand_grid
 from shared.planning.planning_module import PlanningModule
@@ -30,8 +33,6 @@ from shared.strategies.base import ExplorationContext, ExplorationStrategy, regi
 
 # A goal is still the same candidate when its planar distance plus its height difference is below this (m).
 SAME_GOAL_M = 1e-6
-# A goal reached and scanned this many times without ever having been in the sensor's view is given up.
-MAX_UNSEEN_VISITS = 2
 # The done check's threshold: a viewpoint must see this many unknown voxels (ray-sampled) to keep the robot
 # going once Algorithm 1 has no candidate: 8 x the viewpoints' own floor, a hole worth a trip (an unentered
 # room sees thousands); finer remnants are what Algorithm 1's clusters already judged explored.
@@ -76,7 +77,6 @@ class Oens(ExplorationStrategy):
         self.stale = StaleGoalFilter(
             st.stale_near_m, st.stale_after_s, cluster_size_m=self.clusters.cluster_size_m
         )
-        self._unseen_visits: dict[tuple[int, int, int], int] = {}
         self._viewpoints = GoalSet(VIEWPOINT_MATCH_M)  # the done check's goals offered so far
         self._planner = PlanningModule()
 
@@ -104,21 +104,10 @@ class Oens(ExplorationStrategy):
         return _is_candidate(goal, self._looked_at(self._goals(ctx), ctx))
 
     def on_finished(self, goal: np.ndarray, ctx: ExplorationContext) -> None:
-        """A goal still unexplored after the robot reached it and scanned: drop it when the sensor looked at
-        it (a viewpoint was looked from), or after MAX_UNSEEN_VISITS visits that never saw it."""
-        if self._viewpoints.contains(goal):
+        """A goal still unexplored after the robot reached it and scanned a full circle there was looked at
+        from its own viewpoint and stayed unexplored: drop it (observed-unexplorable)."""
+        if self._viewpoints.contains(goal) or _is_candidate(goal, self._goals(ctx)):
             ctx.unreachable.add(goal, DropReason.OBSERVED_UNEXPLORABLE)
-            return
-        if not _is_candidate(goal, self._goals(ctx)):  # finishing reads no clock: account no look time
-            return
-        self.stale.note_view(np.asarray(goal, dtype=float)[None, :3], ctx.pose, ctx.map)
-        if self.stale.was_seen(goal):
-            ctx.unreachable.add(goal, DropReason.OBSERVED_UNEXPLORABLE)
-            return
-        key = goal_key(goal)
-        self._unseen_visits[key] = self._unseen_visits.get(key, 0) + 1
-        if self._unseen_visits[key] >= MAX_UNSEEN_VISITS:
-            ctx.unreachable.add(goal, DropReason.OTHER)
 
     def _viewpoint_goals(self, ctx: ExplorationContext) -> np.ndarray:
         """The done check: the reachable viewpoints whose gain reaches the threshold, as goals (x, y, z)."""

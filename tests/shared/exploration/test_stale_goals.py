@@ -1,5 +1,6 @@
-"""Stale candidate goals (stale_goals.py): only the time the sensor looked at a goal (in its field of view,
-in range, over known-free space) accumulates; being near is not enough (issue 13)."""
+"""Stale candidate goals (stale_goals.py): a goal still a candidate stale_after_s after the sensor first
+looked at it (in its field of view, in range, over known-free space) is dropped; being near is not enough
+(issue 13)."""
 
 from __future__ import annotations
 
@@ -12,7 +13,6 @@ import pytest
 from shared.exploration.goal_set import DropReason, GoalSet
 from shared.exploration.stale_goals import (
     KEY_PER_M,
-    MAX_LOOK_PER_CALL_S,
     StaleGoalFilter,
     StaleGoalSettings,
     goals_in_view,
@@ -93,39 +93,36 @@ def test_range_limits():
 # -- StaleGoalFilter ---------------------------------------------------------------------------------
 
 
-def test_time_in_view_accumulates_to_the_limit_and_drops_as_observed_unexplorable():
-    f = StaleGoalFilter(near_m=1.5, stale_after_s=3.0)
+def test_a_goal_still_a_candidate_after_its_first_look_drops_as_observed_unexplorable():
+    f = StaleGoalFilter(near_m=1.5, stale_after_s=1.0)
     vmap, unreachable = _free_map(), _unreachable()
-    assert f.update(GOAL, [FACING], 100.0, unreachable, vmap) == 0  # the first call accounts no time
-    assert f.update(GOAL, [FACING], 101.0, unreachable, vmap) == 0  # 1 s
-    assert f.update(GOAL, [FACING], 102.0, unreachable, vmap) == 0  # 2 s
+    assert f.update(GOAL, [FACING], 100.0, unreachable, vmap) == 0  # the look: the frame is not yet mapped
+    assert f.update(GOAL, [FACING], 100.5, unreachable, vmap) == 0  # 0.5 s after it
     assert len(unreachable) == 0
-    assert f.update(GOAL, [FACING], 103.0, unreachable, vmap) == 1  # 3 s >= 3 s
+    assert f.update(GOAL, [AWAY], 101.0, unreachable, vmap) == 1  # 1 s after it, looking away or not
     assert unreachable.contains(GOAL[0])
     assert unreachable.dropped_counts() == {"unreachable": 0, "observed_unexplorable": 1, "other": 0}
 
 
-def test_one_call_accounts_at_most_max_look_per_call():
-    """A long gap between calls (a drive, a scan) is no evidence of a long look."""
-    assert MAX_LOOK_PER_CALL_S == 1.0
-    f = StaleGoalFilter(near_m=1.5, stale_after_s=3.0)
-    vmap, unreachable = _free_map(), _unreachable()
-    f.update(GOAL, [FACING], 0.0, unreachable, vmap)
-    assert f.update(GOAL, [FACING], 60.0, unreachable, vmap) == 0  # 1 s, not 60 s
-    assert f.update(GOAL, [FACING], 120.0, unreachable, vmap) == 0  # 2 s
-    assert f.update(GOAL, [FACING], 180.0, unreachable, vmap) == 1  # 3 s
+def test_the_default_look_range_is_the_sensors_reach():
+    assert StaleGoalSettings().near_m == SENSOR.max_range_m
+    far = np.array([[2.725, 0.025, 0.125]])  # 2.67 m from the sensor, over free space
+    f, vmap, unreachable = StaleGoalFilter(), _free_map(x_end=2.7), _unreachable()
+    f.update(far, [FACING], 0.0, unreachable, vmap)
+    assert f.was_seen(far[0])
+    assert f.update(far, [FACING], StaleGoalSettings().stale_after_s, unreachable, vmap) == 1
 
 
 def test_near_but_not_looking_never_drops():
-    f = StaleGoalFilter(near_m=1.5, stale_after_s=3.0)
+    f = StaleGoalFilter(near_m=1.5, stale_after_s=1.0)
     vmap, unreachable = _free_map(), _unreachable()
     for t in np.arange(0.0, 100.0, 1.0):
         assert f.update(GOAL, [AWAY], float(t), unreachable, vmap) == 0
     assert len(unreachable) == 0 and not f.was_seen(GOAL[0])
-    # Looking from now on: the time since the last call counts, as for any look.
+    # Looking from now on: the wait starts at this look, not at the first call.
     assert f.update(GOAL, [FACING], 100.0, unreachable, vmap) == 0
-    assert f.update(GOAL, [FACING], 101.0, unreachable, vmap) == 0
-    assert f.update(GOAL, [FACING], 102.0, unreachable, vmap) == 1
+    assert f.update(GOAL, [FACING], 100.9, unreachable, vmap) == 0
+    assert f.update(GOAL, [FACING], 101.0, unreachable, vmap) == 1
 
 
 def test_without_a_map_or_with_bare_positions_nothing_is_dropped():
@@ -137,12 +134,12 @@ def test_without_a_map_or_with_bare_positions_nothing_is_dropped():
     assert len(unreachable) == 0
 
 
-def test_time_going_backwards_accounts_nothing_and_keeps_the_clock():
+def test_time_going_backwards_judges_nothing_and_keeps_the_clock():
     f = StaleGoalFilter(near_m=1.5, stale_after_s=1.5)
     vmap, unreachable = _free_map(), _unreachable()
     f.update(GOAL, [FACING], 10.0, unreachable, vmap)
     assert f.update(GOAL, [FACING], 0.0, unreachable, vmap) == 0  # a clockless caller (time 0)
-    assert f.update(GOAL, [FACING], 10.5, unreachable, vmap) == 0  # 0.5 s since 10.0, not 10.5 s
+    assert f.update(GOAL, [FACING], 11.0, unreachable, vmap) == 0  # 1 s after the look at 10 s
     assert f.update(GOAL, [FACING], 11.5, unreachable, vmap) == 1  # 1.5 s
 
 
@@ -153,15 +150,7 @@ def test_goals_match_across_calls_at_one_centimetre():
     f.update(GOAL, [FACING], 0.0, unreachable, vmap)
     assert f.update(GOAL, [FACING], 1.0, unreachable, vmap) == 0
     assert f.update(GOAL + [0.004, -0.004, 0.0], [FACING], 2.0, unreachable, vmap) == 1
-
-
-def test_note_view_records_a_look_without_time():
-    f = StaleGoalFilter(near_m=1.5, stale_after_s=2.0)
-    vmap = _free_map()
-    f.note_view(GOAL, AWAY, vmap)
-    assert not f.was_seen(GOAL[0])
-    f.note_view(GOAL, FACING, vmap)
-    assert f.was_seen(GOAL[0])
+    assert f.update(GOAL + [0.02, 0.0, 0.0], [AWAY], 3.0, unreachable, vmap) == 0  # another goal
 
 
 # -- GoalSet's drop counts ---------------------------------------------------------------------------

@@ -1,5 +1,6 @@
-"""oens's drop rule (issue 13): a goal reached and scanned is dropped only when the sensor looked at it, or
-after MAX_UNSEEN_VISITS visits that never saw it; the done check offers reachable viewpoints."""
+"""oens's drop rule (issue 13): a goal reached and scanned a full circle there and still unexplored was
+looked at from its own viewpoint and is dropped (observed-unexplorable); one explored meanwhile is not
+counted; driving past without looking drops nothing."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ from shared.exploration.goal_set import GoalSet
 from shared.geometry import Aabb, Pose2D
 from shared.mapping.voxel_map import VoxelMap
 from shared.strategies.base import ExplorationContext
-from shared.strategies.oens import MAX_UNSEEN_VISITS, Oens
+from shared.strategies.oens import Oens
 
 RES = 0.05
 
@@ -38,16 +39,23 @@ def _frontier_goal(oens: Oens, vmap: VoxelMap) -> np.ndarray:
     return goals[np.argmin(np.abs(goals[:, 1]) + np.abs(goals[:, 2] - 0.125))]
 
 
-def test_a_goal_never_in_view_survives_one_visit_and_goes_after_max_unseen_visits():
+def test_a_goal_reached_and_scanned_and_still_unexplored_goes_as_observed_unexplorable():
     oens, vmap, unreachable = Oens(), _map(), GoalSet(0.15)
     goal = _frontier_goal(oens, vmap)
-    on_it = Pose2D(float(goal[0]), float(goal[1]), 0.0)  # standing on it: too close for the sensor
-    for _ in range(MAX_UNSEEN_VISITS - 1):
-        oens.on_finished(goal, _ctx(vmap, on_it, unreachable))
-        assert len(unreachable) == 0
+    on_it = Pose2D(float(goal[0]), float(goal[1]), 0.0)  # the arrival scan turned a full circle here
     oens.on_finished(goal, _ctx(vmap, on_it, unreachable))
     assert unreachable.contains(goal)
-    assert unreachable.dropped_counts() == {"unreachable": 0, "observed_unexplorable": 0, "other": 1}
+    assert unreachable.dropped_counts() == {"unreachable": 0, "observed_unexplorable": 1, "other": 0}
+
+
+def test_a_reached_goal_explored_meanwhile_is_not_dropped():
+    oens, vmap, unreachable = Oens(), _map(), GoalSet(0.15)
+    goal = _frontier_goal(oens, vmap)
+    for y in (np.arange(-20, 20) + 0.5) * RES:  # the scan saw on to x = 3 m: the frontier moved away
+        for z in (np.arange(0, 10) + 0.5) * RES:
+            vmap.insert_scan(np.array([0.0, y, z]), np.zeros((0, 3)), np.array([[2.975, y, z]]))
+    oens.on_finished(goal, _ctx(vmap, Pose2D(float(goal[0]), float(goal[1]), 0.0), unreachable))
+    assert len(unreachable) == 0
 
 
 def test_a_goal_the_sensor_looked_at_goes_at_the_first_visit_as_observed_unexplorable():
