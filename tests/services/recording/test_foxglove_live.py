@@ -69,6 +69,8 @@ def _listen(ws) -> tuple[dict[str, dict], dict[str, bytes]]:
         topic = subscribed[sub_id]
         if topic == "/tf" and not any(t["child"] == "r1" for t in frame_transforms(frame[13:])):
             continue  # the map frame's transform; wait for the robot's
+        if topic == "/map/grid" and not (np.frombuffer(grid(frame[13:])["data"], np.int8) == 0).any():
+            continue  # a map from before the first scan is in (all unknown): wait for one with free cells
         got.setdefault(topic, bytes(frame[13:]))
     return channels, got
 
