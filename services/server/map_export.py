@@ -3,9 +3,12 @@ voxels, each kept as the bytes a query gets.
 
 A query is answered at once from these bytes, on the transport's thread, and never reads the map while the
 cycle changes it. The cycle refreshes an export once the map has changed since it was made (a new map
-object, more scans, another boundary): the cheap 2D map every cycle, the whole-map exports (.bt, voxels)
-at most every ``whole_map_period_s`` of sim time, so that making them (0.1 s for a 20 x 20 m map at 5 cm)
-stays a small share of the server's time.
+object, more scans, another boundary) and someone has read it since (or it was never made): the cheap 2D
+map every cycle, the whole-map exports (.bt, voxels) at most every ``whole_map_period_s`` of sim time, so
+that making them (0.1-0.3 s for a 10 x 10 m map at 5 cm) stays a small share of the server's time. An
+export nobody reads costs nothing after its first copy: a headless fleet's server spends its cycle on
+merging and goals, not on copies (the first reader after a pause gets the older copy, and a fresh one from
+the next cycle on).
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ class _Export:
     made_at_s: float = float("-inf")
     make_ms: float = 0.0
     refreshes: int = 0
+    read: bool = False  # read since it was last made
 
 
 class MapExport:
@@ -38,14 +42,17 @@ class MapExport:
         self._exports = {name: _Export(make, period_s) for name, (make, period_s) in makers.items()}
 
     def refresh(self, version: tuple, now_s: float) -> None:
-        """Make again each export whose map ``version`` changed, once its period has passed since the last."""
+        """Make again each export whose map ``version`` changed and that was read since it was last made (or
+        never made), once its period has passed since the last."""
         for e in self._exports.values():
             if e.version == version or (e.data is not None and now_s - e.made_at_s < e.period_s):
                 continue
+            if e.data is not None and not e.read:
+                continue  # nobody asked for the last copy: making another would be wasted
             t0 = time.perf_counter()
             e.data = e.make()
             e.make_ms = (time.perf_counter() - t0) * 1e3
-            e.version, e.made_at_s = version, now_s
+            e.version, e.made_at_s, e.read = version, now_s, False
             e.refreshes += 1
 
     def refresh_now(self) -> None:
@@ -56,7 +63,9 @@ class MapExport:
 
     def get(self, name: str) -> bytes | None:
         """Return the export's bytes as last made (None before the first cycle with a map)."""
-        return self._exports[name].data
+        e = self._exports[name]
+        e.read = True
+        return e.data
 
     def status(self) -> dict:
         """Return each export's size, sim time made, making time (ms) and refresh count."""

@@ -71,3 +71,17 @@ def test_a_query_never_makes_the_export():
     assert len(calls) == 1
     export.refresh(("map", 2), 5.0)
     assert len(calls) == 2
+
+
+def test_an_export_nobody_read_is_not_made_again():
+    calls = []
+    export = MapExport({"bt": (lambda: calls.append(1) or b"bt", 0.0)})
+    export.refresh(("map", 1), 0.0)  # the first copy is made unasked
+    export.refresh(("map", 2), 1.0)
+    export.refresh(("map", 3), 2.0)
+    assert len(calls) == 1  # the map changed, but no one read the copy
+    assert export.get("bt") == b"bt"
+    export.refresh(("map", 4), 3.0)
+    assert len(calls) == 2  # read since: made again
+    export.refresh(("map", 5), 4.0)
+    assert len(calls) == 2
