@@ -39,6 +39,8 @@ FLEET_DONE_S = 240  # robots before the server: 180 s of earlier waits + this + 
 
 # Python multiprocessing semaphores of unrelated jobs on a shared machine; no fleet process uses them.
 FOREIGN_SHM_PREFIX = "sem.mp-"
+# What only `octofleet up` adds to the summary: each process's memory, and any process left running.
+UP_ONLY_KEYS = ["processes", "peak_rss_mib_total", "left_running"]
 SUMMARY_KEYS = list(
     summary_from_metrics(
         "w", 1, "s", 0, "r", 0.0, 0.0,
@@ -70,7 +72,7 @@ def test_up_thesis_multi_three_robots(tmp_path: Path) -> None:
     err = (tmp_path / "up.err").read_text()
     assert proc.returncode == 0, err[-3000:]
     summary = _summary(tmp_path / "up.out")
-    assert list(summary) == SUMMARY_KEYS
+    assert list(summary) == [*SUMMARY_KEYS, *UP_ONLY_KEYS]  # the run's fields, then what only up measures
     assert summary["world"] == "thesis-multi" and summary["robots"] == 3
     assert summary["done_reason"] == "no_goals", summary
     names = {_service_name(a) for a in seen.values()}
