@@ -19,6 +19,7 @@ from pathlib import Path
 # to the summary contract after the summaries were stored.
 IGNORED_FIELDS = (
     "wall_s", "cpu_s", "table", "run_dir", "strategy_settings", "goals_dropped", "compute_charged",
+    "merge", "collisions_robot_total", "collisions_world_total", "collisions_robot", "collisions_world",
 )
 
 
@@ -55,6 +56,7 @@ def differences(stored: dict[str, dict], fresh: dict[str, dict]) -> list[str]:
         if got is None:
             lines.append(f"{key}: not run")
             continue
+        want, got = comparable(want), comparable(got)  # a copy stored before a field was ignored holds it
         for field in sorted(set(want) | set(got)):
             if want.get(field) != got.get(field):
                 lines.append(f"{key}: {field}: stored {want.get(field)!r}, now {got.get(field)!r}")

@@ -33,8 +33,9 @@ def _summary(**changes) -> dict:
 
 
 def test_comparable_drops_wall_time_and_added_fields():
-    s = comparable(_summary(strategy_settings={"a": 1}, cpu_s=1.0))
+    s = comparable(_summary(strategy_settings={"a": 1}, cpu_s=1.0, merge=None, collisions_world_total=0))
     assert "wall_s" not in s and "strategy_settings" not in s and "cpu_s" not in s
+    assert "merge" not in s and "collisions_world_total" not in s  # gained by the contract after storing
     assert s["sim_s"] == 10.0
 
 
