@@ -3,12 +3,10 @@ voxels, each kept as the bytes a query gets.
 
 A query is answered at once from these bytes, on the transport's thread, and never reads the map while the
 cycle changes it. The cycle refreshes an export once the map has changed since it was made (a new map
-object, more scans, another boundary) and someone has read it since (or it was never made): the cheap 2D
-map every cycle, the whole-map exports (.bt, voxels) at most every ``whole_map_period_s`` of sim time, so
-that making them (0.1-0.3 s for a 10 x 10 m map at 5 cm) stays a small share of the server's time. An
-export nobody reads costs nothing after its first copy: a headless fleet's server spends its cycle on
-merging and goals, not on copies (the first reader after a pause gets the older copy, and a fresh one from
-the next cycle on).
+object, more scans, another boundary): the cheap 2D map every cycle, the whole-map exports (.bt, voxels)
+at most every ``whole_map_period_s`` of sim time while someone reads them, else every ``UNREAD_PERIODS``
+periods, so that making them (0.1-0.3 s for a 10 x 10 m map at 5 cm) stays a small share of a headless
+server's time (the first reader after a pause gets a copy at most 30 s old, and fresh ones from then on).
 """
 
 from __future__ import annotations
@@ -19,6 +17,9 @@ from dataclasses import dataclass
 
 # Sim seconds between two refreshes of the whole-map exports while the map keeps changing.
 WHOLE_MAP_PERIOD_S = 3.0
+# An export nobody read is made again only after this many of its periods (so a first reader's copy is at
+# most 30 s old for the whole-map exports; the 2D map, period 0, is made every cycle as before).
+UNREAD_PERIODS = 10
 
 
 @dataclass
@@ -47,8 +48,8 @@ class MapExport:
         for e in self._exports.values():
             if e.version == version or (e.data is not None and now_s - e.made_at_s < e.period_s):
                 continue
-            if e.data is not None and not e.read:
-                continue  # nobody asked for the last copy: making another would be wasted
+            if e.data is not None and not e.read and now_s - e.made_at_s < UNREAD_PERIODS * e.period_s:
+                continue  # nobody asked for the last copy: another now would likely be wasted
             t0 = time.perf_counter()
             e.data = e.make()
             e.make_ms = (time.perf_counter() - t0) * 1e3

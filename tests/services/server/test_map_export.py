@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from services.server.map_export import WHOLE_MAP_PERIOD_S, MapExport
+from services.server.map_export import UNREAD_PERIODS, WHOLE_MAP_PERIOD_S, MapExport
 from services.server.service import ServerService, build_server_core
 from services.server.settings import ServerSettings
 from shared.bus.keys import Keys
@@ -73,9 +73,9 @@ def test_a_query_never_makes_the_export():
     assert len(calls) == 2
 
 
-def test_an_export_nobody_read_is_not_made_again():
+def test_an_export_nobody_read_is_made_again_only_after_unread_periods():
     calls = []
-    export = MapExport({"bt": (lambda: calls.append(1) or b"bt", 0.0)})
+    export = MapExport({"bt": (lambda: calls.append(1) or b"bt", 1.0)})
     export.refresh(("map", 1), 0.0)  # the first copy is made unasked
     export.refresh(("map", 2), 1.0)
     export.refresh(("map", 3), 2.0)
@@ -85,3 +85,5 @@ def test_an_export_nobody_read_is_not_made_again():
     assert len(calls) == 2  # read since: made again
     export.refresh(("map", 5), 4.0)
     assert len(calls) == 2
+    export.refresh(("map", 6), 3.0 + UNREAD_PERIODS * 1.0)
+    assert len(calls) == 3  # unread, but old enough: a first reader's copy stays recent
