@@ -208,6 +208,7 @@ class ServerService:
             "cycle_timing": c.timing_stats(),
             "rejected": self.shell.rejects.snapshot(),
             "known_voxels": c.map.count_known(),
+            "frames_shed": c.frames_shed,  # live frames dropped unmerged while the server was behind
             "snapshot": None if self.snapshots is None else self.snapshots.status(),
             "faults": {"total": self.barrier.faults, "by_kind": dict(self.barrier.by_kind)},
             "map_export": self.export.status(),

@@ -47,6 +47,10 @@ class ServerConfig:
     unreachable_tolerance_m: float = 0.15
     body: RobotBody = RobotBody()  # the robots' bodies, cut out of each other's frames
     max_frames_per_cycle: int = 400
+    # How far (sim s) a robot's waiting live frames may lag its newest: a server that fell behind (more frames
+    # arrive than it can merge, e.g. 3 robots on 2 cores) merges each robot's newest 2 s and sheds the older,
+    # which the robot's later scans see again; counted. The lockstep runner's cycle (1 Hz) never lags 2 s.
+    max_backlog_s: float = 2.0
     robot_timeout_s: float = 10.0
     # Goals the robots' sensors looked at (not merely passed near) and that stayed unexplored are dropped.
     stale: StaleGoalSettings = StaleGoalSettings()
@@ -130,6 +134,9 @@ class ServerCore:
         self.area_root: Aabb | None = None  # operator boundary, root frame; None: the configured area
         self.manual_root: dict[str, np.ndarray] = {}
         self.pending: deque[CloudFrame] = deque()
+        # (id, stamp_s) of each robot's live frames in ``pending``, oldest first
+        self._live: dict[str, deque[tuple[int, float]]] = {}
+        self.frames_shed = 0  # live frames dropped unmerged from a backlog (max_backlog_s)
         self.timings: deque[CycleTiming] = deque(maxlen=2000)
         self.cycles = 0
         self.last_candidates = 0
@@ -177,7 +184,19 @@ class ServerCore:
             self.registrar.on_frame(frame)  # kept: for the registration, and to rebuild the map
         if rec.placed:
             self.pending.append(frame)
+            live = self._live.setdefault(frame.robot, deque())
+            live.append((id(frame), frame.stamp_s))
+            old = set()
+            while live and live[0][1] < frame.stamp_s - self.cfg.max_backlog_s:
+                old.add(live.popleft()[0])
+            if old:
+                self._shed(old)
         return True
+
+    def _shed(self, frame_ids: set[int]) -> None:
+        """Drop waiting live frames unmerged (the server is behind; see max_backlog_s)."""
+        self.pending = deque(f for f in self.pending if id(f) not in frame_ids)
+        self.frames_shed += len(frame_ids)
 
     def on_unreachable(self, name: str, goal_own: np.ndarray) -> bool:
         """Add a goal reported by robot ``name`` (its own frame) to the unreachable set, forever."""
@@ -246,7 +265,11 @@ class ServerCore:
         """Insert up to ``max_frames_per_cycle`` queued frames into the merged map; return how many."""
         n = 0
         while self.pending and n < self.cfg.max_frames_per_cycle:
-            self.merge_frame(self.pending.popleft())
+            frame = self.pending.popleft()
+            live = self._live.get(frame.robot)
+            if live and live[0][0] == id(frame):
+                live.popleft()
+            self.merge_frame(frame)
             n += 1
         return n
 
@@ -358,6 +381,7 @@ class ServerCore:
         kept = [f for n, m in self.registrar.robots.items() if self.robots.get(n) and self.robots[n].placed
                 for f in m.frames]
         self.pending = deque(sorted(kept, key=lambda f: (f.stamp_s, f.robot, f.seq)))
+        self._live.clear()
         self.rebuilds += 1
 
     def merge_states(self) -> dict:

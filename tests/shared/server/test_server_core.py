@@ -134,6 +134,30 @@ def test_cloud_from_an_unknown_robot_is_dropped():
     assert not s.pending
 
 
+def _stamped(robot: str, seq: int, stamp_s: float) -> CloudFrame:
+    f = _frame(robot, seq, [0, 0, 0.35], ends=[[1, 0, 0.35]])
+    return CloudFrame(f.robot, f.seq, stamp_s, f.origin, f.hits, f.ends, f.pose)
+
+
+def test_a_backlog_keeps_each_robots_newest_frames_and_counts_the_shed():
+    s = _server()
+    lag = s.cfg.max_backlog_s
+    s.on_state("r1", P1, Pose2D(), 0.0)
+    s.on_state("r2", P2, Pose2D(), 0.0)
+    for seq in range(25):  # 5 Hz for 5 s, no cycle in between: r1 lags; r2 sends only its last 2 s
+        t = seq / 5.0
+        assert s.on_cloud(_stamped("r1", seq, t))
+        if t >= 4.8 - lag:
+            s.on_cloud(_stamped("r2", seq, t))
+    kept = [f.stamp_s for f in s.pending if f.robot == "r1"]
+    assert min(kept) >= 4.8 - lag and max(kept) == 4.8 and len(kept) == 11  # the newest 2 s of r1
+    assert s.frames_shed == 25 - len(kept)
+    assert len([f for f in s.pending if f.robot == "r2"]) == 11  # nothing of r2's shed
+    assert s.merge_pending() == len(kept) + 11 and not s.pending
+    s.on_cloud(_stamped("r1", 99, 5.0))  # merged frames left the backlog
+    assert s.frames_shed == 25 - len(kept) and len(s.pending) == 1
+
+
 # ---- goals -----------------------------------------------------------------------------------------
 
 
