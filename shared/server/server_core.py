@@ -50,6 +50,7 @@ class ServerConfig:
     # How far (sim s) a robot's waiting live frames may lag its newest: a server that fell behind (more frames
     # arrive than it can merge, e.g. 3 robots on 2 cores) merges each robot's newest 2 s and sheds the older,
     # which the robot's later scans see again; counted. The lockstep runner's cycle (1 Hz) never lags 2 s.
+    # Frames a robot re-sends after a server restart or a partition (seq below the last seen) are kept.
     max_backlog_s: float = 2.0
     robot_timeout_s: float = 10.0
     # Goals the robots' sensors looked at (not merely passed near) and that stayed unexplored are dropped.
@@ -179,11 +180,14 @@ class ServerCore:
         rec = self.robots.get(frame.robot)
         if rec is None:
             return False
+        resent = frame.seq < rec.last_seq  # a resync re-publishes older frames after newer ones: never shed
         rec.last_seq = max(rec.last_seq, frame.seq)
         if self.registrar is not None:
             self.registrar.on_frame(frame)  # kept: for the registration, and to rebuild the map
         if rec.placed:
             self.pending.append(frame)
+            if resent:
+                return True
             live = self._live.setdefault(frame.robot, deque())
             live.append((id(frame), frame.stamp_s))
             old = set()

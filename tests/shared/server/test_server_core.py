@@ -158,6 +158,16 @@ def test_a_backlog_keeps_each_robots_newest_frames_and_counts_the_shed():
     assert s.frames_shed == 25 - len(kept) and len(s.pending) == 1
 
 
+def test_frames_re_sent_after_a_loss_are_never_shed():
+    s = _server()
+    s.on_state("r1", P1, Pose2D(), 0.0)
+    s.on_cloud(_stamped("r1", 200, 40.0))  # live, after the restart
+    for seq in range(100, 200):  # the robot's resync: 20 s of older frames, after the newer one
+        s.on_cloud(_stamped("r1", seq, 20.0 + (seq - 100) / 5.0))
+    s.on_cloud(_stamped("r1", 201, 40.2))
+    assert s.frames_shed == 0 and len(s.pending) == 102
+
+
 # ---- goals -----------------------------------------------------------------------------------------
 
 
