@@ -144,7 +144,7 @@ class ServerService:
         core = self.core
         if kind == "state":
             core.on_state(msg.robot, Pose2D(*msg.initial_pose), Pose2D(*msg.pose), self.now_s, msg.mode,
-                          frame_known=msg.frame_known is not False)
+                          frame_known=msg.frame_known is not False, stamp_s=msg.stamp_s)
         elif kind == "cloud":
             frame = CloudFrame(
                 msg.robot,

@@ -50,7 +50,8 @@ class ServerConfig:
     # How far (sim s) a robot's waiting live frames may lag its newest: a server that fell behind (more frames
     # arrive than it can merge, e.g. 3 robots on 2 cores) merges each robot's newest 2 s and sheds the older,
     # which the robot's later scans see again; counted. The lockstep runner's cycle (1 Hz) never lags 2 s.
-    # Frames a robot re-sends after a server restart or a partition (seq below the last seen) are kept.
+    # Frames a robot re-sends after a server restart or a partition (seq below the last seen, or stamped
+    # more than this behind the robot's newest state, which comes in the same order) are kept.
     max_backlog_s: float = 2.0
     robot_timeout_s: float = 10.0
     # Goals the robots' sensors looked at (not merely passed near) and that stayed unexplored are dropped.
@@ -73,6 +74,7 @@ class RobotRecord:
     last_seen_s: float = 0.0
     frames_merged: int = 0
     last_seq: int = 0
+    state_stamp_s: float = float("-inf")  # the newest stamp of its state messages (sim s)
     mode: str = "idle"
     placed: bool = True  # False while its frame is unknown (not registered yet): it explores alone
 
@@ -152,7 +154,7 @@ class ServerCore:
 
     def on_state(
         self, name: str, initial_pose_fleet: Pose2D, pose_own: Pose2D, now_s: float, mode: str = "",
-        frame_known: bool = True,
+        frame_known: bool = True, stamp_s: float | None = None,
     ) -> None:
         """Register or update robot ``name`` (robots may join at any time); with unknown initial poses, a
         robot whose frame is not known (``frame_known`` False) is placed by the registrar."""
@@ -170,6 +172,8 @@ class ServerCore:
             rec = RobotRecord(name, initial_pose_fleet, self._root_transform(initial_pose_fleet))
             self.robots[name] = rec
         rec.pose_own, rec.last_seen_s = pose_own, now_s
+        if stamp_s is not None:  # the robot's own clock: how old its frames are when they come
+            rec.state_stamp_s = max(rec.state_stamp_s, stamp_s)
         rec.mode = mode or rec.mode
         if self.registrar is not None:
             self.registrar.add_robot(name, rec.T_root_robot, root=name == self.root_name)
@@ -180,7 +184,8 @@ class ServerCore:
         rec = self.robots.get(frame.robot)
         if rec is None:
             return False
-        resent = frame.seq < rec.last_seq  # a resync re-publishes older frames after newer ones: never shed
+        # A resync re-publishes older frames, after newer ones or well behind the robot's state: never shed.
+        resent = frame.seq < rec.last_seq or frame.stamp_s < rec.state_stamp_s - self.cfg.max_backlog_s
         rec.last_seq = max(rec.last_seq, frame.seq)
         if self.registrar is not None:
             self.registrar.on_frame(frame)  # kept: for the registration, and to rebuild the map

@@ -168,6 +168,19 @@ def test_frames_re_sent_after_a_loss_are_never_shed():
     assert s.frames_shed == 0 and len(s.pending) == 102
 
 
+def test_frames_never_received_and_re_sent_behind_the_robots_state_are_never_shed():
+    """After a partition: frames the server never had (seq above the last seen) come again, 30 s behind the
+    robot's state messages, which kept coming: they fill the hole, so none is shed."""
+    s = _server()
+    s.on_state("r1", P1, Pose2D(), 0.0, stamp_s=10.0)
+    s.on_cloud(_stamped("r1", 50, 10.0))
+    assert s.merge_pending() == 1  # merged before the cut
+    s.on_state("r1", P1, Pose2D(), 0.0, stamp_s=45.0)
+    for seq in range(51, 226):  # the resync: 35 s of frames after the cut, in order
+        s.on_cloud(_stamped("r1", seq, 10.0 + (seq - 50) / 5.0))
+    assert s.frames_shed == 0 and len(s.pending) == 175
+
+
 # ---- goals -----------------------------------------------------------------------------------------
 
 
