@@ -47,12 +47,13 @@ class ServerConfig:
     unreachable_tolerance_m: float = 0.15
     body: RobotBody = RobotBody()  # the robots' bodies, cut out of each other's frames
     max_frames_per_cycle: int = 400
-    # How far (sim s) a robot's waiting live frames may lag its newest: a server that fell behind (more frames
-    # arrive than it can merge, e.g. 3 robots on 2 cores) merges each robot's newest 2 s and sheds the older,
-    # which the robot's later scans see again; counted. The lockstep runner's cycle (1 Hz) never lags 2 s.
+    # How far (sim s) a robot's waiting live frames may lag its newest: a server that fell far behind (more
+    # frames arrive than it can merge, e.g. 3 robots on 2 cores at rtf 4: cycles of 7-10 s, a map minutes old)
+    # merges each robot's newest 10 s and sheds the older, which the robot's later scans mostly see again;
+    # counted. A slow cycle or two (2-5 s under load) sheds nothing; the lockstep runner's 1 Hz never does.
     # Frames a robot re-sends after a server restart or a partition (seq below the last seen, or stamped
     # more than this behind the robot's newest state, which comes in the same order) are kept.
-    max_backlog_s: float = 2.0
+    max_backlog_s: float = 10.0
     robot_timeout_s: float = 10.0
     # Goals the robots' sensors looked at (not merely passed near) and that stayed unexplored are dropped.
     stale: StaleGoalSettings = StaleGoalSettings()

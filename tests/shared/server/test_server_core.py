@@ -141,21 +141,23 @@ def _stamped(robot: str, seq: int, stamp_s: float) -> CloudFrame:
 
 def test_a_backlog_keeps_each_robots_newest_frames_and_counts_the_shed():
     s = _server()
-    lag = s.cfg.max_backlog_s
+    lag, hz, n = s.cfg.max_backlog_s, 5.0, int(5.0 * (s.cfg.max_backlog_s + 5.0))  # 5 s more than the lag
+    newest = (n - 1) / hz
     s.on_state("r1", P1, Pose2D(), 0.0)
     s.on_state("r2", P2, Pose2D(), 0.0)
-    for seq in range(25):  # 5 Hz for 5 s, no cycle in between: r1 lags; r2 sends only its last 2 s
-        t = seq / 5.0
+    for seq in range(n):  # no cycle in between: r1 lags; r2 sends only its last `lag` seconds
+        t = seq / hz
         assert s.on_cloud(_stamped("r1", seq, t))
-        if t >= 4.8 - lag:
+        if not t < newest - lag:
             s.on_cloud(_stamped("r2", seq, t))
     kept = [f.stamp_s for f in s.pending if f.robot == "r1"]
-    assert min(kept) >= 4.8 - lag and max(kept) == 4.8 and len(kept) == 11  # the newest 2 s of r1
-    assert s.frames_shed == 25 - len(kept)
-    assert len([f for f in s.pending if f.robot == "r2"]) == 11  # nothing of r2's shed
-    assert s.merge_pending() == len(kept) + 11 and not s.pending
-    s.on_cloud(_stamped("r1", 99, 5.0))  # merged frames left the backlog
-    assert s.frames_shed == 25 - len(kept) and len(s.pending) == 1
+    within = sum(not seq / hz < newest - lag for seq in range(n))  # the stamps within the lag, as the rule
+    assert min(kept) >= newest - lag and max(kept) == newest and len(kept) == within  # r1's newest `lag` s
+    assert s.frames_shed == n - within
+    assert len([f for f in s.pending if f.robot == "r2"]) == within  # nothing of r2's shed
+    assert s.merge_pending() == 2 * within and not s.pending
+    s.on_cloud(_stamped("r1", 999, newest + 0.2))  # merged frames left the backlog
+    assert s.frames_shed == n - within and len(s.pending) == 1
 
 
 def test_frames_re_sent_after_a_loss_are_never_shed():
@@ -176,7 +178,7 @@ def test_frames_never_received_and_re_sent_behind_the_robots_state_are_never_she
     s.on_cloud(_stamped("r1", 50, 10.0))
     assert s.merge_pending() == 1  # merged before the cut
     s.on_state("r1", P1, Pose2D(), 0.0, stamp_s=45.0)
-    for seq in range(51, 226):  # the resync: 35 s of frames after the cut, in order
+    for seq in range(51, 226):  # the resync: 35 s of frames after the cut (more than the lag), in order
         s.on_cloud(_stamped("r1", seq, 10.0 + (seq - 50) / 5.0))
     assert s.frames_shed == 0 and len(s.pending) == 175
 
