@@ -148,7 +148,13 @@ class GoalWatch:
             return self.msgs[-1][0] if self.msgs else None
 
 
-def query_json(bus: ZenohBus, key: str, timeout_s: float = 2.0) -> dict | None:
+# How long a status query may wait for its reply (s). A service answers between its steps (one lock): with
+# sim, server, evaluator and two robots on 2 cores, replies took up to 8.1 s (server) and 2.8 s (evaluator)
+# over 60 s of thesis-single; a dead service still gives None, only later.
+QUERY_TIMEOUT_S = 10.0
+
+
+def query_json(bus: ZenohBus, key: str, timeout_s: float = QUERY_TIMEOUT_S) -> dict | None:
     """Return the first JSON reply to a get on ``key``, or None."""
     for s in bus.get(key, timeout_s=timeout_s):
         with contextlib.suppress(ValueError):
