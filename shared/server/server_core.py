@@ -49,11 +49,11 @@ class ServerConfig:
     max_frames_per_cycle: int = 400
     # How far (sim s) a robot's waiting live frames may lag its newest: a server that fell far behind (more
     # frames arrive than it can merge, e.g. 3 robots on 2 cores at rtf 4: cycles of 7-10 s, a map minutes old)
-    # merges each robot's newest 10 s and sheds the older, which the robot's later scans mostly see again;
-    # counted. A slow cycle or two (2-5 s under load) sheds nothing; the lockstep runner's 1 Hz never does.
+    # merges each robot's newest 2 s and sheds the older, which the robot's later scans mostly see again;
+    # counted. At 10 s the 3-robot acceptance run did not finish in 450 s; the lockstep runner never sheds.
     # Frames a robot re-sends after a server restart or a partition (seq below the last seen, or stamped
     # more than this behind the robot's newest state, which comes in the same order) are kept.
-    max_backlog_s: float = 10.0
+    max_backlog_s: float = 2.0
     robot_timeout_s: float = 10.0
     # Goals the robots' sensors looked at (not merely passed near) and that stayed unexplored are dropped.
     stale: StaleGoalSettings = StaleGoalSettings()
