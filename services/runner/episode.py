@@ -253,9 +253,9 @@ def summary_from_metrics(
     ``goals_dropped_by_robot`` (name: by reason) adds each named robot's to its ``per_robot`` row."""
     per_robot = m["per_robot"]
     if goals_dropped_by_robot:
-        by_robot = goals_dropped_by_robot
         per_robot = [
-            {**row, "goals_dropped": by_robot[row["name"]]} if row.get("name") in by_robot else row
+            {**row, "goals_dropped": goals_dropped_by_robot[row["name"]]}
+            if row.get("name") in goals_dropped_by_robot else row
             for row in per_robot
         ]
     return {
