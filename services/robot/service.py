@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections import deque
+from dataclasses import replace
 
 import numpy as np
 
@@ -232,7 +233,7 @@ class RobotService:
             key = self.keys.robot_cloud(self.settings.name)
             for stamp, payload in list(self._sent):
                 if stamp >= self._last_goals_s - RESYNC_WINDOW_S:
-                    self.shell.bus.put(key, payload)
+                    self.shell.bus.put(key, replace(CloudMsg.decode(payload), resent=True).encode())
                     self.resynced_frames += 1
         self._server_was_alive = alive
         if alive:

@@ -155,7 +155,7 @@ class ServerService:
                 msg.ends,
                 Pose2D(*msg.pose),
             )
-            if not core.on_cloud(frame):
+            if not core.on_cloud(frame, resent=msg.resent is True):
                 self.shell.rejects.record(self.keys.robot_cloud(msg.robot), "unknown robot")
         elif kind == "unreachable":
             if not core.on_unreachable(msg.robot, np.asarray(msg.goal, dtype=float)):

@@ -119,6 +119,9 @@ class CloudMsg(Message):
     hits: np.ndarray = _f(_Array(2, cols=3, max_side=MAX_CLOUD_POINTS))
     ends: np.ndarray = _f(_Array(2, cols=3, max_side=MAX_CLOUD_POINTS))
     pose: Vec3 = _f(_POSE)
+    # True: re-published after a server outage (the robot's resync); a server behind never sheds it.
+    # None (absent) means live, so a live cloud keeps its bytes.
+    resent: bool | None = _f(_Bool(), optional=True)
 
     def _validate(self) -> None:
         """At most MAX_CLOUD_POINTS points in all."""

@@ -180,13 +180,16 @@ class ServerCore:
             self.registrar.add_robot(name, rec.T_root_robot, root=name == self.root_name)
             self.registrar.set_known(name, rec.T_root_robot)
 
-    def on_cloud(self, frame: CloudFrame) -> bool:
-        """Queue a cloud frame from a known robot; return False (and drop it) for an unknown robot."""
+    def on_cloud(self, frame: CloudFrame, resent: bool = False) -> bool:
+        """Queue a cloud frame from a known robot; return False (and drop it) for an unknown robot. A
+        ``resent`` frame (the robot's resync after an outage) is never shed."""
         rec = self.robots.get(frame.robot)
         if rec is None:
             return False
-        # A resync re-publishes older frames, after newer ones or well behind the robot's state: never shed.
-        resent = frame.seq < rec.last_seq or frame.stamp_s < rec.state_stamp_s - self.cfg.max_backlog_s
+        # A robot without the wire flag: a resync re-publishes older frames, after newer ones or well
+        # behind the robot's state.
+        behind_state = frame.stamp_s < rec.state_stamp_s - self.cfg.max_backlog_s
+        resent = resent or frame.seq < rec.last_seq or behind_state
         rec.last_seq = max(rec.last_seq, frame.seq)
         if self.registrar is not None:
             self.registrar.on_frame(frame)  # kept: for the registration, and to rebuild the map

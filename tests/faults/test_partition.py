@@ -49,11 +49,6 @@ def _covered(server_map: VoxelMap, centres: np.ndarray) -> float:
     return float(np.mean(server_map.states_at(centres) != UNKNOWN)) if len(centres) else 1.0
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="open defect (session 4): the server's backlog shedding (max_backlog_s 2 s) can shed resynced "
-    "frames; the merged map missed 0.14 % of r2's voxels once. Non-strict: said in the closing note.",
-)
 def test_a_robot_cut_off_for_30_s_explores_alone_and_resyncs_its_frames(fleet: LocalFleet, figures) -> None:
     ep, keys = fleet.ep, Keys(fleet.fleet)
     r2 = ep.robots[1]

@@ -4,13 +4,14 @@ yaw is rejected and counted."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import pytest
 
 from shared.bus.base import Sample
 from shared.bus.keys import Keys
 from shared.geometry import Pose2D
-from shared.messages import GoalsMsg, MessageError, RejectCounter, decode_or_count
+from shared.messages import CloudMsg, GoalsMsg, MessageError, RejectCounter, decode_or_count
 from shared.robot.client_module import ClientModule
 
 from .samples import SAMPLES, mutated, pack, raw, reject
@@ -76,3 +77,20 @@ def test_the_robot_client_keeps_its_goal_yaw():
     assert client.server_goal_yaw_rad == 0.5
     client.on_goals(2.0, OLD_GOALS.goals, list(OLD_GOALS.manual), OLD_GOALS.done, OLD_GOALS.goal_yaw_rad)
     assert client.server_goal_yaw_rad is None
+
+
+def _old_cloud() -> CloudMsg:
+    """Return a cloud message as it was before the resent flag existed."""
+    return next(m for m in SAMPLES if isinstance(m, CloudMsg))
+
+
+def test_a_live_cloud_keeps_its_bytes_and_a_resent_one_round_trips():
+    old = _old_cloud()
+    assert "resent" not in raw(old) and CloudMsg.decode(pack(raw(old))).resent is None
+    back = CloudMsg.decode(replace(old, resent=True).encode())
+    assert back.resent is True and back.seq == old.seq
+
+
+@pytest.mark.parametrize("flag", ["yes", 1, 0.0])
+def test_a_bad_resent_flag_is_rejected(flag):
+    reject(CloudMsg, mutated(_old_cloud(), resent=flag), "resent: not a bool")

@@ -183,6 +183,19 @@ def test_frames_never_received_and_re_sent_behind_the_robots_state_are_never_she
     assert s.frames_shed == 0 and len(s.pending) == 175
 
 
+def test_frames_flagged_resent_are_never_shed_even_before_the_robots_state_catches_up():
+    """The resync's frames come before any new state (no stamp says they are behind) and above the last
+    seq: only the wire flag tells them from live frames. Unflagged, the same frames are shed."""
+    for flagged in (True, False):
+        s = _server()
+        s.on_state("r1", P1, Pose2D(), 0.0, stamp_s=10.0)
+        s.on_cloud(_stamped("r1", 50, 10.0))
+        s.merge_pending()
+        for seq in range(51, 226):  # 35 s of frames, in order, more than the lag
+            s.on_cloud(_stamped("r1", seq, 10.0 + (seq - 50) / 5.0), resent=flagged)
+        assert (s.frames_shed == 0) is flagged and (len(s.pending) == 175) is flagged
+
+
 # ---- goals -----------------------------------------------------------------------------------------
 
 
