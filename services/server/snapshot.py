@@ -115,9 +115,15 @@ def restore(core: ServerCore, data: bytes) -> float:
     core.unreachable = GoalSet.from_list(s["unreachable"], core.cfg.unreachable_tolerance_m)
     core.cycles = int(s["cycles"])
     core.robots = {
-        r["name"]: RobotRecord(
-            r["name"], Pose2D(*r["initial_pose_fleet"]), Pose2D(*r["T_root_robot"]), Pose2D(*r["pose_own"]),
-            float(s["sim_s"]), int(r["frames_merged"]), int(r["last_seq"]), r["mode"],
+        r["name"]: RobotRecord(  # by keyword: a positional mode once landed in a newer field, the stamp
+            name=r["name"],
+            initial_pose_fleet=Pose2D(*r["initial_pose_fleet"]),
+            T_root_robot=Pose2D(*r["T_root_robot"]),
+            pose_own=Pose2D(*r["pose_own"]),
+            last_seen_s=float(s["sim_s"]),
+            frames_merged=int(r["frames_merged"]),
+            last_seq=int(r["last_seq"]),
+            mode=str(r["mode"]),
         )
         for r in s["robots"]
     }

@@ -58,12 +58,6 @@ class Modes:
             return all(self.modes.get(n) == mode for n in names)
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="open defect (session 4): after the restart the fleet did not report done within 210 s in 2 of "
-    "3 runs on the 2-core machine (the map and the goals came back); not found yet. Non-strict, so this "
-    "test cannot fail until the mark goes: said in the closing note.",
-)
 def test_killed_server_restarts_from_its_snapshot_and_the_fleet_finishes(tmp_path: Path, figures) -> None:
     fleet, robots = new_fleet(), ("r1", "r2")
     hub = fleet_endpoint(free_tcp_port())

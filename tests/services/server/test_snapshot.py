@@ -1,0 +1,68 @@
+"""The server's snapshot: a restored core equals the captured one, and keeps merging and serving robots."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from services.server.snapshot import capture, encode, restore
+from shared.coordination.voronoi_coordinator import VoronoiCoordinator, VoronoiSettings
+from shared.geometry import Aabb, Pose2D
+from shared.merging import CloudFrame
+from shared.server.server_core import ServerConfig, ServerCore
+
+AREA = Aabb((-2.5, -2.5, 0.0), (2.5, 2.5, 0.5))
+STARTS = {"r1": Pose2D(-1.0, 0.0, 0.0), "r2": Pose2D(1.0, 0.5, 1.2)}
+KEPT = ("name", "initial_pose_fleet", "T_root_robot", "pose_own", "frames_merged", "last_seq", "mode")
+
+
+def _core() -> ServerCore:
+    return ServerCore(ServerConfig(area_fleet=AREA, root_robot="r1"),
+                      VoronoiCoordinator(VoronoiSettings(min_goal_distance_m=0.0)))
+
+
+def _frame(robot: str, seq: int, stamp_s: float, x_m: float) -> CloudFrame:
+    """A frame from the robot's origin: a wall hit at ``x_m`` and one free ray to the side."""
+    return CloudFrame(robot, seq, stamp_s, np.array([0.0, 0.0, 0.3]), np.array([[x_m, 0.0, 0.3]]),
+                      np.array([[0.0, 1.0, 0.3]]), Pose2D())
+
+
+def _running_core() -> ServerCore:
+    core = _core()
+    for seq in range(1, 4):
+        for name, start in STARTS.items():
+            core.on_state(name, start, Pose2D(0.1 * seq, 0.0, 0.0), float(seq), "server", stamp_s=float(seq))
+            core.on_cloud(_frame(name, seq, float(seq), 1.0 + 0.1 * seq))
+        core.cycle(float(seq))
+    return core
+
+
+def test_a_restored_core_has_the_captured_map_and_robot_records():
+    before = _running_core()
+    after = _core()
+    assert restore(after, encode(capture(before, 3.0))) == 3.0
+    assert after.map.count_known() == before.map.count_known() > 0
+    assert set(after.robots) == set(before.robots)
+    for name, rec in before.robots.items():
+        back = after.robots[name]
+        for f in KEPT:
+            assert getattr(back, f) == getattr(rec, f), f
+        for f in dataclasses.fields(back):  # every field has its declared type, whatever the order
+            value = getattr(back, f.name)
+            assert not isinstance(value, str) or f.name in ("name", "mode"), (f.name, value)
+
+
+def test_a_restored_core_keeps_taking_states_and_clouds():
+    """The restart fault: a restored record must accept its robot's next messages (a positional restore
+    once put the mode string into the state stamp, and every message then faulted)."""
+    core = _core()
+    restore(core, encode(capture(_running_core(), 3.0)))
+    known = core.map.count_known()
+    for name, start in STARTS.items():
+        core.on_state(name, start, Pose2D(0.4, 0.0, 0.0), 4.0, "server", stamp_s=4.0)
+        assert core.on_cloud(_frame(name, 10, 4.0, 2.0))
+    assert core.robots["r1"].state_stamp_s == pytest.approx(4.0)
+    assert core.merge_pending() == 2 and core.map.count_known() > known
+    assert set(core.cycle(4.0).goals) == set(STARTS)
