@@ -209,6 +209,7 @@ class ServerService:
             "rejected": self.shell.rejects.snapshot(),
             "known_voxels": c.map.count_known(),
             "frames_shed": c.frames_shed,  # live frames dropped unmerged while the server was behind
+            "frames_known": c.frames_known,  # re-sent frames the restored snapshot already held
             "snapshot": None if self.snapshots is None else self.snapshots.status(),
             "faults": {"total": self.barrier.faults, "by_kind": dict(self.barrier.by_kind)},
             "map_export": self.export.status(),

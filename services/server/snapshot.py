@@ -66,6 +66,7 @@ def capture(core: ServerCore, now_s: float) -> dict[str, Any]:
                 "pose_own": _pose(r.pose_own),
                 "frames_merged": r.frames_merged,
                 "last_seq": r.last_seq,
+                "merged_seq": r.merged_seq,
                 "mode": r.mode,
             }
             for r in core.robots.values()
@@ -123,6 +124,8 @@ def restore(core: ServerCore, data: bytes) -> float:
             last_seen_s=float(s["sim_s"]),
             frames_merged=int(r["frames_merged"]),
             last_seq=int(r["last_seq"]),
+            merged_seq=int(r.get("merged_seq", -1)),  # absent in older snapshots: nothing is skipped
+            restored_seq=int(r.get("merged_seq", -1)),
             mode=str(r["mode"]),
         )
         for r in s["robots"]

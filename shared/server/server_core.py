@@ -75,6 +75,10 @@ class RobotRecord:
     last_seen_s: float = 0.0
     frames_merged: int = 0
     last_seq: int = 0
+    merged_seq: int = -1  # the highest seq merged into the map
+    # A restored server's map holds every frame up to this seq (the snapshot's merged_seq): re-sent ones
+    # are skipped, so a restart re-merges only the outage.
+    restored_seq: int = -1
     state_stamp_s: float = float("-inf")  # the newest stamp of its state messages (sim s)
     mode: str = "idle"
     placed: bool = True  # False while its frame is unknown (not registered yet): it explores alone
@@ -141,6 +145,7 @@ class ServerCore:
         # (id, stamp_s) of each robot's live frames in ``pending``, oldest first
         self._live: dict[str, deque[tuple[int, float]]] = {}
         self.frames_shed = 0  # live frames dropped unmerged from a backlog (max_backlog_s)
+        self.frames_known = 0  # re-sent frames skipped: the restored snapshot's map already holds them
         self.timings: deque[CycleTiming] = deque(maxlen=2000)
         self.cycles = 0
         self.last_candidates = 0
@@ -188,6 +193,9 @@ class ServerCore:
             return False
         # A robot without the wire flag: a resync re-publishes older frames, after newer ones or well
         # behind the robot's state.
+        if resent and frame.seq <= rec.restored_seq and self.registrar is None:  # flagged only: a robot
+            self.frames_known += 1  # process that restarted counts its seqs from 0 again, unflagged
+            return True
         behind_state = frame.stamp_s < rec.state_stamp_s - self.cfg.max_backlog_s
         resent = resent or frame.seq < rec.last_seq or behind_state
         rec.last_seq = max(rec.last_seq, frame.seq)
@@ -300,6 +308,7 @@ class ServerCore:
         ends = np.concatenate([f.ends, free_ends]) if len(free_ends) else f.ends
         self.map.insert_scan(f.origin, hits, ends)
         rec.frames_merged += 1
+        rec.merged_seq = max(rec.merged_seq, frame.seq)
 
     def candidate_goals(self, bound: Boundary, now_s: float) -> np.ndarray:
         """Return Algorithm 1's goals on the merged map, minus the unreachable set (root frame); or the

@@ -108,6 +108,7 @@ def test_killed_server_restarts_from_its_snapshot_and_the_fleet_finishes(tmp_pat
     assert t_map - t_restart <= 10.0, f"the map came back {t_map - t_restart:.1f} s after the restart"
     assert done["explored_percent"] >= explored_kill and done["explored_percent"] >= 95.0, done
     assert after["known_voxels"] >= before["known_voxels"]
+    assert after["faults"]["total"] == 0, after["faults"]  # the restored records take their robots' messages
     assert not fleet_pids(fleet)
     figures(explored_at_kill=explored_kill, explored_while_down=explored_down,
             explored_final=done["explored_percent"], local_after_kill_wall_s=round(t_local - t_kill, 2),

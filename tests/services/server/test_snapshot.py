@@ -66,3 +66,16 @@ def test_a_restored_core_keeps_taking_states_and_clouds():
     assert core.robots["r1"].state_stamp_s == pytest.approx(4.0)
     assert core.merge_pending() == 2 and core.map.count_known() > known
     assert set(core.cycle(4.0).goals) == set(STARTS)
+
+
+def test_re_sent_frames_the_snapshot_holds_are_skipped_and_the_rest_merged():
+    core = _core()
+    restore(core, encode(capture(_running_core(), 3.0)))
+    assert core.robots["r1"].restored_seq == 3
+    for seq in range(1, 7):  # the resync: 3 frames the snapshot holds, 3 of the outage
+        core.on_cloud(_frame("r1", seq, float(seq), 2.5), resent=True)
+    assert core.frames_known == 3 and [f.seq for f in core.pending] == [4, 5, 6]
+    core.on_cloud(_frame("r2", 1, 5.0, 2.5))  # unflagged (a robot process restarted, seqs from 0): merged
+    assert core.frames_known == 3 and len(core.pending) == 4
+    core.merge_pending()
+    assert core.robots["r1"].merged_seq == 6
