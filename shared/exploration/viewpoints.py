@@ -42,7 +42,8 @@ from shared.mapping.viewpoint_gain import (
     window_gains,
 )
 from shared.mapping.voxel_map import VoxelMap
-from shared.planning.grid import OccupancyGrid2D
+from shared.planning.grid import OccupancyGrid2D, nearest_free_cell
+from shared.planning.planning_module import PlanningSettings
 from shared.sensor import SensorSpec
 
 # A viewpoint must reveal at least this many (ray-sampled) unknown voxels to be worth driving to; below it
@@ -93,17 +94,30 @@ class StandGrid:
         return out
 
 
-def stand_grid(grid: OccupancyGrid2D, blocked: np.ndarray, starts_xy: list[tuple[float, float]]) -> StandGrid:
+def stand_grid(
+    grid: OccupancyGrid2D,
+    blocked: np.ndarray,
+    starts_xy: list[tuple[float, float]],
+    escape_radius_m: float = PlanningSettings.escape_radius_m,
+) -> StandGrid:
     """Return the known-FREE, unblocked cells of ``grid`` connected (8-neighbours, over unblocked cells,
     unknown ones included as the planner allows) to any of ``starts_xy``; ``blocked`` is the planner's
-    inflated mask (PlanningModule.blocked)."""
+    inflated mask (PlanningModule.blocked). A start on a blocked cell counts from the free cell the planner
+    backs out to (within ``escape_radius_m``): the robot's own cell is often inflated after a close pass,
+    and an empty grid there once read as "nothing left" and ended a run at 81 %."""
     open_ = ~np.asarray(blocked, dtype=bool)
     labels, _ = ndimage.label(open_, structure=_EIGHT_CONNECTED)
     keep = np.zeros(labels.max() + 1, dtype=bool)
     for x, y in starts_xy:
         i, j = grid.world_to_cell(x, y)
-        if grid.in_bounds(i, j) and labels[i, j] > 0:
-            keep[labels[i, j]] = True
+        if not grid.in_bounds(i, j):
+            continue
+        if labels[i, j] == 0:
+            esc = nearest_free_cell(~open_, (i, j), int(escape_radius_m / grid.resolution_m))
+            if esc is None:
+                continue
+            i, j = esc
+        keep[labels[i, j]] = True
     keep[0] = False
     mask = keep[labels] & (grid.cells == FREE)
     return StandGrid(mask, (float(grid.origin_xy[0]), float(grid.origin_xy[1])), grid.resolution_m)

@@ -55,6 +55,26 @@ def test_viewpoints_stand_on_known_free_cells_and_report_their_cast_gain():
     assert vp.gain[b] > finder.gain_at(x, y, vp.yaw_rad[b] + math.pi)
 
 
+def test_a_robot_on_an_inflated_cell_still_stands_on_the_open_floor_it_backs_out_to():
+    """A close pass leaves the robot's own cell inside the inflated walls: the stand grid counts from the
+    cell the planner backs out to, not from nothing (an empty grid read as "explored")."""
+    vmap = _half_seen_room()
+    planner = PlanningModule()
+    grid = planner.grid(vmap, AREA, [(-1.5, 0.0)])
+    blocked = planner.blocked(grid, [])
+    free = stand_grid(grid, blocked, [(-1.5, 0.0)])
+    assert free.mask.any()
+    open_ij = np.argwhere(free.mask)
+    # a blocked cell within 0.3 m of the standable floor: where a robot ends up after brushing a wall
+    near = [(i, j) for i, j in np.argwhere(blocked)
+            if np.min(np.hypot(*(open_ij - (i, j)).T)) * grid.resolution_m <= 0.3]
+    assert near
+    x, y = grid.cell_to_world(*near[0])
+    from_blocked = stand_grid(grid, blocked, [(x, y)])
+    assert np.array_equal(from_blocked.mask, free.mask)
+    assert not stand_grid(grid, blocked, [(x, y)], escape_radius_m=0.0).mask.any()  # no back-out, no floor
+
+
 def test_cached_finder_equals_a_fresh_search_and_unreachable_poses_are_dropped():
     vmap = _half_seen_room()
     finder = ViewpointFinder(SENSOR)
