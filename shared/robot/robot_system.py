@@ -114,7 +114,10 @@ class RobotSystem:
         self.fusion = PoseFusion()
         self.map = VoxelMap(resolution_m=cfg.map_resolution_m)
         self.planner = PlanningModule(cfg.planning)
-        self.follower = WaypointFollower(cfg.limits, heading_tolerance_rad=cfg.heading_tolerance_rad)
+        tolerance = strategy.heading_tolerance_rad
+        self.follower = WaypointFollower(
+            cfg.limits, heading_tolerance_rad=cfg.heading_tolerance_rad if tolerance is None else tolerance
+        )
         self.unreachable = GoalSet(cfg.unreachable_tolerance_m)
         self.client = ClientModule(cfg.name, cfg.initial_pose_fleet, cfg.server_timeout_s)
         self.neighbours = NeighbourTable(cfg.name, cfg.initial_pose_fleet, cfg.neighbour_timeout_s)

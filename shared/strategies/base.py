@@ -48,6 +48,9 @@ class ExplorationStrategy(ABC):
     scan_on_arrival: ClassVar[bool] = True
     # Seconds between re-asking the strategy whether the current goal is still worth pursuing.
     reconsider_period_s: ClassVar[float] = 1.0
+    # The follower turns in place when the next waypoint lies more than this off its heading (rad), and
+    # drives an arc below it; None: the robot's own (RobotConfig.heading_tolerance_rad).
+    heading_tolerance_rad: ClassVar[float | None] = None
     # Knows the world: the runner hands it the ground truth and the robot's start pose in the world.
     needs_world: ClassVar[bool] = False
 

@@ -17,7 +17,9 @@ Every planning round (at least once a second, through ``still_useful``):
    ``hysteresis_s`` than going there first (``GoalKeeper``), so that goals do not flap.
 
 Goals carry their yaw (``goal_yaw``): the robot turns to it at the end of the path instead of scanning a
-full circle. The only full circle is the robot's start-up scan, when nothing has been seen yet.
+full circle. The only full circle is the robot's start-up scan, when nothing has been seen yet. On the
+way the robot drives arcs through the corners of its paths (``TURN_WHILE_DRIVING_RAD``) rather than
+stopping to turn in place at each.
 """
 
 from __future__ import annotations
@@ -52,6 +54,13 @@ KEEP_SAME_VIEW_M = 0.5
 # Travel costs are computed on the planning grid coarsened by this factor (5 cm -> 10 cm): a cell is free
 # when any of its fine cells is free (the inflated walls are far thicker than a coarse cell).
 COST_GRID_FACTOR = 2
+# The follower drives an arc toward a waypoint up to this far off its heading (75 degrees), and turns in
+# place only beyond: a stop and a turn at every corner of a tour's many short legs cost it a quarter of
+# its time (thesis-single, seed 1: 35.5 of 149 s turning in place on its paths at the robot's 0.35 rad).
+# The follower's law (speed v cos(e), yaw rate min(2e, w_max)) keeps the arc's sideways drift below
+# v_max / w_max * max cos(e)(1 - cos(e)) = 0.33 m * 0.25 = 0.08 m for any e below 90 degrees, inside the
+# planner's 0.1 m inflation margin; 15 degrees short of 90 keeps some forward speed.
+TURN_WHILE_DRIVING_RAD = math.radians(75.0)
 
 
 @dataclass(frozen=True)
@@ -161,6 +170,7 @@ class Tour(ExplorationStrategy):
     server_goal_source = ServerGoalSource.VIEWPOINTS
     scan_on_arrival = False
     reconsider_period_s = 1.0
+    heading_tolerance_rad = TURN_WHILE_DRIVING_RAD
 
     def __init__(
         self,

@@ -128,6 +128,18 @@ def test_robot_turns_to_the_goal_yaw_instead_of_scanning():
     assert oens.follower._rotation_left_rad == pytest.approx(2.0 * math.pi)
 
 
+def test_a_tour_robot_drives_an_arc_to_a_waypoint_60_degrees_off_where_oens_turns_in_place():
+    waypoint = (math.cos(math.radians(60.0)), math.sin(math.radians(60.0)))
+    modes = {}
+    for name in ("tour", "oens"):
+        robot = RobotSystem(RobotConfig("r1", Pose2D(), AREA), make_strategy(name))
+        robot.follower.set_path([waypoint])
+        for _ in range(5):  # 0.5 s from standing: the speed ramps up
+            v, w = robot.follower.update(Pose2D(), 0.1)
+        modes[name] = (robot.follower.mode.value, v > 0.0, w > 0.0)
+    assert modes == {"tour": ("forward", True, True), "oens": ("rotate", False, True)}
+
+
 def test_tour_is_registered_with_the_routing_coordinator_and_no_arrival_scan():
     s = make_strategy("tour")
     assert s.name == "tour" and s.coordinator == "routing" and s.scan_on_arrival is False
