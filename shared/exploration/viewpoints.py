@@ -49,6 +49,11 @@ from shared.sensor import SensorSpec
 # A viewpoint must reveal at least this many (ray-sampled) unknown voxels to be worth driving to; below it
 # the area counts as explored. About 0.4 m of unseen floor strip or a hand-sized shadow at 5 cm.
 MIN_VIEWPOINT_GAIN_VOXELS = 25
+# The done check's threshold (oens's robots and the server's merged map): a viewpoint must see this many
+# unknown voxels (ray-sampled) to keep the fleet going once Algorithm 1 has no candidate: 8 x the floor, a
+# hole worth a trip (an unentered room sees thousands); finer remnants are what Algorithm 1's clusters
+# already judged explored.
+DONE_CHECK_MIN_GAIN_VOXELS = 8 * MIN_VIEWPOINT_GAIN_VOXELS
 _EIGHT_CONNECTED = np.ones((3, 3), dtype=bool)
 
 

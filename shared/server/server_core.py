@@ -23,6 +23,7 @@ from shared.exploration.goal_set import GoalSet
 from shared.exploration.incremental_clusters import IncrementalClusters
 from shared.exploration.stale_goals import StaleGoalFilter, StaleGoalSettings
 from shared.exploration.unexplored_clusters import ClusterGoalSettings
+from shared.exploration.viewpoints import DONE_CHECK_MIN_GAIN_VOXELS
 from shared.geometry import Aabb, Pose2D, wrap_angle
 from shared.mapping.voxel_map import VoxelMap
 from shared.merging import CloudFrame, relative_transform, split_robot_hits
@@ -62,6 +63,10 @@ class ServerConfig:
     registrar: RegistrarSettings = RegistrarSettings()
     goal_source: GoalSource | None = None  # None: the coordinator's own (clusters for voronoi and burgard)
     merged_planning: MergedMapPlanningSettings = MergedMapPlanningSettings()  # viewpoints, travel times
+    # The fleet's done check on the merged map: once Algorithm 1 has no goal, the reachable viewpoints that
+    # would see at least this many unknown voxels are the goals (as oens's robots check their own maps);
+    # None: done as soon as Algorithm 1 has no goal (the thesis's rule).
+    done_check_min_gain_voxels: int | None = DONE_CHECK_MIN_GAIN_VOXELS
 
 
 @dataclass
@@ -153,7 +158,8 @@ class ServerCore:
         self.registrar: Registrar | None = Registrar(cfg.registrar, stopwatch) if unknown else None
         self.rebuilds = 0
         self.goal_source = cfg.goal_source or coordinator.goal_source
-        wants_grid = coordinator.uses_context or self.goal_source is GoalSource.VIEWPOINTS
+        wants_grid = (coordinator.uses_context or self.goal_source is GoalSource.VIEWPOINTS
+                      or cfg.done_check_min_gain_voxels is not None)
         self.merged_planning = MergedMapPlanning(cfg.merged_planning) if wants_grid else None
 
     # --- inputs ---------------------------------------------------------------------------------------
@@ -322,8 +328,19 @@ class ServerCore:
         viewers = [r.pose_root for r in self.robots.values() if r.placed]  # what their sensors look at
         if self.stale.update(goals, viewers, now_s, self.unreachable, self.map):
             goals = self.unreachable.filter(goals)
+        if len(goals) == 0 and self.cfg.done_check_min_gain_voxels is not None:
+            goals = self._done_check_goals(bound)
         self.last_candidates = len(goals)
         return goals
+
+    def _done_check_goals(self, bound: Boundary) -> np.ndarray:
+        """Return the reachable viewpoints on the merged map that would still see enough unknown voxels.
+        A robot reaches one and scans there (a server goal), and reports it; it is then offered no more."""
+        placed = [(r.pose_root.x, r.pose_root.y) for r in self.robots.values() if r.placed]
+        if not placed:
+            return np.zeros((0, 3))
+        vps = self.merged_planning.find_viewpoints(self.map, bound, self.unreachable, placed)
+        return vps.xyz[vps.gain >= self.cfg.done_check_min_gain_voxels]
 
     def assign(self, goals: np.ndarray, now_s: float = 0.0) -> GoalsOut:
         """Run the coordinator, overlay manual goals, and express each goal in its robot's own frame."""

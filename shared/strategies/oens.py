@@ -27,16 +27,12 @@ from shared.exploration.goal_set import DropReason, GoalSet
 from shared.exploration.nearest_goal import order_nearest_observable
 from shared.exploration.stale_goals import StaleGoalFilter, StaleGoalSettings
 from shared.exploration.unexplored_clusters import ClusterGoalSettings, unexplored_clusters
-from shared.exploration.viewpoints import MIN_VIEWPOINT_GAIN_VOXELS, find_viewpoints, stand_grid
+from shared.exploration.viewpoints import DONE_CHECK_MIN_GAIN_VOXELS, find_viewpoints, stand_grid
 from shared.planning.planning_module import PlanningModule
 from shared.strategies.base import ExplorationContext, ExplorationStrategy, register
 
 # A goal is still the same candidate when its planar distance plus its height difference is below this (m).
 SAME_GOAL_M = 1e-6
-# The done check's threshold: a viewpoint must see this many unknown voxels (ray-sampled) to keep the robot
-# going once Algorithm 1 has no candidate: 8 x the viewpoints' own floor, a hole worth a trip (an unentered
-# room sees thousands); finer remnants are what Algorithm 1's clusters already judged explored.
-DONE_CHECK_MIN_GAIN_VOXELS = 8 * MIN_VIEWPOINT_GAIN_VOXELS
 # Two viewpoint goals are the same within this planar distance (m).
 VIEWPOINT_MATCH_M = 0.05
 

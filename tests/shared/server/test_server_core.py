@@ -10,6 +10,7 @@ import pytest
 
 from shared.coordination.coordinator import Coordinator
 from shared.coordination.voronoi_coordinator import VoronoiCoordinator, VoronoiSettings
+from shared.exploration.viewpoints import DONE_CHECK_MIN_GAIN_VOXELS
 from shared.geometry import Aabb, Pose2D
 from shared.mapping import OCCUPIED, UNKNOWN
 from shared.merging import CloudFrame, relative_transform
@@ -416,3 +417,35 @@ def test_without_b_reported_the_same_returns_would_be_an_obstacle():
     s = _merged(with_b=False)
     assert np.count_nonzero(s.map.states_at(_body_voxels()) == OCCUPIED) > 20
     assert np.all(s.map.states_at(_wall_voxels()) == OCCUPIED)
+
+
+# ---- the fleet's done check ---------------------------------------------------------------------------
+
+
+def _server_with_a_half_seen_room(done_check) -> ServerCore:
+    """A server whose root robot (at the origin of a 5 x 5 m room) looked east only, and whose Algorithm 1
+    goals were all given up: only the done check can still see the unseen west half."""
+    from tests.shared.exploration.scan_world import scan
+
+    s = ServerCore(ServerConfig(area_fleet=Aabb((-2.5, -2.5, 0.0), (2.5, 2.5, 0.5)), root_robot="r1",
+                                done_check_min_gain_voxels=done_check),
+                   VoronoiCoordinator(VoronoiSettings(min_goal_distance_m=0.0)))
+    s.on_state("r1", Pose2D(), Pose2D(0.0, 0.0, 0.0), 0.0)
+    for yaw in (-0.5, 0.0, 0.5):
+        scan(s.map, 0.0, 0.0, yaw)
+    s.robots["r1"].frames_merged = s.cfg.min_frames_before_done
+    for g in s.clusters.goals(s.map, s.boundary(), s.unreachable):
+        s.unreachable.add(g)
+    return s
+
+
+def test_the_fleet_is_not_done_while_a_reachable_viewpoint_would_see_the_unseen():
+    s = _server_with_a_half_seen_room(DONE_CHECK_MIN_GAIN_VOXELS)
+    with_check = s.cycle(1.0)
+    assert not with_check.done and with_check.goals["r1"] is not None
+    vps = s.merged_planning.viewpoints  # the goal is a viewpoint that sees enough of the unseen
+    k = int(np.argmin(np.hypot(*(vps.xyz[:, :2] - np.asarray(with_check.goals["r1"][:2])).T)))
+    assert np.allclose(vps.xyz[k, :2], with_check.goals["r1"][:2])
+    assert vps.gain[k] >= DONE_CHECK_MIN_GAIN_VOXELS
+    without = _server_with_a_half_seen_room(None).cycle(1.0)
+    assert without.done and without.goals["r1"] is None  # the thesis's rule: no cluster, done
