@@ -8,6 +8,14 @@ from enum import StrEnum
 
 from shared.geometry import Pose2D, wrap_angle
 
+# A heading tolerance for robots that drive arcs toward a waypoint up to this far off their heading (75
+# degrees) and turn in place only beyond (tour, oracle): a stop and a turn at every corner of many short
+# legs cost tour a quarter of its time (thesis-single, seed 1: 35.5 of 149 s turning in place on its paths
+# at the robots' default 0.35 rad). The follower's law (speed v cos(e), yaw rate min(2e, w_max)) keeps the
+# arc's sideways drift below v_max / w_max * max cos(e)(1 - cos(e)) = 0.33 m * 0.25 = 0.08 m for any e
+# below 90 degrees, inside the planner's 0.1 m inflation margin; 15 degrees short of 90 keeps some speed.
+TURN_WHILE_DRIVING_RAD = math.radians(75.0)
+
 
 @dataclass(frozen=True)
 class ControlLimits:

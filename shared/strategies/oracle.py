@@ -36,6 +36,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
+from shared.control.waypoint_follower import TURN_WHILE_DRIVING_RAD
 from shared.geometry import Pose2D, wrap_angle
 from shared.knowledge import WorldKnowledge
 from shared.planning.path_costs import travel_time_matrix
@@ -590,6 +591,7 @@ class Oracle(ExplorationStrategy):
     coordinator = None
     scan_on_arrival = False
     needs_world = True
+    heading_tolerance_rad = TURN_WHILE_DRIVING_RAD  # arcs (thesis-single seed 1: 65.2 -> 55.6 s)
 
     def __init__(
         self,

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from shared.control.waypoint_follower import ControlLimits
+from shared.control.waypoint_follower import TURN_WHILE_DRIVING_RAD, ControlLimits
 from shared.coordination.coordinator import GoalSource as ServerGoalSource
 from shared.exploration.goal_set import DropReason
 from shared.exploration.viewpoints import (
@@ -54,13 +54,6 @@ KEEP_SAME_VIEW_M = 0.5
 # Travel costs are computed on the planning grid coarsened by this factor (5 cm -> 10 cm): a cell is free
 # when any of its fine cells is free (the inflated walls are far thicker than a coarse cell).
 COST_GRID_FACTOR = 2
-# The follower drives an arc toward a waypoint up to this far off its heading (75 degrees), and turns in
-# place only beyond: a stop and a turn at every corner of a tour's many short legs cost it a quarter of
-# its time (thesis-single, seed 1: 35.5 of 149 s turning in place on its paths at the robot's 0.35 rad).
-# The follower's law (speed v cos(e), yaw rate min(2e, w_max)) keeps the arc's sideways drift below
-# v_max / w_max * max cos(e)(1 - cos(e)) = 0.33 m * 0.25 = 0.08 m for any e below 90 degrees, inside the
-# planner's 0.1 m inflation margin; 15 degrees short of 90 keeps some forward speed.
-TURN_WHILE_DRIVING_RAD = math.radians(75.0)
 
 
 @dataclass(frozen=True)
