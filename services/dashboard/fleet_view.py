@@ -335,7 +335,7 @@ class FleetView:
             return None
         try:
             return _decode_map2d(raw)
-        except (ValueError, KeyError, TypeError, msgpack.UnpackException) as exc:
+        except (ValueError, KeyError, TypeError, OverflowError, msgpack.UnpackException) as exc:
             self.rejects.record(key, "map2d: malformed", str(exc)[:80])
             return None
 
@@ -375,7 +375,8 @@ class FleetView:
 
 
 def _decode_map2d(raw: bytes) -> Map2D:
-    """Decode and check the server's map2d reply. Raises ValueError/KeyError/TypeError."""
+    """Decode and check the server's map2d reply. Raises ValueError/KeyError/TypeError/OverflowError (an
+    infinite shape)."""
     d = msgpack.unpackb(raw, raw=False)
     if d["v"] != 1:
         raise ValueError(f"map2d version {d['v']!r}")

@@ -188,11 +188,12 @@ def test_other_coordinators_keep_their_interface():
     assert make_coordinator("routing").goal_source is GoalSource.VIEWPOINTS
 
 
-def _server_with_a_hole(coordinator_name: str):
-    """A 4 x 4 m area known free but for an unknown corner (x > 1, y > 1), robots r1 and r2 in it."""
+def _server_with_a_hole(coordinator_name: str, **config):
+    """A 4 x 4 m area known free but for an unknown corner (x > 1, y > 1), robots r1 and r2 in it;
+    ``config``: more ServerConfig fields."""
     res = 0.05
     server = ServerCore(
-        ServerConfig(area_fleet=Aabb((-2.0, -2.0, 0.0), (2.0, 2.0, 0.5)), root_robot="r1"),
+        ServerConfig(area_fleet=Aabb((-2.0, -2.0, 0.0), (2.0, 2.0, 0.5)), root_robot="r1", **config),
         make_coordinator(coordinator_name),
     )
     starts = {"r1": Pose2D(-1.0, -1.0, 0.0), "r2": Pose2D(-1.0, 1.0, 0.5)}
@@ -233,8 +234,11 @@ def test_the_server_routes_viewpoints_with_yaws():
 def test_the_server_keeps_clusters_and_no_yaws_for_voronoi():
     server, _ = _server_with_a_hole("voronoi")
     out = server.cycle(1.0)
-    assert server.goal_source is GoalSource.CLUSTERS and server.merged_planning is None
+    assert server.goal_source is GoalSource.CLUSTERS
     assert out.yaws == {}
+    # the merged-map planning serves only the done check there (ServerConfig.done_check_min_gain_voxels)
+    thesis_rule, _ = _server_with_a_hole("voronoi", done_check_min_gain_voxels=None)
+    assert thesis_rule.merged_planning is None
 
 
 def test_a_reached_goal_is_released_then_reported_if_it_stays():
