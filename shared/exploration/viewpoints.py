@@ -231,6 +231,8 @@ class ViewpointFinder:
         self.caster = GainCaster(sensor, settings)
         self._cache: dict[tuple, _Candidates] = {}
         self.cast_clusters = 0  # clusters whose candidates the last call ray-cast
+        # The x/y box that ``refresh`` changed since the last ``find``: its poses are cast again there.
+        self._pending_box: tuple | None = None
 
     def find(
         self, vmap: VoxelMap, boundary: Boundary, unreachable: GoalSet, stand: StandGrid
@@ -242,7 +244,8 @@ class ViewpointFinder:
         cache: dict[tuple, _Candidates] = {}
         xyz, yaw, gain, owner = [], [], [], []
         self.cast_clusters = 0
-        changed = self.frontier.changed_box_m
+        changed = _box_union(self._pending_box, self.frontier.changed_box_m)
+        self._pending_box = None
         for k, c in enumerate(clusters):
             key = (c.tile, c.version, c.centroid)
             cand = self._cache.get(key)
@@ -270,8 +273,14 @@ class ViewpointFinder:
             np.asarray(owner, dtype=np.int64), clusters,
         )
 
+    def refresh(self, vmap: VoxelMap, boundary: Boundary) -> None:
+        """Bring the frontier up to date with ``vmap`` now, so that ``gain_at`` counts the latest frames;
+        the next ``find`` still casts again the poses that see into what this changed."""
+        self.frontier.update(vmap, boundary)
+        self._pending_box = _box_union(self._pending_box, self.frontier.changed_box_m)
+
     def gain_at(self, x: float, y: float, yaw_rad: float) -> int:
-        """Return the gain of one pose on the map as of the last ``find``."""
+        """Return the gain of one pose on the map as of the last ``find`` or ``refresh``."""
         return self.caster.gain_at(self.frontier, x, y, yaw_rad)
 
     def give_up_seen(self, x: float, y: float, yaw_rad: float) -> int:
@@ -321,6 +330,15 @@ def ring_samples(centre_xy: tuple[float, float], radii_m: tuple[float, ...], dir
         a = np.arange(directions) * step + (i % 2) * 0.5 * step
         out.append(np.column_stack([centre_xy[0] + r * np.cos(a), centre_xy[1] + r * np.sin(a)]))
     return np.concatenate(out)
+
+
+def _box_union(a: tuple | None, b: tuple | None) -> tuple | None:
+    """Return the x/y box ((x0, y0), (x1, y1)) holding both boxes; None stands for no box."""
+    if a is None or b is None:
+        return a if b is None else b
+    (ax0, ay0), (ax1, ay1) = a
+    (bx0, by0), (bx1, by1) = b
+    return (min(ax0, bx0), min(ay0, by0)), (max(ax1, bx1), max(ay1, by1))
 
 
 def _matches(goals: GoalSet, xy: np.ndarray) -> np.ndarray:

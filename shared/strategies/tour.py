@@ -238,10 +238,13 @@ class Tour(ExplorationStrategy):
 
     def on_finished(self, goal: np.ndarray, ctx: ExplorationContext) -> None:
         """Reached and turned to its yaw: what the viewpoint promised and the sensor still did not see from
-        there was observed and stays unexplorable: give those voxels up, and never offer the pose again."""
+        there was observed and stays unexplorable: give those voxels up, and never offer the pose again.
+        Judged on the map as it is now: the last round's copy lacks the frames of the final approach and
+        turn, which saw most of the promise (thesis-single: 172 of 227 promised voxels known by then)."""
         self.keeper.clear()
         k = self._index_of(goal)
         yaw = float(self.plan.yaws[k]) if k is not None else 0.0
+        self.finder.refresh(ctx.map, ctx.boundary)
         if self.finder.gain_at(float(goal[0]), float(goal[1]), yaw) >= self.settings.min_gain_voxels:
             self.finder.give_up_seen(float(goal[0]), float(goal[1]), yaw)
             with ctx.unreachable.dropping_as(DropReason.OBSERVED_UNEXPLORABLE):

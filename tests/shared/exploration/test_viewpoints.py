@@ -118,3 +118,15 @@ def test_giving_up_what_a_viewpoint_should_see_removes_its_gain():
     assert finder.frontier.frontier_count() == before - given  # those frontier voxels are gone for good
     assert finder.gain_at(x, y, vp.yaw_rad[b]) < vp.gain[b]
     assert again.gain.sum() < vp.gain.sum()
+
+
+def test_a_refresh_between_finds_still_recasts_the_poses_that_see_the_change():
+    vmap = _half_seen_room()
+    finder = ViewpointFinder(SENSOR)
+    finder.find(vmap, AREA, GoalSet(0.15), _stand(vmap, AREA, (-1.5, 0.0)))
+    scan(vmap, -0.5, 0.2, 1.5)
+    finder.refresh(vmap, AREA)  # the change is read now (an arrival), before the next round
+    stand = _stand(vmap, AREA, (-0.5, 0.2))
+    a = finder.find(vmap, AREA, GoalSet(0.15), stand)
+    for k in range(len(a)):  # every kept gain is current: the refresh's change was cast again
+        assert finder.gain_at(a.xyz[k, 0], a.xyz[k, 1], a.yaw_rad[k]) == a.gain[k]

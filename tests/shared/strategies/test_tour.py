@@ -164,3 +164,24 @@ def test_a_viewpoint_reached_that_still_promises_its_gain_is_dropped_as_observed
     tour.on_finished(goals[0], ctx)  # nothing new was seen from it: its promise was not kept
     assert ctx.unreachable.contains(goals[0])
     assert ctx.unreachable.dropped_counts()["observed_unexplorable"] == 1
+
+
+def test_a_viewpoint_whose_promise_the_last_frames_kept_is_not_dropped_as_observed():
+    from shared.boundary import Boundary
+    from shared.exploration.goal_set import GoalSet
+    from shared.mapping.voxel_map import VoxelMap
+    from shared.strategies.base import ExplorationContext
+    from tests.shared.exploration.scan_world import scan
+
+    vmap = VoxelMap(0.05)
+    scan(vmap, -1.5, 0.0, 0.0)
+    tour = Tour()
+    ctx = ExplorationContext(vmap, Pose2D(-1.5, 0.0, 0.0), Boundary(AREA), GoalSet(0.15), 0.0,
+                             np.random.default_rng(0))
+    goals = tour.candidates(ctx)
+    goal, yaw = goals[0], tour.goal_yaw(goals[0])
+    for dyaw in np.radians([-20.0, 0.0, 20.0]):  # the frames from the viewpoint, after the round's copy
+        scan(vmap, float(goal[0]), float(goal[1]), yaw + dyaw)
+    tour.on_finished(goal, ctx)
+    assert not ctx.unreachable.contains(goal)
+    assert ctx.unreachable.dropped_counts()["observed_unexplorable"] == 0
