@@ -22,12 +22,19 @@ import numpy as np
 from scipy import ndimage
 
 from shared.boundary import Boundary
-from shared.mapping import FREE, UNKNOWN
+from shared.mapping import FREE, OCCUPIED, UNKNOWN
 from shared.mapping.voxel_map import BLOCK_VOXELS, VoxelMap
 
 # Tolerance (in voxels) when turning metre bounds into voxel indices, against rounding like 1.8 / 0.05.
 _INDEX_EPS = 1e-9
 _CONNECTIVITY_26 = np.ones((3, 3, 3), dtype=bool)
+# The gain's copy seals obstacle surfaces: a voxel beside (x/y 4-neighbour) an OCCUPIED voxel whose centre
+# lies above this height (m) stops a ray there. A seen face is rarely solid at 5 cm (oblique rays clear
+# some of its voxels, noise leaves gaps), and rays through the gaps counted the obstacle's inside, which no
+# pose can see (cluttered-hall: most of what the last trips promised lay inside boxes and spheres). The
+# floor's own layer is not a source, or unknown floor beside seen floor would stop rays too.
+SEAL_MIN_Z_M = 0.05
+SEAL_RADIUS_VOXELS = 2  # gaps up to this wide (square neighbourhood); within the map's change margin
 
 
 @dataclass(frozen=True)
@@ -159,15 +166,19 @@ class FrontierClusters:
         a = np.array([max(t0[0], 0), max(t0[1], 0), 0])
         t1 = self._tile_origin_rel(b[:2] - 1) + BLOCK_VOXELS
         b = np.array([min(t1[0], shape[0]), min(t1[1], shape[1]), shape[2]])
-        # True states over the box and its halo (halo voxels lie one past the box on each side).
+        # True states over the box and its halo (SEAL_RADIUS_VOXELS past the box on each side in x/y, one
+        # in z); ``states`` is the box with a one-voxel halo, what the frontier needs.
         res = self.resolution_m
-        g_lo = self.lo_index + a - 1
-        g_hi = self.lo_index + b + 1
-        states, _ = vmap.states_box(tuple((g_lo + 0.5) * res), tuple((g_hi - 0.5) * res))
+        h = SEAL_RADIUS_VOXELS
+        g_lo = self.lo_index + a - np.array([h, h, 1])
+        g_hi = self.lo_index + b + np.array([h, h, 1])
+        wide, _ = vmap.states_box(tuple((g_lo + 0.5) * res), tuple((g_hi - 0.5) * res))
+        states = wide[h - 1 : wide.shape[0] - h + 1, h - 1 : wide.shape[1] - h + 1, :]
         inner = states[1:-1, 1:-1, 1:-1]
         inside = self._inside[a[0] : b[0], a[1] : b[1]]
         keep = inside[:, :, None] & ~self.given_up[a[0] : b[0], a[1] : b[1], :]
-        self.gain_states[a[0] : b[0], a[1] : b[1], :] = np.where(keep, inner, np.int8(FREE))
+        sealed = np.where(_beside_surface(wide, g_lo[2], res), np.int8(OCCUPIED), inner)
+        self.gain_states[a[0] : b[0], a[1] : b[1], :] = np.where(keep, sealed, np.int8(FREE))
         front = _frontier_of(states) & keep
         self.frontier[a[0] : b[0], a[1] : b[1], :] = front
         self._recluster(front, a)
@@ -246,3 +257,19 @@ def _frontier_of(states: np.ndarray) -> np.ndarray:
             sl[axis] = slice(shift, states.shape[axis] - 2 + shift)
             near |= free[tuple(sl)]
     return near & (states[c] == UNKNOWN)
+
+
+def _beside_surface(wide: np.ndarray, z0_index: int, resolution_m: float) -> np.ndarray:
+    """Return, for the voxels of ``wide`` inside its halo (SEAL_RADIUS_VOXELS in x/y, one in z; its first
+    layer has global z index ``z0_index``), whether an OCCUPIED voxel above ``SEAL_MIN_Z_M`` lies within
+    SEAL_RADIUS_VOXELS in x/y (a square) in the same layer."""
+    h = SEAL_RADIUS_VOXELS
+    z_centres = (z0_index + np.arange(wide.shape[2]) + 0.5) * resolution_m
+    src = ((wide == OCCUPIED) & (z_centres > SEAL_MIN_Z_M)[None, None, :])[:, :, 1:-1]
+    nx, ny = src.shape[0] - 2 * h, src.shape[1] - 2 * h
+    out = np.zeros((nx, ny, src.shape[2]), dtype=bool)
+    for dx in range(2 * h + 1):
+        for dy in range(2 * h + 1):
+            if dx != h or dy != h:
+                out |= src[dx : dx + nx, dy : dy + ny]
+    return out

@@ -22,9 +22,10 @@ CHUNK_VOXELS = 64
 # Side of the column blocks whose last changing scan the map records (a dirty-region tracker for consumers
 # that update incrementally, e.g. shared/exploration/frontier_clusters.py), in voxels; divides CHUNK_VOXELS.
 BLOCK_VOXELS = 16
-# Voxels of margin around a scan's reach when marking blocks changed: one for the DDA's rounding, one for a
-# consumer's 6-neighbourhood (a voxel next to a changed one may change its frontier status).
-_CHANGE_MARGIN_VOXELS = 2
+# Voxels of margin around a scan's reach when marking blocks changed: one for the DDA's rounding, two for a
+# consumer's neighbourhood (a voxel next to a changed one may change its frontier status; the gain's seal
+# reaches two voxels, shared/exploration/frontier_clusters.py).
+_CHANGE_MARGIN_VOXELS = 3
 # Tolerance (in voxels) when turning metre bounds into voxel index bounds, against rounding like 1.8/0.05.
 _INDEX_EPS = 1e-9
 

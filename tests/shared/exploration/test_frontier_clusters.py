@@ -67,3 +67,30 @@ def test_map_reports_the_blocks_a_scan_changed():
     blocks = vmap.changed_blocks_since(first)
     assert len(blocks) > 0
     assert blocks[:, 0].min() * 0.05 >= 0.5 - 2 * 0.05 - BLOCK_VOXELS * 0.05
+
+
+def test_the_gain_copy_seals_a_gap_in_a_seen_face_and_leaves_unknown_floor_open():
+    from shared.mapping import OCCUPIED, UNKNOWN
+    from shared.mapping.viewpoint_gain import seen_voxels
+
+    res, origin = 0.05, np.array([0.0, 0.0, 0.35])
+    gap = np.array([1.025, 0.025, 0.325])  # one voxel of a seen face with no return
+    ys, zs = (np.arange(-10, 10) + 0.5) * res, (np.arange(1, 10) + 0.5) * res
+    face = np.array([(1.025, y, z) for y in ys for z in zs
+                     if not (np.isclose(y, gap[1]) and np.isclose(z, gap[2]))])
+    floor = np.array([(x, y, 0.025) for x in (np.arange(-20, -10) + 0.5) * res for y in ys])
+    vmap = VoxelMap(res)
+    vmap.insert_scan(origin, np.vstack([face, floor]), np.zeros((0, 3)))
+    fc = FrontierClusters()
+    fc.update(vmap, AREA)
+    lo = fc.lo_corner_m
+    raw, _ = vmap.states_box(tuple(lo + res / 2), tuple(lo + (np.asarray(fc.gain_states.shape) - 0.5) * res))
+    ray = ((gap - origin) / np.linalg.norm(gap - origin))[None, :]
+    past_face = (lo[0] + (np.arange(raw.shape[0]) + 0.5) * res > 1.05)[:, None, None]
+    behind = [int((seen_voxels(s, lo, res, origin, ray, 0.45, 3.0) & past_face).sum())
+              for s in (raw, fc.gain_states)]
+    assert behind[0] > 20 and behind[1] == 0  # through the gap, the face's inside counted; sealed, nothing
+    ij = np.floor((gap - lo) / res).astype(int)
+    assert raw[tuple(ij)] == UNKNOWN and fc.gain_states[tuple(ij)] == OCCUPIED
+    beside_floor = np.floor((np.array([-1.025, 0.025, 0.025]) - lo) / res).astype(int)  # next to seen floor
+    assert raw[tuple(beside_floor)] == UNKNOWN and fc.gain_states[tuple(beside_floor)] == UNKNOWN
