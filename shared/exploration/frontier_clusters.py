@@ -28,11 +28,11 @@ from shared.mapping.voxel_map import BLOCK_VOXELS, VoxelMap
 # Tolerance (in voxels) when turning metre bounds into voxel indices, against rounding like 1.8 / 0.05.
 _INDEX_EPS = 1e-9
 _CONNECTIVITY_26 = np.ones((3, 3, 3), dtype=bool)
-# The gain's copy seals obstacle surfaces: a voxel beside (x/y 4-neighbour) an OCCUPIED voxel whose centre
-# lies above this height (m) stops a ray there. A seen face is rarely solid at 5 cm (oblique rays clear
-# some of its voxels, noise leaves gaps), and rays through the gaps counted the obstacle's inside, which no
-# pose can see (cluttered-hall: most of what the last trips promised lay inside boxes and spheres). The
-# floor's own layer is not a source, or unknown floor beside seen floor would stop rays too.
+# The gain's copy seals obstacle surfaces: a voxel within SEAL_RADIUS_VOXELS in x/y of an OCCUPIED voxel
+# whose centre lies above this height (m) stops a ray there. A seen face is rarely solid at 5 cm (oblique
+# rays clear some of its voxels, noise leaves gaps), and rays through the gaps counted the obstacle's
+# inside, which no pose can see (cluttered-hall: most of what the last trips promised lay inside boxes and
+# spheres). The floor's own layer is not a source, or unknown floor beside seen floor would stop rays too.
 SEAL_MIN_Z_M = 0.05
 SEAL_RADIUS_VOXELS = 2  # gaps up to this wide (square neighbourhood); within the map's change margin
 
@@ -266,10 +266,6 @@ def _beside_surface(wide: np.ndarray, z0_index: int, resolution_m: float) -> np.
     h = SEAL_RADIUS_VOXELS
     z_centres = (z0_index + np.arange(wide.shape[2]) + 0.5) * resolution_m
     src = ((wide == OCCUPIED) & (z_centres > SEAL_MIN_Z_M)[None, None, :])[:, :, 1:-1]
-    nx, ny = src.shape[0] - 2 * h, src.shape[1] - 2 * h
-    out = np.zeros((nx, ny, src.shape[2]), dtype=bool)
-    for dx in range(2 * h + 1):
-        for dy in range(2 * h + 1):
-            if dx != h or dy != h:
-                out |= src[dx : dx + nx, dy : dy + ny]
-    return out
+    # The square includes the voxel itself: an OCCUPIED voxel stays OCCUPIED either way.
+    near = ndimage.binary_dilation(src, structure=np.ones((2 * h + 1, 2 * h + 1, 1), dtype=bool))
+    return near[h:-h, h:-h] if h else near

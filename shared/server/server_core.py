@@ -197,11 +197,13 @@ class ServerCore:
         rec = self.robots.get(frame.robot)
         if rec is None:
             return False
+        # A re-sent frame the restored snapshot already holds. Flagged frames only: a robot process that
+        # restarted counts its seqs from 0 again, unflagged.
+        if resent and frame.seq <= rec.restored_seq and self.registrar is None:
+            self.frames_known += 1
+            return True
         # A robot without the wire flag: a resync re-publishes older frames, after newer ones or well
         # behind the robot's state.
-        if resent and frame.seq <= rec.restored_seq and self.registrar is None:  # flagged only: a robot
-            self.frames_known += 1  # process that restarted counts its seqs from 0 again, unflagged
-            return True
         behind_state = frame.stamp_s < rec.state_stamp_s - self.cfg.max_backlog_s
         resent = resent or frame.seq < rec.last_seq or behind_state
         rec.last_seq = max(rec.last_seq, frame.seq)

@@ -18,6 +18,7 @@ from shared.robot.robot_system import RobotConfig, RobotSystem
 from shared.routing.ortools_routing import open_path_cost
 from shared.strategies import make_strategy
 from shared.strategies.tour import GoalKeeper, Plan, Tour, TourSettings
+from tests.shared.exploration.scan_world import scan
 
 AREA = Aabb((-3.0, -3.0, 0.0), (3.0, 3.0, 0.5))
 
@@ -147,19 +148,23 @@ def test_tour_is_registered_with_the_routing_coordinator_and_no_arrival_scan():
         TourSettings(min_gain_voxels=0)
 
 
-def test_a_viewpoint_reached_that_still_promises_its_gain_is_dropped_as_observed():
+def _tour_after_one_look_east():
+    """A tour's first round in a room the robot at x = -1.5 has seen one frame of: (tour, ctx, goals)."""
     from shared.boundary import Boundary
     from shared.exploration.goal_set import GoalSet
     from shared.mapping.voxel_map import VoxelMap
     from shared.strategies.base import ExplorationContext
-    from tests.shared.exploration.scan_world import scan
 
     vmap = VoxelMap(0.05)
     scan(vmap, -1.5, 0.0, 0.0)
     tour = Tour()
     ctx = ExplorationContext(vmap, Pose2D(-1.5, 0.0, 0.0), Boundary(AREA), GoalSet(0.15), 0.0,
                              np.random.default_rng(0))
-    goals = tour.candidates(ctx)
+    return tour, ctx, tour.candidates(ctx)
+
+
+def test_a_viewpoint_reached_that_still_promises_its_gain_is_dropped_as_observed():
+    tour, ctx, goals = _tour_after_one_look_east()
     assert len(goals) > 0 and tour.goal_yaw(goals[0]) is not None
     tour.on_finished(goals[0], ctx)  # nothing new was seen from it: its promise was not kept
     assert ctx.unreachable.contains(goals[0])
@@ -167,21 +172,10 @@ def test_a_viewpoint_reached_that_still_promises_its_gain_is_dropped_as_observed
 
 
 def test_a_viewpoint_whose_promise_the_last_frames_kept_is_not_dropped_as_observed():
-    from shared.boundary import Boundary
-    from shared.exploration.goal_set import GoalSet
-    from shared.mapping.voxel_map import VoxelMap
-    from shared.strategies.base import ExplorationContext
-    from tests.shared.exploration.scan_world import scan
-
-    vmap = VoxelMap(0.05)
-    scan(vmap, -1.5, 0.0, 0.0)
-    tour = Tour()
-    ctx = ExplorationContext(vmap, Pose2D(-1.5, 0.0, 0.0), Boundary(AREA), GoalSet(0.15), 0.0,
-                             np.random.default_rng(0))
-    goals = tour.candidates(ctx)
+    tour, ctx, goals = _tour_after_one_look_east()
     goal, yaw = goals[0], tour.goal_yaw(goals[0])
     for dyaw in np.radians([-20.0, 0.0, 20.0]):  # the frames from the viewpoint, after the round's copy
-        scan(vmap, float(goal[0]), float(goal[1]), yaw + dyaw)
+        scan(ctx.map, float(goal[0]), float(goal[1]), yaw + dyaw)
     tour.on_finished(goal, ctx)
     assert not ctx.unreachable.contains(goal)
     assert ctx.unreachable.dropped_counts()["observed_unexplorable"] == 0
