@@ -51,7 +51,8 @@ class FrontierSettings:
 @dataclass(frozen=True)
 class Cluster:
     """One frontier cluster: its tile (global x/y voxel index of the tile's corner), voxel count, centroid
-    and bounding box (metres), and the scan count of the map when it was found (its version)."""
+    and bounding box (metres), and the scan count of the map when it was found as it is (its version: a
+    recomputed tile keeps the version of a cluster it finds again unchanged)."""
 
     tile: tuple[int, int]
     voxels: int
@@ -80,6 +81,9 @@ class FrontierClusters:
         self._forced = False  # tiles must be recomputed although the map did not change there
         # The x/y box (lo, hi) in metres the last update recomputed; None when nothing changed.
         self.changed_box_m: tuple[tuple[float, float], tuple[float, float]] | None = None
+        self.rebuilt = False  # the last update read the whole area anew
+        # Area x/y columns whose gain states changed (updates, give-ups) since ``take_changes``.
+        self._changed = np.zeros((0, 0), dtype=bool)
 
     # -- queries -------------------------------------------------------------------------------------
 
@@ -96,6 +100,13 @@ class FrontierClusters:
         """Return how many frontier voxels the area holds."""
         return int(self.frontier.sum())
 
+    def take_changes(self) -> np.ndarray:
+        """Return the x/y centres (m, (N, 2)) of the columns whose gain states changed since the last call
+        (each column once), and forget them."""
+        cols = np.argwhere(self._changed)
+        self._changed[:] = False
+        return (cols + self.lo_index[:2] + 0.5) * self.resolution_m
+
     def give_up(self, marks: np.ndarray) -> int:
         """Give up on the UNKNOWN voxels of ``marks`` (area-shaped bool): they count no gain and make no
         frontier from now on; their tiles are recomputed at the next update. Return how many were new."""
@@ -104,6 +115,7 @@ class FrontierClusters:
             return 0
         self.given_up |= new
         self.gain_states[new] = FREE
+        self._changed |= new.any(axis=2)
         self.frontier &= ~new
         self._forced = True
         return int(new.sum())
@@ -121,7 +133,9 @@ class FrontierClusters:
         hi = np.maximum(hi, lo + 1)
         key = (res, tuple(lo.tolist()), tuple(hi.tolist()), boundary)
         self.changed_box_m = None
+        self.rebuilt = False
         if key != self._key or vmap.scan_count < self._scan:
+            self.rebuilt = True
             self._scan = vmap.scan_count
             self._rebuild(vmap, boundary, res, lo, hi)
             self._key = key
@@ -147,6 +161,7 @@ class FrontierClusters:
         self.given_up = np.zeros(tuple(shape), dtype=bool)
         self._inside = boundary.column_mask(lo[:2] * res, res, (int(shape[0]), int(shape[1])))
         self._tiles = {}
+        self._changed = np.zeros(tuple(shape[:2]), dtype=bool)
         self._refresh_box(vmap, np.zeros(3, dtype=np.int64), shape.copy())
 
     def _refresh(self, vmap: VoxelMap, blocks: np.ndarray) -> None:
@@ -178,7 +193,10 @@ class FrontierClusters:
         inside = self._inside[a[0] : b[0], a[1] : b[1]]
         keep = inside[:, :, None] & ~self.given_up[a[0] : b[0], a[1] : b[1], :]
         sealed = np.where(_beside_surface(wide, g_lo[2], res), np.int8(OCCUPIED), inner)
-        self.gain_states[a[0] : b[0], a[1] : b[1], :] = np.where(keep, sealed, np.int8(FREE))
+        fresh = np.where(keep, sealed, np.int8(FREE))
+        old = self.gain_states[a[0] : b[0], a[1] : b[1], :]
+        self._changed[a[0] : b[0], a[1] : b[1]] |= (fresh != old).any(axis=2)
+        self.gain_states[a[0] : b[0], a[1] : b[1], :] = fresh
         front = _frontier_of(states) & keep
         self.frontier[a[0] : b[0], a[1] : b[1], :] = front
         self._recluster(front, a)
@@ -207,17 +225,24 @@ class FrontierClusters:
                 gx, gy = int(g0[0] + x), int(g0[1] + y)
                 tile = (gx // BLOCK_VOXELS * BLOCK_VOXELS, gy // BLOCK_VOXELS * BLOCK_VOXELS)
                 count += 1
-                self._tiles.pop(tile, None)
+                before = {_shape_of(c): c for c in self._tiles.pop(tile, [])}
                 sub = front[x:x1, y:y1]
                 if sub.any():
                     corner = np.array([x, y, 0]) + a + self.lo_index  # global index of sub[0, 0, 0]
                     found = _components(sub, corner, res, half, self.settings.min_cluster_voxels)
                     if found:
-                        v = self._scan
-                        self._tiles[tile] = [Cluster(tile, n, c, lo, hi, v) for n, c, lo, hi in found]
+                        # A cluster the scan left as it was keeps its version (and so its cast viewpoints).
+                        self._tiles[tile] = [
+                            before.get(f) or Cluster(tile, *f, self._scan) for f in found
+                        ]
                 y = y1
             x = x1
         self.last_update_tiles = count
+
+
+def _shape_of(c: Cluster) -> tuple:
+    """Return what ``_components`` says of a cluster: (voxels, centroid, lo, hi)."""
+    return (c.voxels, c.centroid, c.lo, c.hi)
 
 
 def _components(sub: np.ndarray, corner: np.ndarray, res: float, half: float, min_voxels: int) -> list:

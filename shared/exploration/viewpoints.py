@@ -13,10 +13,12 @@ Public API (the robot's ``tour`` strategy, the server's routing coordinator and 
 - Done: no viewpoint left (``len(find_viewpoints(...)) == 0``) means no reachable pose with gain of at
   least ``MIN_VIEWPOINT_GAIN_VOXELS`` (or the settings' threshold) is left on the map in use.
 - ``ViewpointFinder`` is the same with a memory: a robot that calls it every planning round keeps its
-  frontier clusters (updated over the changed region only) and casts all the candidate poses of a
-  cluster only when the cluster changed; of an unchanged cluster, only its best poses within sensor range
-  of the changed region are cast again. Every returned gain is therefore current, but an unchanged
-  cluster's ranking of its other candidates may be older than a fresh search's.
+  frontier clusters (updated over the changed region only) and each cluster's sampled poses with their
+  gains. A gain only falls as the map fills in (unknown voxels become known, rays stop sooner; an occupied
+  voxel cleared again is the rare exception), so a gain cast on an older map is an upper bound; poses
+  are cast again lazily, best bound first, until every pose that could be returned is current (``find``),
+  or only for the clusters a caller names (``find(..., settle=False)`` then ``settle``). Every gain a
+  settled cluster returns is therefore current, but its ranking of the other poses may rest on bounds.
 
 Gains are counts of ray-sampled voxels (``azimuth_bins`` x ``elevation_rays`` rays around the circle),
 not volumes: a denser ray set counts more of the same space.
@@ -29,12 +31,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import ndimage
+from scipy.spatial import cKDTree
 
 from shared.boundary import Boundary
 from shared.exploration.frontier_clusters import Cluster, FrontierClusters, FrontierSettings
 from shared.exploration.goal_set import GoalSet
 from shared.mapping import FREE
 from shared.mapping.viewpoint_gain import (
+    GainWorkspace,
     binned_gains,
     circle_directions,
     seen_voxels,
@@ -55,6 +59,16 @@ MIN_VIEWPOINT_GAIN_VOXELS = 25
 # already judged explored.
 DONE_CHECK_MIN_GAIN_VOXELS = 8 * MIN_VIEWPOINT_GAIN_VOXELS
 _EIGHT_CONNECTED = np.ones((3, 3), dtype=bool)
+# A changed cluster whose centroid moved at most this far (m, x/y) from an old cluster of its tile keeps that
+# cluster's sampled poses: about a sample ring's spacing at its innermost radius (0.7 m * 2 pi / 12).
+CARRY_POSES_M = 0.35
+# A new ring sample this close (m) to a kept pose adds nothing: it sees what that pose sees.
+SAME_POSE_M = 0.1
+# The gain bound of a pose not cast yet: above any cast gain.
+_UNCAST_GAIN = np.iinfo(np.int64).max
+# Ranking keys hold a gain below this (a cast gain is at most rays x steps, far less; an uncast one caps
+# here and still outranks every cast gain), so that cluster x limit + gain fits an int64.
+_GAIN_KEY_LIMIT = 2**40
 
 
 @dataclass(frozen=True)
@@ -138,6 +152,8 @@ class Viewpoints:
     gain: np.ndarray
     cluster: np.ndarray
     clusters: list[Cluster] = field(default_factory=list)
+    # Per viewpoint: is its gain cast on the current map (None: all are)? A stale gain is an upper bound.
+    fresh: np.ndarray | None = None
 
     def __len__(self) -> int:
         return len(self.gain)
@@ -157,13 +173,100 @@ class Viewpoints:
         return np.asarray(out, dtype=np.int64)
 
 
-@dataclass(frozen=True)
+@dataclass
 class _Candidates:
-    """The ray-cast poses of one cluster version: xy (N, 2), best yaw (N,), gain (N,)."""
+    """The sampled poses of one cluster version: xy (N, 2), best yaw (N,), gain (N,), and whether each
+    gain was cast on the current map (``fresh``); a stale gain is the pose's gain on an older map."""
 
     xy: np.ndarray
     yaw_rad: np.ndarray
     gain: np.ndarray
+    fresh: np.ndarray
+
+    @classmethod
+    def uncast(cls, xy: np.ndarray) -> _Candidates:
+        """Return poses at ``xy`` not cast yet: their gain bound is unlimited."""
+        n = len(xy)
+        return cls(xy, np.zeros(n), np.full(n, _UNCAST_GAIN, dtype=np.int64), np.zeros(n, dtype=bool))
+
+
+class _Pool:
+    """One find's poses of every cluster as flat arrays (rows grouped by cluster, ``owner`` the cluster
+    index), so that ranking and casting run over all clusters at once; ``eligible`` and ``top`` are bool
+    per row (may be returned; among its cluster's best eligible)."""
+
+    def __init__(self, sizes) -> None:
+        self.sizes = np.asarray(sizes, dtype=np.int64)
+        self.starts = np.cumsum(self.sizes) - self.sizes
+        self.owner = np.repeat(np.arange(len(self.sizes)), self.sizes)
+        n = int(self.sizes.sum())
+        self.xy, self.yaw_rad = np.zeros((n, 2)), np.zeros(n)
+        self.gain, self.fresh = np.zeros(n, dtype=np.int64), np.zeros(n, dtype=bool)
+        self.eligible, self.top = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+
+    @classmethod
+    def assemble(cls, old: _Pool, source: np.ndarray, sampled: dict[int, _Candidates]) -> _Pool:
+        """Return the pool whose cluster k holds the rows of ``old``'s cluster ``source[k]`` (copied), or,
+        where ``source[k]`` is -1, the poses ``sampled[k]``."""
+        kept = np.flatnonzero(source >= 0)
+        sizes = np.zeros(len(source), dtype=np.int64)
+        sizes[kept] = old.sizes[source[kept]]
+        for k, cand in sampled.items():
+            sizes[k] = len(cand.xy)
+        pool = cls(sizes)
+        src = _ranges(old.starts[source[kept]], sizes[kept])
+        dst = _ranges(pool.starts[kept], sizes[kept])
+        pool.xy[dst], pool.yaw_rad[dst] = old.xy[src], old.yaw_rad[src]
+        pool.gain[dst], pool.fresh[dst] = old.gain[src], old.fresh[src]
+        for k, cand in sampled.items():
+            sl = slice(int(pool.starts[k]), int(pool.starts[k] + sizes[k]))
+            pool.xy[sl], pool.yaw_rad[sl], pool.gain[sl], pool.fresh[sl] = (
+                cand.xy, cand.yaw_rad, cand.gain, cand.fresh)
+        return pool
+
+    def cluster(self, k: int, rows: np.ndarray) -> _Candidates:
+        """Return those of cluster ``k``'s poses that ``rows`` (bool per row) selects (copied)."""
+        sl = slice(int(self.starts[k]), int(self.starts[k] + self.sizes[k]))
+        pick = rows[sl]
+        return _Candidates(self.xy[sl][pick], self.yaw_rad[sl][pick], self.gain[sl][pick],
+                           self.fresh[sl][pick])
+
+    def set_eligible(self, stand: StandGrid, unreachable: GoalSet) -> None:
+        """Mark the rows on ``stand`` and off the unreachable set."""
+        ok = stand.contains(self.xy)
+        if len(unreachable) and ok.any():
+            ok[ok] = ~_matches(unreachable, self.xy[ok])
+        self.eligible = ok
+
+    def rank(self, clusters: np.ndarray, keep: int) -> None:
+        """Set ``top`` over the rows of ``clusters`` (bool per cluster): the ``keep`` eligible rows of each
+        with the highest gain (the first on ties)."""
+        mine = clusters[self.owner]
+        self.top[mine] = False
+        rows = _by_cluster_then_gain(self, np.flatnonzero(self.eligible & mine))
+        first = np.ones(len(rows), dtype=bool)
+        first[1:] = self.owner[rows[1:]] != self.owner[rows[:-1]]
+        group_start = np.maximum.accumulate(np.where(first, np.arange(len(rows)), 0))
+        self.top[rows[np.arange(len(rows)) - group_start < keep]] = True
+
+    def top_order(self) -> np.ndarray:
+        """Return the ``top`` rows, cluster by cluster, best first."""
+        return _by_cluster_then_gain(self, np.flatnonzero(self.top))
+
+
+def _by_cluster_then_gain(pool: _Pool, rows: np.ndarray) -> np.ndarray:
+    """Return ``rows`` sorted by cluster, then gain (highest first), then row."""
+    # One stable sort on a combined key (cluster major, gain descending minor); rows start in row order.
+    gain = np.minimum(pool.gain[rows], _GAIN_KEY_LIMIT - 1)
+    key = pool.owner[rows] * _GAIN_KEY_LIMIT + (_GAIN_KEY_LIMIT - 1 - gain)
+    return rows[np.argsort(key, kind="stable")]
+
+
+def _ranges(starts: np.ndarray, sizes: np.ndarray) -> np.ndarray:
+    """Return the concatenated index ranges [start, start + size) in order."""
+    total = int(sizes.sum())
+    offsets = np.cumsum(sizes) - sizes
+    return np.repeat(starts - offsets, sizes) + np.arange(total)
 
 
 class GainCaster:
@@ -179,6 +282,7 @@ class GainCaster:
         self.window = max(1, round(math.radians(sensor.hfov_deg) / self.bin_rad))
         # A window of w bins summed from bin a - w//2 is centred this many bins past a.
         self.centre_offset_bins = (2 * -(self.window // 2) + self.window - 1) / 2.0
+        self.workspace = GainWorkspace()
 
     def gains(self, frontier: FrontierClusters, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Return (best yaw (N,), its gain (N,)) of poses at ``xy`` (N, 2) on the frontier's state copy."""
@@ -189,7 +293,7 @@ class GainCaster:
         s = self.sensor
         binned = binned_gains(
             frontier.gain_states, frontier.lo_corner_m, frontier.resolution_m, origins, self.dirs,
-            self.ray_bins, self.bins, s.min_range_m, s.max_range_m,
+            self.ray_bins, self.bins, s.min_range_m, s.max_range_m, self.workspace,
         )
         win = window_gains(binned, self.window)
         best = np.argmax(win, axis=1)
@@ -202,7 +306,7 @@ class GainCaster:
         s = self.sensor
         binned = binned_gains(
             frontier.gain_states, frontier.lo_corner_m, frontier.resolution_m, origins, self.dirs,
-            self.ray_bins, self.bins, s.min_range_m, s.max_range_m,
+            self.ray_bins, self.bins, s.min_range_m, s.max_range_m, self.workspace,
         )
         return int(window_gains(binned, self.window)[0, self._bin_of(yaw_rad)])
 
@@ -222,62 +326,65 @@ class GainCaster:
 
 
 class ViewpointFinder:
-    """``find_viewpoints`` with a memory: frontier clusters kept up to date incrementally and each
-    cluster's candidate poses cast again only when the cluster changed (its tile was recomputed)."""
+    """``find_viewpoints`` with a memory: frontier clusters kept up to date incrementally, and each
+    cluster's sampled poses kept with their gains. A pose's gain only falls as the map fills in (its unknown
+    voxels become known, its rays stop sooner), so a gain cast on an older map is an upper bound: the
+    poses are cast again lazily, best bound first, until every pose that could be returned is current
+    (lazy greedy evaluation). A changed cluster keeps the poses of the cluster it grew from (same tile,
+    centroid within ``CARRY_POSES_M``) as such bounds, and only its new ring samples are cast at once."""
 
     def __init__(self, sensor: SensorSpec, settings: ViewpointSettings = ViewpointSettings()) -> None:
         self.settings = settings
         self.frontier = FrontierClusters(settings.frontier)
         self.caster = GainCaster(sensor, settings)
-        self._cache: dict[tuple, _Candidates] = {}
-        self.cast_clusters = 0  # clusters whose candidates the last call ray-cast
-        # The x/y box that ``refresh`` changed since the last ``find``: its poses are cast again there.
-        self._pending_box: tuple | None = None
+        # Each cluster version's index in ``_pool`` (key: tile, version, centroid).
+        self._index: dict[tuple, int] = {}
+        self.cast_clusters = 0  # clusters whose poses the last call sampled anew (none carried over)
+        self.cast_poses = 0  # poses the last call ray-cast
+        # The last find's clusters and their poses (``settle`` casts more of them).
+        self._clusters: list[Cluster] = []
+        self._pool = _Pool([])
 
     def find(
-        self, vmap: VoxelMap, boundary: Boundary, unreachable: GoalSet, stand: StandGrid
+        self, vmap: VoxelMap, boundary: Boundary, unreachable: GoalSet, stand: StandGrid, settle: bool = True
     ) -> Viewpoints:
-        """Return the viewpoints of ``vmap`` over ``boundary`` (see the module doc)."""
+        """Return the viewpoints of ``vmap`` over ``boundary`` (see the module doc). With ``settle`` False,
+        poses cast on an older map are not cast again: their gains are upper bounds (``Viewpoints.fresh``
+        says which), for a caller that settles only the clusters it needs (``settle``)."""
         self.frontier.update(vmap, boundary)
+        if self.frontier.rebuilt:  # a new area or map: old gains bound nothing (the area may have grown)
+            self._index = {}
         clusters = self.frontier.clusters()
-        s = self.settings
-        cache: dict[tuple, _Candidates] = {}
-        xyz, yaw, gain, owner = [], [], [], []
-        self.cast_clusters = 0
-        changed = _box_union(self._pending_box, self.frontier.changed_box_m)
-        self._pending_box = None
-        for k, c in enumerate(clusters):
-            key = (c.tile, c.version, c.centroid)
-            cand = self._cache.get(key)
-            if cand is None:
-                cand = self._cast(c, boundary, stand)
-                self.cast_clusters += 1
-            elif changed is not None:
-                cand = self._recast_near(cand, changed)
-            cache[key] = cand
-            ok = (cand.gain >= s.min_gain_voxels) & stand.contains(cand.xy)
-            if len(unreachable) and ok.any():
-                ok &= ~_matches(unreachable, cand.xy)
-            idx = np.flatnonzero(ok)
-            idx = idx[np.argsort(-cand.gain[idx], kind="stable")][: s.keep_per_cluster]
-            for i in idx:
-                xyz.append((cand.xy[i, 0], cand.xy[i, 1], self.caster.sensor.mount_height_m))
-                yaw.append(cand.yaw_rad[i])
-                gain.append(cand.gain[i])
-                owner.append(k)
-        self._cache = cache
-        if not gain:
-            return Viewpoints.empty(clusters)
-        return Viewpoints(
-            np.asarray(xyz, dtype=float), np.asarray(yaw, dtype=float), np.asarray(gain, dtype=np.int64),
-            np.asarray(owner, dtype=np.int64), clusters,
-        )
+        changed = self.frontier.take_changes()
+        self.cast_clusters = self.cast_poses = 0
+        before: dict[tuple, list] = {}
+        for key, k in self._index.items():
+            before.setdefault(key[0], []).append((key[2], k))
+        keys = [(c.tile, c.version, c.centroid) for c in clusters]
+        source = np.asarray([self._index.get(key, -1) for key in keys], dtype=np.int64)
+        sampled = self._sample(clusters, np.flatnonzero(source < 0).tolist(), boundary, stand, before)
+        self._pool = pool = _Pool.assemble(self._pool, source, sampled)
+        self._clusters, self._index = clusters, {key: k for k, key in enumerate(keys)}
+        pool.fresh[(source[pool.owner] >= 0) & self._near(pool.xy, changed)] = False
+        pool.set_eligible(stand, unreachable)
+        self._settle(np.ones(len(clusters), dtype=bool), cast_stale=settle)
+        return self._viewpoints()
+
+    def settle(self, cluster_ids) -> Viewpoints:
+        """Cast again the stale best poses of these clusters (indices into the last ``find``'s clusters)
+        until they are current; return the last ``find``'s viewpoints so updated."""
+        which = np.zeros(len(self._clusters), dtype=bool)
+        which[np.asarray(cluster_ids, dtype=np.int64)] = True
+        self._settle(which, cast_stale=True)
+        return self._viewpoints()
 
     def refresh(self, vmap: VoxelMap, boundary: Boundary) -> None:
         """Bring the frontier up to date with ``vmap`` now, so that ``gain_at`` counts the latest frames;
-        the next ``find`` still casts again the poses that see into what this changed."""
+        the next ``find`` still casts again the poses that see into what this changed (the frontier keeps
+        the changes until ``find`` takes them)."""
         self.frontier.update(vmap, boundary)
-        self._pending_box = _box_union(self._pending_box, self.frontier.changed_box_m)
+        if self.frontier.rebuilt:
+            self._index = {}
 
     def gain_at(self, x: float, y: float, yaw_rad: float) -> int:
         """Return the gain of one pose on the map as of the last ``find`` or ``refresh``."""
@@ -290,35 +397,117 @@ class ViewpointFinder:
         seen = self.caster.seen(self.frontier, x, y, yaw_rad)
         return self.frontier.give_up(seen & self.frontier.frontier)
 
-    def _recast_near(self, cand: _Candidates, box: tuple) -> _Candidates:
-        """Cast again the best poses (those that could be returned) that see into the changed ``box``: the
-        cluster did not change, but what they see may have."""
-        reach = self.caster.sensor.max_range_m
-        (x0, y0), (x1, y1) = box
-        xy = cand.xy
-        near = (xy[:, 0] > x0 - reach) & (xy[:, 0] < x1 + reach)
-        near &= (xy[:, 1] > y0 - reach) & (xy[:, 1] < y1 + reach)
-        yaw, gain = cand.yaw_rad, cand.gain
-        fresh = ~near  # poses out of reach of the change keep their gain
-        while True:  # until the best poses are all current (a recast pose may drop out of the best)
-            top = np.argsort(-gain, kind="stable")[: self.settings.keep_per_cluster]
-            again = top[~fresh[top]]
-            if len(again) == 0:
-                return _Candidates(xy, yaw, gain)
-            yaw, gain = yaw.copy(), gain.copy()
-            yaw[again], gain[again] = self.caster.gains(self.frontier, xy[again])
-            fresh[again] = True
+    def _near(self, xy: np.ndarray, changed_xy: np.ndarray) -> np.ndarray:
+        """Return a bool per pose (``xy`` (N, 2) m): could its rays reach a changed column (centres
+        ``changed_xy``, m)."""
+        out = np.zeros(len(xy), dtype=bool)
+        if not len(changed_xy) or not len(xy):
+            return out
+        # A ray of max range reaches a column whose centre lies up to half a column's diagonal farther.
+        reach = self.caster.sensor.max_range_m + self.frontier.resolution_m
+        lo, hi = changed_xy.min(axis=0) - reach, changed_xy.max(axis=0) + reach
+        box = np.flatnonzero(np.all((xy >= lo) & (xy <= hi), axis=1))
+        if len(box):
+            d, _ = cKDTree(changed_xy).query(xy[box], distance_upper_bound=reach)
+            out[box] = np.isfinite(d)
+        return out
 
-    def _cast(self, c: Cluster, boundary: Boundary, stand: StandGrid) -> _Candidates:
-        """Sample poses on rings around the cluster where the robot can stand, and cast their gains."""
+    def _settle(self, which: np.ndarray, cast_stale: bool) -> None:
+        """Cast the poses of the clusters ``which`` (bool per cluster) lazily until each one's best eligible
+        poses (standing, not unreachable; at most ``keep_per_cluster``) are all cast, and, with
+        ``cast_stale``, all current."""
+        pool, keep = self._pool, self.settings.keep_per_cluster
+        mine = which[pool.owner]
+        dirty = which  # the clusters whose ranking may have changed: only they are ranked again
+        while True:
+            pool.rank(dirty, keep)
+            again = pool.top & mine & ~pool.fresh if cast_stale else np.zeros(len(mine), dtype=bool)
+            uncast = pool.eligible & (pool.gain == _UNCAST_GAIN)
+            # An uncast pose outranks any cast one: a cluster with one among its best casts all of them.
+            has_uncast = np.zeros(len(which), dtype=bool)
+            has_uncast[pool.owner[pool.top & uncast & mine]] = True
+            again |= uncast & has_uncast[pool.owner]
+            rows = np.flatnonzero(again)
+            if len(rows) == 0:
+                return
+            pool.yaw_rad[rows], pool.gain[rows] = self.caster.gains(self.frontier, pool.xy[rows])
+            pool.fresh[rows] = True
+            self.cast_poses += len(rows)
+            dirty = np.zeros(len(which), dtype=bool)
+            dirty[pool.owner[rows]] = True
+
+    def _viewpoints(self) -> Viewpoints:
+        """Return the best poses (``_pool.top``) whose gain reaches the threshold, cluster by cluster."""
+        pool = self._pool
+        rows = pool.top_order()
+        rows = rows[pool.gain[rows] >= self.settings.min_gain_voxels]
+        if len(rows) == 0:
+            return Viewpoints.empty(self._clusters)
+        z = np.full(len(rows), self.caster.sensor.mount_height_m)
+        return Viewpoints(np.column_stack([pool.xy[rows], z]), pool.yaw_rad[rows].astype(float),
+                          pool.gain[rows].astype(np.int64), pool.owner[rows].astype(np.int64), self._clusters,
+                          pool.fresh[rows].copy())
+
+    def _sample(self, clusters: list[Cluster], new: list[int], boundary: Boundary, stand: StandGrid,
+                before: dict[tuple, list]) -> dict[int, _Candidates]:
+        """Return the poses of the new cluster versions (indices ``new``): rings around each centroid where
+        the robot can stand, plus, as bounds, the poses of the tile's old cluster it grew from (see the
+        class doc); ``before`` holds each old tile's (centroid, old pool index)."""
+        if not new:
+            return {}
         s = self.settings
-        xy = ring_samples(c.centroid[:2], s.sample_radii_m, s.sample_directions)
-        xy = xy[stand.contains(xy) & boundary.contains_xy(xy)]
-        if len(xy) > s.max_candidates_per_cluster:  # spread the cast poses evenly over the samples
-            pick = np.linspace(0, len(xy) - 1, s.max_candidates_per_cluster).round().astype(np.int64)
-            xy = xy[np.unique(pick)]
-        yaw, gain = self.caster.gains(self.frontier, xy)
-        return _Candidates(xy, yaw, gain)
+        offsets = ring_samples((0.0, 0.0), s.sample_radii_m, s.sample_directions)
+        centres = np.asarray([clusters[k].centroid[:2] for k in new], dtype=float)
+        rings = centres[:, None, :] + offsets[None, :, :]  # (clusters, samples, 2), tested in one batch
+        flat = rings.reshape(-1, 2)
+        ok = (stand.contains(flat) & boundary.contains_xy(flat)).reshape(len(new), -1)
+        old_inside = None  # which old poses lie in the boundary (computed once, if any cluster carries)
+        out = {}
+        for row, k in enumerate(new):
+            xy = rings[row][ok[row]]
+            old_k = _carried(clusters[k], before.get(clusters[k].tile, []))
+            if old_k is None:
+                self.cast_clusters += 1
+                out[k] = _Candidates.uncast(_spread(xy, s.max_candidates_per_cluster))
+                continue
+            if old_inside is None:
+                old_inside = boundary.contains_xy(self._pool.xy)
+            out[k] = self._grown(self._pool.cluster(old_k, old_inside), xy)
+        return out
+
+    def _grown(self, carried: _Candidates, xy: np.ndarray) -> _Candidates:
+        """Return a grown cluster's poses: the old cluster's (``carried``, now stale bounds) and the ring
+        samples ``xy`` not already held (within SAME_POSE_M), up to the cap."""
+        if len(carried.xy) and len(xy):
+            d = np.hypot(xy[:, None, 0] - carried.xy[None, :, 0], xy[:, None, 1] - carried.xy[None, :, 1])
+            xy = xy[d.min(axis=1) > SAME_POSE_M]
+        room = max(0, self.settings.max_candidates_per_cluster - len(carried.xy))
+        new = _Candidates.uncast(_spread(xy, room))
+        return _Candidates(np.concatenate([carried.xy, new.xy]),
+                           np.concatenate([carried.yaw_rad, new.yaw_rad]),
+                           np.concatenate([carried.gain, new.gain]),
+                           np.concatenate([np.zeros(len(carried.xy), dtype=bool), new.fresh]))
+
+
+def _carried(c: Cluster, before: list) -> int | None:
+    """Return the old pool index of the old cluster (of ``before``: (centroid, index) of its tile) nearest
+    ``c``'s centroid within CARRY_POSES_M, or None."""
+    best, best_d = None, CARRY_POSES_M
+    for centroid, k in before:
+        d = math.hypot(centroid[0] - c.centroid[0], centroid[1] - c.centroid[1])
+        if d <= best_d:
+            best, best_d = k, d
+    return best
+
+
+def _spread(xy: np.ndarray, count: int) -> np.ndarray:
+    """Return at most ``count`` of the points, spread evenly over their order."""
+    if len(xy) <= count:
+        return xy
+    if count <= 0:
+        return xy[:0]
+    pick = np.linspace(0, len(xy) - 1, count).round().astype(np.int64)
+    return xy[np.unique(pick)]
 
 
 def ring_samples(centre_xy: tuple[float, float], radii_m: tuple[float, ...], directions: int) -> np.ndarray:
@@ -330,15 +519,6 @@ def ring_samples(centre_xy: tuple[float, float], radii_m: tuple[float, ...], dir
         a = np.arange(directions) * step + (i % 2) * 0.5 * step
         out.append(np.column_stack([centre_xy[0] + r * np.cos(a), centre_xy[1] + r * np.sin(a)]))
     return np.concatenate(out)
-
-
-def _box_union(a: tuple | None, b: tuple | None) -> tuple | None:
-    """Return the x/y box ((x0, y0), (x1, y1)) holding both boxes; None stands for no box."""
-    if a is None or b is None:
-        return a if b is None else b
-    (ax0, ay0), (ax1, ay1) = a
-    (bx0, by0), (bx1, by1) = b
-    return (min(ax0, bx0), min(ay0, by0)), (max(ax1, bx1), max(ay1, by1))
 
 
 def _matches(goals: GoalSet, xy: np.ndarray) -> np.ndarray:

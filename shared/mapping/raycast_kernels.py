@@ -211,3 +211,21 @@ def classify_into(values, threshold, unknown, free, occupied, out):
             out[i] = occupied
         else:
             out[i] = free
+
+
+@numba.njit(cache=True)
+def project_columns_into(logodds, threshold, unknown, free, occupied, out):
+    """Write each (x, y) column's state of ``logodds`` (nx, ny, nz float32) into ``out`` (nx, ny int8):
+    occupied if any voxel is (>= threshold), else free if any voxel is known, else unknown."""
+    nx, ny, nz = logodds.shape
+    for i in range(nx):
+        for j in range(ny):
+            state = unknown
+            for k in range(nz):
+                v = logodds[i, j, k]
+                if v >= threshold:  # False for NaN
+                    state = occupied
+                    break
+                if not np.isnan(v):
+                    state = free
+            out[i, j] = state

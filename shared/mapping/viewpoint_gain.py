@@ -23,6 +23,8 @@ from shared.mapping import OCCUPIED, UNKNOWN
 
 # Guard on a ray's voxel walk: a 3 m ray at 5 cm crosses at most ~3 * 60 + 3 voxels.
 _MAX_STEPS_PER_M_VOXELS = 4.0
+# Visit marks are int32; a workspace starts its marks again from zero before they reach this.
+_MARK_LIMIT = 2**31 - 1
 
 
 def circle_directions(
@@ -87,10 +89,12 @@ def _ray_unknowns(states, lo_m, res, ox, oy, oz, d, min_range_m, max_range_m, bu
 
 
 @numba.njit(cache=True)
-def _cast_gains(states, lo_m, res, origins, dirs, bins, n_bins, min_range_m, max_range_m, out, seen, buf):
-    """Fill ``out`` (P, n_bins) with each pose's unknown voxels per azimuth bin (see the module doc)."""
+def _cast_gains(states, lo_m, res, origins, dirs, bins, n_bins, min_range_m, max_range_m, out, seen, base,
+                buf):
+    """Fill ``out`` (P, n_bins) with each pose's unknown voxels per azimuth bin (see the module doc); pose p
+    marks the voxels it counted in ``seen`` with ``base + p + 1``."""
     for p in range(origins.shape[0]):
-        mark = p + 1
+        mark = base + p + 1
         for r in range(dirs.shape[0]):
             n = _ray_unknowns(
                 states, lo_m, res, origins[p, 0], origins[p, 1], origins[p, 2], dirs[r], min_range_m,
@@ -146,9 +150,11 @@ def binned_gains(
     n_bins: int,
     min_range_m: float,
     max_range_m: float,
+    workspace: GainWorkspace | None = None,
 ) -> np.ndarray:
     """Return (P, n_bins) int64: per sensor origin (P, 3) in metres, the distinct UNKNOWN voxels of
-    ``states`` (lower corner ``lo_corner_m``) first crossed by the rays of each bin (see the module doc)."""
+    ``states`` (lower corner ``lo_corner_m``) first crossed by the rays of each bin (see the module doc);
+    ``workspace`` keeps the scratch marks between calls."""
     states = np.ascontiguousarray(states, dtype=np.int8)
     origins = np.ascontiguousarray(np.asarray(origins, dtype=np.float64).reshape(-1, 3))
     dirs = np.ascontiguousarray(np.asarray(dirs, dtype=np.float64).reshape(-1, 3))
@@ -158,13 +164,31 @@ def binned_gains(
     out = np.zeros((len(origins), n_bins), dtype=np.int64)
     if states.size == 0 or len(origins) == 0 or len(dirs) == 0:
         return out
-    seen = np.zeros(states.shape, dtype=np.int32)
+    seen, base = (workspace or GainWorkspace()).marks(states.shape, len(origins))
     steps = int(math.ceil(_MAX_STEPS_PER_M_VOXELS * max_range_m / resolution_m)) + 4
     buf = np.empty((steps, 3), dtype=np.int64)
     lo = np.asarray(lo_corner_m, dtype=np.float64).reshape(3)
     _cast_gains(states, lo, float(resolution_m), origins, dirs, bins, n_bins, min_range_m, max_range_m, out,
-                seen, buf)
+                seen, base, buf)
     return out
+
+
+class GainWorkspace:
+    """The visit marks ``binned_gains`` dedupes voxels with, kept between calls: a fresh map-sized array per
+    call cost more than the casts of a few poses (6.4 MB zeroed per call on a 20 x 20 m band at 5 cm)."""
+
+    def __init__(self) -> None:
+        self._seen = np.zeros((0, 0, 0), dtype=np.int32)
+        self._next = 0  # marks up to this one are spent
+
+    def marks(self, shape: tuple[int, ...], poses: int) -> tuple[np.ndarray, int]:
+        """Return (mark array of ``shape``, base): marks base + 1 .. base + poses are unused in it."""
+        if self._seen.shape != tuple(shape) or self._next + poses >= _MARK_LIMIT:
+            self._seen = np.zeros(tuple(shape), dtype=np.int32)
+            self._next = 0
+        base = self._next
+        self._next += poses
+        return self._seen, base
 
 
 def window_gains(binned: np.ndarray, window_bins: int) -> np.ndarray:

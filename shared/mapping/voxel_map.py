@@ -15,7 +15,7 @@ import numpy as np
 
 from shared.mapping import FREE, OCCUPIED, UNKNOWN
 from shared.mapping.octomap_io import states_to_bt_bytes
-from shared.mapping.raycast_kernels import classify_into, integrate_scan
+from shared.mapping.raycast_kernels import classify_into, integrate_scan, project_columns_into
 
 # Grid growth step in x and y, in voxels; extents stay multiples of it so that growth is rare.
 CHUNK_VOXELS = 64
@@ -221,12 +221,16 @@ class VoxelMap:
 
     def states_box(self, lo: Box3, hi: Box3) -> tuple[np.ndarray, np.ndarray]:
         """Return int8 states of the voxels whose centres lie in [lo, hi] and voxel [0,0,0]'s lower corner."""
+        lo_index, shape = self._index_box(lo, hi)
+        states = self._classify(self._logodds_block(lo_index, shape))
+        return states, lo_index * self.resolution_m
+
+    def _index_box(self, lo: Box3, hi: Box3) -> tuple[np.ndarray, np.ndarray]:
+        """Return (global index of the lowest voxel, shape) of the voxels whose centres lie in [lo, hi]."""
         lo_index = np.ceil(np.asarray(lo, dtype=np.float64) * self._inv_res - 0.5 - _INDEX_EPS)
         hi_index = np.floor(np.asarray(hi, dtype=np.float64) * self._inv_res - 0.5 + _INDEX_EPS)
         lo_index = lo_index.astype(np.int64)
-        shape = np.maximum(hi_index.astype(np.int64) - lo_index + 1, 0)
-        states = self._classify(self._logodds_block(lo_index, shape))
-        return states, lo_index * self.resolution_m
+        return lo_index, np.maximum(hi_index.astype(np.int64) - lo_index + 1, 0)
 
     def project_2d(
         self, z_lo_m: float, z_hi_m: float, lo_xy: tuple[float, float], hi_xy: tuple[float, float]
@@ -235,11 +239,11 @@ class VoxelMap:
 
         A column is OCCUPIED if any of its voxels is, FREE if none is occupied and one is free, else UNKNOWN.
         """
-        states, corner = self.states_box((lo_xy[0], lo_xy[1], z_lo_m), (hi_xy[0], hi_xy[1], z_hi_m))
-        grid = np.full(states.shape[:2], UNKNOWN, dtype=np.int8)
-        grid[np.any(states == FREE, axis=2)] = FREE
-        grid[np.any(states == OCCUPIED, axis=2)] = OCCUPIED
-        return grid, corner[:2]
+        lo_index, shape = self._index_box((lo_xy[0], lo_xy[1], z_lo_m), (hi_xy[0], hi_xy[1], z_hi_m))
+        values = np.ascontiguousarray(self._logodds_block(lo_index, shape), dtype=np.float32)
+        grid = np.empty(values.shape[:2], dtype=np.int8)
+        project_columns_into(values, self._threshold, UNKNOWN, FREE, OCCUPIED, grid)
+        return grid, (lo_index * self.resolution_m)[:2]
 
     def known_mask(self, lo_index: tuple[int, int, int], shape: tuple[int, int, int]) -> np.ndarray:
         """Return a bool grid, True where the voxel (global indices lo_index + [0, shape)) is known."""

@@ -243,15 +243,17 @@ def _snap_cells(
     """Return (padded flat cell or -1, snap length in metres) of each point: its own cell when free, else
     the nearest free cell within radius_cells."""
     nx, ny = free.shape
-    blocked = ~free
     xy = np.asarray(xy, dtype=float).reshape(-1, 2)
     ij = np.floor((xy - np.asarray(origin_xy, dtype=float)) / resolution_m).astype(np.int64)
     cells = np.full((len(xy), 2), -1, dtype=np.int64)
     snap_m = np.zeros(len(xy))
-    for k, (i, j) in enumerate(ij):
-        if 0 <= i < nx and 0 <= j < ny and free[i, j]:
-            cells[k] = i, j
-            continue
+    inside = (ij[:, 0] >= 0) & (ij[:, 0] < nx) & (ij[:, 1] >= 0) & (ij[:, 1] < ny)
+    own = np.zeros(len(xy), dtype=bool)
+    own[inside] = free[ij[inside, 0], ij[inside, 1]]
+    cells[own] = ij[own]
+    blocked = ~free if not own.all() else None
+    for k in np.flatnonzero(~own):  # only the points off a free cell search (most stand on one)
+        i, j = ij[k]
         cell = nearest_free_cell(blocked, (int(i), int(j)), radius_cells)
         if cell is not None:
             cells[k] = cell

@@ -9,6 +9,7 @@ solved exactly instead.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from dataclasses import dataclass
@@ -70,15 +71,21 @@ def open_path_cost(order: list[int], cost: np.ndarray) -> float:
     return float(sum(c[a, b] for a, b in itertools.pairwise(order)))
 
 
+@functools.lru_cache(maxsize=EXACT_TSP_MAX_NODES)
+def _permutations(m: int) -> np.ndarray:
+    """Return every permutation of range(m) as rows (m!, m), in itertools order."""
+    return np.asarray(list(itertools.permutations(range(m))), dtype=np.int64).reshape(-1, m)
+
+
 def _exact_open_tsp(c: np.ndarray, start: int) -> list[int]:
-    rest = [i for i in range(len(c)) if i != start]
-    best, best_cost = [start, *rest], math.inf
-    for perm in itertools.permutations(rest):
-        order = [start, *perm]
-        cost = open_path_cost(order, c)
-        if round(cost, COST_DIGITS) < round(best_cost, COST_DIGITS):
-            best, best_cost = order, cost
-    return best
+    rest = np.asarray([i for i in range(len(c)) if i != start], dtype=np.int64)
+    perms = rest[_permutations(len(rest))]
+    cost = c[start, perms[:, 0]]
+    for k in range(1, perms.shape[1]):  # summed leg by leg, in the order open_path_cost sums them
+        cost = cost + c[perms[:, k - 1], perms[:, k]]
+    # The first permutation (itertools order) of least cost at COST_DIGITS, as a scan would keep it.
+    best = int(np.argmin(np.round(cost, COST_DIGITS)))
+    return [start, *perms[best].tolist()]
 
 
 def open_tsp_order(cost: np.ndarray, start: int = 0, settings: RoutingSettings | None = None) -> list[int]:

@@ -54,6 +54,9 @@ KEEP_SAME_VIEW_M = 0.5
 # Travel costs are computed on the planning grid coarsened by this factor (5 cm -> 10 cm): a cell is free
 # when any of its fine cells is free (the inflated walls are far thicker than a coarse cell).
 COST_GRID_FACTOR = 2
+# A round's gains are settled lazily (shared/exploration/viewpoints.py): while the tour's clusters hold a
+# stale gain, the best this many times the tour's size by rate are cast again at once (fewer passes).
+SETTLE_AHEAD = 2
 
 
 @dataclass(frozen=True)
@@ -262,7 +265,7 @@ class Tour(ExplorationStrategy):
         grid, blocked = ctx.plan_grid() if ctx.plan_grid is not None else self._own_grid(ctx)
         self._stand = stand_grid(grid, blocked, [(ctx.pose.x, ctx.pose.y)])
         self._cost_grid = _coarse_free(~blocked, grid.origin_xy, grid.resolution_m)
-        vps = self.finder.find(ctx.map, ctx.boundary, ctx.unreachable, self._stand)
+        vps = self.finder.find(ctx.map, ctx.boundary, ctx.unreachable, self._stand, settle=False)
         self.plan = self._tour(vps, ctx.pose) if len(vps) else Plan.empty()
         return self.plan
 
@@ -274,15 +277,22 @@ class Tour(ExplorationStrategy):
     def _tour(self, vps: Viewpoints, pose: Pose2D) -> Plan:
         """Order one viewpoint per cluster by an open TSP from the robot, then refine the first few."""
         s = self.settings
-        t_robot = self._times_from_robot(pose, vps.xyz[:, :2], vps.yaw_rad)
-        reach = np.isfinite(t_robot)
-        if not reach.any():
-            return Plan.empty()
-        reps = _best_reachable_per_cluster(vps, reach)
-        # The clusters worth most per second of travel make the tour (a small pocket next door waits: it is
-        # often seen on the way); the TSP then orders them.
-        rate = vps.gain[reps] / (t_robot[reps] + s.rate_offset_s)
-        reps = reps[np.argsort(-rate, kind="stable")][: s.max_tour_clusters]
+        while True:  # lazy: the chosen clusters' gains are cast again until current (see ViewpointFinder)
+            t_robot = self._times_from_robot(pose, vps.xyz[:, :2], vps.yaw_rad)
+            reach = np.isfinite(t_robot)
+            if not reach.any():
+                return Plan.empty()
+            reps = _best_reachable_per_cluster(vps, reach)
+            # The clusters worth most per second of travel make the tour (a small pocket next door waits:
+            # it is often seen on the way); the TSP then orders them.
+            ranked = reps[np.argsort(-vps.gain[reps] / (t_robot[reps] + s.rate_offset_s), kind="stable")]
+            reps = ranked[: s.max_tour_clusters]
+            if len(_stale_clusters(vps, vps.cluster[reps])) == 0:
+                break
+            # Settle the runners-up too (SETTLE_AHEAD times the tour): they are next when a bound falls.
+            vps = self.finder.settle(_stale_clusters(vps, vps.cluster[ranked[: SETTLE_AHEAD * len(reps)]]))
+            if len(vps) == 0:
+                return Plan.empty()
         reps = reps[np.argsort(t_robot[reps], kind="stable")]
         cost = self._tour_costs(vps, reps, t_robot)
         order = [reps[i - 1] for i in open_tsp_order(cost, 0, self.routing)[1:]]
@@ -389,13 +399,22 @@ class Tour(ExplorationStrategy):
 
 
 def _best_reachable_per_cluster(vps: Viewpoints, reach: np.ndarray) -> np.ndarray:
-    """Return the index of the highest-gain reachable viewpoint of each cluster that has one."""
-    out = []
-    for c in np.unique(vps.cluster):
-        members = np.flatnonzero((vps.cluster == c) & reach)
-        if len(members):
-            out.append(int(members[np.argmax(vps.gain[members])]))
-    return np.asarray(out, dtype=np.int64)
+    """Return the index of the highest-gain reachable viewpoint of each cluster that has one (the first
+    such on ties), in cluster order."""
+    idx = np.flatnonzero(reach)
+    if len(idx) == 0:
+        return np.zeros(0, dtype=np.int64)
+    order = idx[np.lexsort((idx, -vps.gain[idx], vps.cluster[idx]))]
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = vps.cluster[order[1:]] != vps.cluster[order[:-1]]
+    return order[first].astype(np.int64)
+
+
+def _stale_clusters(vps: Viewpoints, clusters: np.ndarray) -> np.ndarray:
+    """Return those of ``clusters`` with a viewpoint whose gain is a stale bound."""
+    if vps.fresh is None:
+        return np.zeros(0, dtype=np.int64)
+    return np.unique(vps.cluster[np.isin(vps.cluster, clusters) & ~vps.fresh])
 
 
 def _coarse_free(free: np.ndarray, origin_xy, resolution_m: float):
