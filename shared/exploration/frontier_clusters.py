@@ -15,7 +15,6 @@ count nothing and stop nothing).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -214,59 +213,67 @@ class FrontierClusters:
         on the box it was recomputed in."""
         nx, ny = front.shape[:2]
         g0 = self.lo_index[:2] + a[:2]  # global x/y index of the box's voxel [0, 0]
-        res, half = self.resolution_m, 0.5 * self.resolution_m
+        found = _tile_components(front, np.array([*g0, self.lo_index[2]]), self.resolution_m,
+                                 self.settings.min_cluster_voxels)
+        b = BLOCK_VOXELS
         count = 0
-        x = 0
-        while x < nx:
-            x1 = min(nx, (int(g0[0] + x) // BLOCK_VOXELS + 1) * BLOCK_VOXELS - int(g0[0]))
-            y = 0
-            while y < ny:
-                y1 = min(ny, (int(g0[1] + y) // BLOCK_VOXELS + 1) * BLOCK_VOXELS - int(g0[1]))
-                gx, gy = int(g0[0] + x), int(g0[1] + y)
-                tile = (gx // BLOCK_VOXELS * BLOCK_VOXELS, gy // BLOCK_VOXELS * BLOCK_VOXELS)
+        for tx in range(int(g0[0]) // b * b, int(g0[0]) + nx, b):
+            for ty in range(int(g0[1]) // b * b, int(g0[1]) + ny, b):
                 count += 1
-                before = {_shape_of(c): c for c in self._tiles.pop(tile, [])}
-                sub = front[x:x1, y:y1]
-                if sub.any():
-                    corner = np.array([x, y, 0]) + a + self.lo_index  # global index of sub[0, 0, 0]
-                    found = _components(sub, corner, res, half, self.settings.min_cluster_voxels)
-                    if found:
-                        # A cluster the scan left as it was keeps its version (and so its cast viewpoints).
-                        self._tiles[tile] = [
-                            before.get(f) or Cluster(tile, *f, self._scan) for f in found
-                        ]
-                y = y1
-            x = x1
+                before = {_shape_of(c): c for c in self._tiles.pop((tx, ty), [])}
+                if (tx, ty) in found:
+                    # A cluster the scan left as it was keeps its version (and so its cast viewpoints).
+                    self._tiles[(tx, ty)] = [
+                        before.get(f) or Cluster((tx, ty), *f, self._scan) for f in found[(tx, ty)]
+                    ]
         self.last_update_tiles = count
 
 
 def _shape_of(c: Cluster) -> tuple:
-    """Return what ``_components`` says of a cluster: (voxels, centroid, lo, hi)."""
+    """Return what ``_tile_components`` says of a cluster: (voxels, centroid, lo, hi)."""
     return (c.voxels, c.centroid, c.lo, c.hi)
 
 
-def _components(sub: np.ndarray, corner: np.ndarray, res: float, half: float, min_voxels: int) -> list:
-    """Return (voxels, centroid, lo, hi) of each 26-connected component of ``sub`` with at least
-    ``min_voxels`` voxels, in label order; ``corner`` is the global index of sub[0, 0, 0]."""
-    labels, n = ndimage.label(sub, structure=_CONNECTIVITY_26)
-    idx = np.argwhere(labels > 0)
+def _tile_components(front: np.ndarray, corner: np.ndarray, res: float, min_voxels: int) -> dict:
+    """Return, per tile (its corner's global x/y index) of the box ``front`` (global index of
+    front[0, 0, 0]: ``corner``), the (voxels, centroid, lo, hi) of each 26-connected component found within
+    the tile alone with at least ``min_voxels`` voxels, in the tile's label order. One labelling serves
+    every tile: the tiles are laid apart by a voxel of empty space first."""
+    b = BLOCK_VOXELS
+    nx, ny, nz = front.shape
+    off = corner[:2] % b  # the box's start within its first tile
+    tx, ty = -(-(off[0] + nx) // b), -(-(off[1] + ny) // b)  # tiles the box touches per axis
+    apart = np.zeros((tx, b + 1, ty, b + 1, nz), dtype=bool)
+    whole = np.zeros((tx * b, ty * b, nz), dtype=bool)
+    whole[off[0] : off[0] + nx, off[1] : off[1] + ny] = front
+    apart[:, :b, :, :b] = whole.reshape(tx, b, ty, b, nz)
+    labels, n = ndimage.label(apart.reshape(tx * (b + 1), ty * (b + 1), nz), structure=_CONNECTIVITY_26)
+    if n == 0:
+        return {}
+    idx = np.argwhere(labels > 0)  # raster order: within a tile, the tile's own raster order
     lab = labels[idx[:, 0], idx[:, 1], idx[:, 2]] - 1
-    centres = (idx + corner + 0.5) * res
+    tile_xy = idx[:, :2] // (b + 1)
+    first_tile = corner[:2] - off  # global index of the first tile's corner
+    glob = np.column_stack([first_tile + tile_xy * b + idx[:, :2] % (b + 1), corner[2] + idx[:, 2]])
+    centres = (glob + 0.5) * res
     counts = np.bincount(lab, minlength=n)
     sums = np.stack([np.bincount(lab, weights=centres[:, i], minlength=n) for i in range(3)], axis=1)
-    los = np.full((n, 3), math.inf)
-    his = np.full((n, 3), -math.inf)
-    np.minimum.at(los, lab, centres)
-    np.maximum.at(his, lab, centres)
-    out = []
-    for k in range(n):
-        if counts[k] >= min_voxels:
-            out.append((
-                int(counts[k]),
-                tuple(float(v) for v in sums[k] / counts[k]),
-                tuple(float(v) - half for v in los[k]),
-                tuple(float(v) + half for v in his[k]),
-            ))
+    # Each label's box (slices of the laid-apart array, within one tile) in global voxel indices.
+    boxes = ndimage.find_objects(labels)
+    lo_ix = np.asarray([[sl.start for sl in box] for box in boxes], dtype=np.int64)
+    hi_ix = np.asarray([[sl.stop - 1 for sl in box] for box in boxes], dtype=np.int64)
+    label_tile = first_tile + (lo_ix[:, :2] // (b + 1)) * b
+    los = (np.column_stack([label_tile + lo_ix[:, :2] % (b + 1), corner[2] + lo_ix[:, 2]]) + 0.5) * res
+    his = (np.column_stack([label_tile + hi_ix[:, :2] % (b + 1), corner[2] + hi_ix[:, 2]]) + 0.5) * res
+    half = 0.5 * res
+    out: dict[tuple[int, int], list] = {}
+    for k in np.flatnonzero(counts >= min_voxels):  # label order, so each tile's list is in its order
+        out.setdefault((int(label_tile[k, 0]), int(label_tile[k, 1])), []).append((
+            int(counts[k]),
+            tuple(float(v) for v in sums[k] / counts[k]),
+            tuple(float(v) - half for v in los[k]),
+            tuple(float(v) + half for v in his[k]),
+        ))
     return out
 
 
@@ -291,6 +298,7 @@ def _beside_surface(wide: np.ndarray, z0_index: int, resolution_m: float) -> np.
     h = SEAL_RADIUS_VOXELS
     z_centres = (z0_index + np.arange(wide.shape[2]) + 0.5) * resolution_m
     src = ((wide == OCCUPIED) & (z_centres > SEAL_MIN_Z_M)[None, None, :])[:, :, 1:-1]
-    # The square includes the voxel itself: an OCCUPIED voxel stays OCCUPIED either way.
-    near = ndimage.binary_dilation(src, structure=np.ones((2 * h + 1, 2 * h + 1, 1), dtype=bool))
+    # The square includes the voxel itself: an OCCUPIED voxel stays OCCUPIED either way. A square's
+    # dilation is a maximum filter, separable by axis (mode constant: nothing lies past the box).
+    near = ndimage.maximum_filter(src, size=(2 * h + 1, 2 * h + 1, 1), mode="constant", cval=False)
     return near[h:-h, h:-h] if h else near

@@ -69,14 +69,18 @@ def _ray_unknowns(states, lo_m, res, ox, oy, oz, d, min_range_m, max_range_m, bu
     z, sz, tz, ddz = _axis(oz, d[2], lo_m[2], res)
     t_in = 0.0  # where the ray enters the current voxel (m)
     n = 0
+    entered = False  # a straight ray that has left the (convex) box never comes back into it
     for _ in range(buf.shape[0]):
         if 0 <= x < nx and 0 <= y < ny and 0 <= z < nz:
+            entered = True
             s = states[x, y, z]
             if s == OCCUPIED:
                 return n if t_in >= min_range_m else -1
             if s == UNKNOWN:
                 buf[n, 0], buf[n, 1], buf[n, 2] = x, y, z
                 n += 1
+        elif entered:
+            break
         if tx < ty and tx < tz:
             t_in, x, tx = tx, x + sx, tx + ddx
         elif ty < tz:

@@ -2,7 +2,14 @@ import numpy as np
 import pytest
 
 from shared.mapping import FREE, OCCUPIED, UNKNOWN
-from shared.planning.grid import OccupancyGrid2D, blocked_mask, clearance_cost, nearest_free_cell
+from shared.planning.grid import (
+    OccupancyGrid2D,
+    blocked_mask,
+    clearance_cost,
+    distance_to_mask_m,
+    inflated_mask,
+    nearest_free_cell,
+)
 
 
 def make_grid(cells, res=0.1, origin=(-1.0, 2.0)):
@@ -74,3 +81,17 @@ def test_nearest_free_cell():
     assert nearest_free_cell(b, (3, 3), 0) == (3, 3)
     b[0, 6] = False
     assert nearest_free_cell(b, (-2, 6), 3) == (0, 6)  # a cell outside the grid
+
+
+@pytest.mark.parametrize("radius_m", [0.0, 0.05, 0.12, 0.25, 0.35, 0.5 + 1e-9, 0.7])
+def test_inflated_mask_equals_the_distance_transforms_threshold(radius_m):
+    rng = np.random.default_rng(7)
+    mask = rng.random((97, 61)) < 0.02
+    mask[:20, :15] = True  # a solid block: its inside and its edge
+    mask[-1, -1] = True  # a corner cell: the dilation must not wrap or spill
+    want = distance_to_mask_m(mask, 0.05) <= radius_m
+    assert np.array_equal(inflated_mask(mask, radius_m, 0.05), want)
+
+
+def test_inflated_mask_of_an_empty_mask_is_empty():
+    assert not inflated_mask(np.zeros((10, 10), dtype=bool), 0.3, 0.05).any()
