@@ -130,3 +130,33 @@ def test_a_refresh_between_finds_still_recasts_the_poses_that_see_the_change():
     a = finder.find(vmap, AREA, GoalSet(0.15), stand)
     for k in range(len(a)):  # every kept gain is current: the refresh's change was cast again
         assert finder.gain_at(a.xyz[k, 0], a.xyz[k, 1], a.yaw_rad[k]) == a.gain[k]
+
+
+def test_unsettled_gains_are_upper_bounds_and_settling_makes_them_current():
+    """``find(settle=False)`` keeps gains cast on the older map as they were (marked stale): each is at
+    least the pose's gain now. ``settle`` casts the named clusters' best poses again until they are
+    current, and then they are what a settled ``find`` returns for those clusters."""
+    vmap = _half_seen_room()
+    finder, full = ViewpointFinder(SENSOR), ViewpointFinder(SENSOR)  # the same history; one settles all
+    for f in (finder, full):
+        f.find(vmap, AREA, GoalSet(0.15), _stand(vmap, AREA, (-1.5, 0.0)))
+    scan(vmap, -0.5, 0.2, 1.5)
+    scan(vmap, -0.5, 0.2, -1.5)
+    stand = _stand(vmap, AREA, (-0.5, 0.2))
+    lazy = finder.find(vmap, AREA, GoalSet(0.15), stand, settle=False)
+    assert lazy.fresh is not None and (~lazy.fresh).any()  # the scans left some gains stale
+    for k in range(len(lazy)):
+        now = finder.gain_at(lazy.xyz[k, 0], lazy.xyz[k, 1], lazy.yaw_rad[k])
+        assert now <= lazy.gain[k] if not lazy.fresh[k] else now == lazy.gain[k]
+    stale = np.unique(lazy.cluster[~lazy.fresh])
+    settled = finder.settle(stale)
+    mine = np.isin(settled.cluster, stale)
+    assert settled.fresh[mine].all()
+    for k in np.flatnonzero(mine):
+        assert finder.gain_at(settled.xyz[k, 0], settled.xyz[k, 1], settled.yaw_rad[k]) == settled.gain[k]
+    full_vps = full.find(vmap, AREA, GoalSet(0.15), stand)
+    assert full_vps.fresh.all()
+    for c in stale:
+        a, b = settled.cluster == c, full_vps.cluster == c
+        assert np.array_equal(settled.gain[a], full_vps.gain[b])
+        assert np.allclose(settled.xyz[a], full_vps.xyz[b])

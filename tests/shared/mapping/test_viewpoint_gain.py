@@ -101,3 +101,44 @@ def test_seen_voxels_are_the_voxels_counted():
     total = binned_gains(states, lo, RES, origin[None], dirs, bins, 12, 0.45, 1.5).sum()
     assert marks.sum() == total > 0
     assert (states[marks] == UNKNOWN).all()
+
+
+def test_origins_outside_the_box_match_brute_force():
+    """A ray that starts outside the states box counts what it crosses once it enters (and nothing after
+    it leaves again)."""
+    rng = np.random.default_rng(11)
+    dirs, bins = circle_directions(12, sensor_elevations_rad(43.0, 3))
+    states = _room(rng)
+    lo = np.array([-1.2, -1.2, 0.0])
+    origins = np.array([[-1.513, 0.047, 0.33], [0.071, 1.437, 0.29], [0.033, -0.021, 0.95]])
+    got = binned_gains(states, lo, RES, origins, dirs, bins, 12, 0.45, 1.5)
+    for p, o in enumerate(origins):
+        assert np.array_equal(got[p], brute_force(states, lo, o, dirs, bins, 12, 0.45, 1.5)), p
+    assert got[:2].sum() > 0
+
+
+def test_a_kept_workspace_gives_the_fresh_counts_call_after_call():
+    from shared.mapping.viewpoint_gain import GainWorkspace
+
+    rng = np.random.default_rng(4)
+    dirs, bins = circle_directions(12, sensor_elevations_rad(43.0, 3))
+    lo = np.array([-1.2, -1.2, 0.0])
+    ws = GainWorkspace()
+    for trial in range(4):  # the same marks serve rooms of one shape, then of another
+        states = _room(rng) if trial < 2 else _room(rng)[:, :18]
+        origins = np.array([[0.031 + 0.05 * trial, -0.067, 0.33], [-0.287, 0.213, 0.27]])
+        kept = binned_gains(states, lo, RES, origins, dirs, bins, 12, 0.45, 1.5, ws)
+        fresh = binned_gains(states, lo, RES, origins, dirs, bins, 12, 0.45, 1.5)
+        assert np.array_equal(kept, fresh), trial
+
+
+def test_workspace_marks_start_over_before_they_run_out():
+    from shared.mapping.viewpoint_gain import _MARK_LIMIT, GainWorkspace
+
+    ws = GainWorkspace()
+    seen, base = ws.marks((4, 4, 2), 3)
+    assert base == 0
+    seen[0, 0, 0] = 3  # pose 3's mark, spent
+    ws._next = _MARK_LIMIT - 2  # as after ~2**31 casts
+    again, base = ws.marks((4, 4, 2), 5)
+    assert base == 0 and not again.any()  # zeroed: no old mark can match a new pose's

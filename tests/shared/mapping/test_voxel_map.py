@@ -213,3 +213,20 @@ def test_random_clouds_agree_with_octomap(seed):
     agreement, n_voxels = compare_with_octomap(vmap, tree)
     print(f"random clouds (seed {seed}): OctoMap agreement {agreement:.5%} over {n_voxels} voxels")
     assert agreement >= 0.99
+
+
+def test_project_2d_equals_the_column_rule_over_states_box():
+    """The compiled projection says what the states do: OCCUPIED if any voxel of the column is, else FREE
+    if any is known, else UNKNOWN (a scanned room, over a box wider than the map)."""
+    vmap = VoxelMap(0.05)
+    spec = SensorSpec()
+    for yaw in (0.0, 2.1, 4.2):
+        vmap.insert_scan(*ranges_to_points(spec, room_ranges(spec, 0.2, -0.1, yaw), 0.2, -0.1, yaw))
+    lo, hi = (-4.0, -3.5), (3.7, 4.1)
+    grid, corner = vmap.project_2d(0.05, 0.6, lo, hi)
+    states, corner3 = vmap.states_box((lo[0], lo[1], 0.05), (hi[0], hi[1], 0.6))
+    want = np.where((states == OCCUPIED).any(axis=2), OCCUPIED,
+                    np.where((states != UNKNOWN).any(axis=2), FREE, UNKNOWN))
+    assert (want == FREE).any() and (want == OCCUPIED).any() and (want == UNKNOWN).any()
+    np.testing.assert_allclose(corner, corner3[:2])
+    assert np.array_equal(grid, want)
