@@ -135,6 +135,7 @@ def robot_events(robot_service) -> dict:
         "peeks": s.peeks,
         "boxed_in": s.boxed_in,
         "recoveries": getattr(s, "recoveries", 0),
+        "unseen_drops": getattr(s, "unseen_drops", 0),
         "goals_finished": s.pursuit.finished_goals,
         "held_s": round(getattr(watch, "held_s", 0.0), 2),
         "held_by_robot_s": round(getattr(watch, "held_by_robot_s", 0.0), 2),

@@ -142,6 +142,7 @@ class RobotSystem:
         self.phase = Phase.START
         self.frames_integrated = 0  # also the sequence number of the last cloud frame
         self.stalls = self.peeks = self.boxed_in = self.yields = 0
+        self.unseen_drops = 0  # goals given up because the way stayed unknown after a peek (see _look_ahead)
         self.waiting_on = ""  # the robot that stops this one's look-ahead right now
 
     # --- inputs -------------------------------------------------------------------------------------
@@ -336,6 +337,8 @@ class RobotSystem:
             return True
         if verdict.state is Corridor.UNKNOWN and direction == 1:
             if not self.peek.may_peek(now_s, p):
+                if self.strategy.drops_unseen_way_at_once and self.pursuit.active is not None:
+                    self._drop_unseen_way(now_s)
                 return True  # looked from here just now: wait; the stuck watch replans or gives up
             # Step back to look; with no known-free way back (e.g. at the start) there is nothing to wait for.
             route = self.peek.move(now_s, p)
@@ -345,6 +348,14 @@ class RobotSystem:
             self._enter(Phase.YIELD if self.phase is Phase.YIELD else Phase.BACKOUT, route)
             return True
         return verdict.state is Corridor.BLOCKED
+
+    def _drop_unseen_way(self, now_s: float) -> None:
+        """The way ahead stayed unknown after a peek from here: give the goal up and select another now
+        (counted in ``unseen_drops``; the summary counts the goal as dropped for "other")."""
+        self.unseen_drops += 1
+        self.pursuit.abandon(now_s)
+        self.yielder.end()
+        self._enter(Phase.SELECT)
 
     def _watch_stall(self, now_s: float, cmd: tuple[float, float]) -> None:
         """Pushing without moving (an unseen obstacle): back off and drop the goal (a yielding robot keeps

@@ -53,6 +53,9 @@ class ExplorationStrategy(ABC):
     heading_tolerance_rad: ClassVar[float | None] = None
     # Knows the world: the runner hands it the ground truth and the robot's start pose in the world.
     needs_world: ClassVar[bool] = False
+    # When the way ahead stays unknown although the robot just backed up to look at it, give the goal up
+    # at once (standing still shows nothing new) rather than after the stuck watch's hold (8 s).
+    drops_unseen_way_at_once: ClassVar[bool] = False
 
     def __init__(self, settings: Any = None) -> None:
         self.settings = settings if settings is not None else self.Settings()

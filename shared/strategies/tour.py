@@ -167,6 +167,7 @@ class Tour(ExplorationStrategy):
     scan_on_arrival = False
     reconsider_period_s = 1.0
     heading_tolerance_rad = TURN_WHILE_DRIVING_RAD
+    drops_unseen_way_at_once = True
 
     def __init__(
         self,

@@ -1,0 +1,68 @@
+"""RobotSystem when the way ahead stays unknown after a peek: a strategy that opts in
+(``drops_unseen_way_at_once``, e.g. tour) gives the goal up at once; the others hold until the stuck watch
+acts."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from shared.control.waypoint_follower import Route
+from shared.geometry import Aabb, Pose2D
+from shared.robot.client_module import GoalSource
+from shared.robot.goal_pursuit import ActiveGoal
+from shared.robot.phase import Phase
+from shared.robot.robot_system import RobotConfig, RobotSystem
+from shared.strategies.base import ExplorationStrategy
+from tests.shared.robot.map_builders import free_box
+
+ROOM = Aabb((-1.0, -1.5, 0.0), (4.0, 1.5, 0.5))
+AT = Pose2D(0.9, 0.0, 0.0)
+GOAL = (3.0, 0.0, 0.3)
+NOW_S = 10.0
+DT_S = 0.05  # one control period
+
+
+class OneGoal(ExplorationStrategy):
+    """Offers one goal ahead, through the unknown."""
+
+    name = "one-goal"
+
+    def candidates(self, ctx):
+        goals = np.array([GOAL])
+        return goals[[not ctx.unreachable.contains(g) for g in goals]]
+
+
+class OneGoalDropping(OneGoal):
+    name = "one-goal-dropping"
+    drops_unseen_way_at_once = True
+
+
+def _following_into_the_unknown(strategy: ExplorationStrategy) -> RobotSystem:
+    """Return a robot at AT that follows a route toward GOAL, the floor known free behind it (x < AT.x) and
+    unknown ahead, just after it backed up to look (a peek from here)."""
+    s = RobotSystem(RobotConfig("r1", Pose2D(), ROOM, scan_at_start=False), strategy)
+    free_box(s.map, -1.0, AT.x, -1.0, 1.0)
+    s.fusion.on_odometry(AT)
+    s.pursuit.active = ActiveGoal(GoalSource.LOCAL, np.array(GOAL), target=GOAL[:2])
+    s.follower.follow(Route([GOAL[:2]]))
+    s.phase = Phase.FOLLOW
+    s.pursuit.last_plan_s = NOW_S  # no planning round due in this tick
+    assert s.peek.move(NOW_S - 1.0, AT) is not None  # the peek from here, a second ago
+    s.tick(NOW_S - DT_S, DT_S)  # the follower sets off (its look-ahead acts once it has a direction)
+    return s
+
+
+def test_an_opted_in_robot_gives_the_goal_up_at_once():
+    s = _following_into_the_unknown(OneGoalDropping())
+    v, _w = s.tick(NOW_S, DT_S)
+    assert v == pytest.approx(0.0)
+    assert s.unseen_drops == 1 and s.pursuit.active is None and s.phase is Phase.SELECT
+    assert s.unreachable.contains(np.array(GOAL))  # given up for good: it is not chosen again
+
+
+def test_other_robots_hold_the_goal_and_wait_for_the_stuck_watch():
+    s = _following_into_the_unknown(OneGoal())
+    v, _w = s.tick(NOW_S, DT_S)
+    assert v == pytest.approx(0.0)
+    assert s.unseen_drops == 0 and s.pursuit.active is not None and s.phase is Phase.FOLLOW
