@@ -139,6 +139,24 @@ def bound_rows(systems: dict, bounds: Bounds) -> list[tuple[str, list[str]]]:
     return list(rows.items())
 
 
+def _seed_wins(runs: list[dict], oracle_runs: list[dict], key: str) -> list[tuple]:
+    """Return (seed, run's time, oracle's time) where a run beats the oracle's run of the same seed."""
+    oracle = {r["seed"]: _seconds(r.get(key)) for r in oracle_runs}
+    out = []
+    for r in runs:
+        mine, ref = _seconds(r.get(key)), oracle.get(r["seed"])
+        if mine is not None and ref is not None and mine < ref:
+            out.append((r["seed"], mine, ref))
+    return out
+
+
+def _seconds(value) -> float | None:
+    """Return a run's time as a float, None where it has none (not reached: an empty CSV cell)."""
+    if value is None or value == "":
+        return None
+    return float(value)
+
+
 def oracle_defects(groups: dict, bounds: Bounds) -> list[str]:
     """Return the report's defect lines: a strategy faster than the oracle with as many robots on the same
     world (to explore or to 95 %), and a run faster than the lower bound (a defect of the bound)."""
@@ -158,6 +176,13 @@ def oracle_defects(groups: dict, bounds: Bounds) -> list[str]:
                         f"Defect of the oracle: {s2} ({n2} robot(s), {w2}) is faster {label} than "
                         "the oracle: "
                         f"{mine[key].mean:.1f} s vs {oracle[key].mean:.1f} s (table {table})."
+                    )
+                elif wins := _seed_wins(other, runs, key):
+                    out.append(
+                        f"Defect of the oracle, seed by seed: {s2} ({n2} robot(s), {w2}) is faster {label} "
+                        "than the oracle's run of the same seed on seed "
+                        + ", ".join(f"{seed} ({a:.1f} s vs {b:.1f} s)" for seed, a, b in wins)
+                        + f" (table {table})."
                     )
     for (world, robots), b in bounds.items():
         if b.unwitnessed:

@@ -69,3 +69,13 @@ def test_voxels_no_place_could_see_are_reported_as_a_defect_of_the_bound():
     groups = group_runs([_run("oracle", 1, 40.0, 30.0)])
     blind = LowerBound(BOUND.times_s, unwitnessed=3)
     assert any("3 explorable voxels had no place" in d for d in oracle_defects(groups, {("w", 1): blind}))
+
+
+def test_a_run_faster_than_the_oracles_run_of_its_seed_is_a_defect_though_the_mean_is_not():
+    runs = [_run("oracle", 1, 40.0, 30.0), _run("oracle", 2, 40.0, 30.0),
+            _run("tour", 1, 60.0, 25.0), _run("tour", 2, 60.0, 36.0), _run("tour", 3, 30.0, 40.0)]
+    defects = [d for d in oracle_defects(group_runs(runs), {}) if "oracle" in d]
+    assert defects == [
+        "Defect of the oracle, seed by seed: tour (1 robot(s), w) is faster to 95 % than the oracle's run of "
+        "the same seed on seed 1 (25.0 s vs 30.0 s) (table w)."
+    ]  # seed 3 has no oracle run of its own to compare with
