@@ -80,7 +80,12 @@ def test_a_robot_joining_at_an_unknown_pose_explores_alone_until_placed(tmp_path
         endpoint = _endpoint(runs, fleet, up)
         with _bus(endpoint) as bus:
             goals, frames = GoalWatch(bus, fleet), FramesWatch(bus, fleet)
-            _wait_for("goals for r1", lambda: goals.first_with_goal("r1"), 120)
+            # The root is whichever of r1, r2 the server heard first (their processes start together): it
+            # gets goals; the other may stay unplaced all run (see docs/results/registration/FINDINGS.md).
+            def root_goal():
+                return goals.first_with_goal("r1") or goals.first_with_goal("r2")
+
+            _wait_for("goals for the root", root_goal, 120)
             # A pose inside an obstacle is refused: the robot exits with the sim's reason.
             bad = _start(["robot", "--name", "r8", "--fleet", fleet, "--connect", endpoint,
                           "--pose=-2.5,-1.5,0"], tmp_path / "r8")  # '=': the value starts with '-'
