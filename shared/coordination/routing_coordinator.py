@@ -31,7 +31,13 @@ from shared.coordination.coordinator import (
     GoalSource,
     register,
 )
-from shared.routing.ortools_routing import UNREACHABLE_COST_S, Routes, RoutingSettings, min_makespan_routes
+from shared.routing.ortools_routing import (
+    UNREACHABLE_COST_S,
+    Routes,
+    RoutingSettings,
+    min_makespan_routes,
+    route_costs,
+)
 
 _LIMITS = ControlLimits()
 
@@ -133,6 +139,37 @@ def routes_with_hysteresis(
         list(held.route_costs_s),
     )
     return routes, held_first
+
+
+def give_idle_robots_tails(
+    routes: Routes, firsts: list[int | None], start_cost: np.ndarray, cost: np.ndarray
+) -> tuple[Routes, list[int | None]]:
+    """Return the routes with each robot left without a stop given the last stop of another robot's route
+    (of two stops or more) that it reaches soonest, when it gets there before that route's robot would.
+
+    The makespan objective leaves a robot idle whenever the longest route does not depend on it, and its
+    tie-break (the least total travel) even prefers that; an idle robot waits for the next solve while it
+    could be seeing new ground. Taking a route's last stop changes no robot's current goal, and neither
+    route ends later than the route it came from did, so the makespan does not grow."""
+    lists = [list(r) for r in routes.routes]
+    firsts = list(firsts)
+    for r in range(len(lists)):
+        if firsts[r] is not None:
+            continue
+        best, best_s = None, math.inf
+        for o, route in enumerate(lists):
+            if o == r or len(route) < 2:
+                continue
+            v, arrive_s = route[-1], route_costs([route], start_cost[o : o + 1], cost)[0]
+            mine_s = float(start_cost[r, v])
+            if mine_s < min(arrive_s, UNREACHABLE_COST_S) and mine_s < best_s:
+                best, best_s = o, mine_s
+        if best is not None:
+            v = lists[best].pop()
+            lists[r], firsts[r] = [v], v
+    if lists == routes.routes:
+        return routes, firsts
+    return Routes(lists, route_costs(lists, start_cost, cost)), firsts
 
 
 @dataclass(frozen=True)
@@ -274,6 +311,7 @@ class RoutingCoordinator(Coordinator):
         routes, firsts = routes_with_hysteresis(
             start_cost, cost, kept, self.routing, s.keep_fraction, s.keep_s
         )
+        routes, firsts = give_idle_robots_tails(routes, firsts, start_cost, cost)
         previous, self.current = self.current, {}
         for r, n in enumerate(names):
             j = firsts[r]

@@ -257,3 +257,24 @@ def test_a_reached_goal_is_released_then_reported_if_it_stays():
     out = coord.plan(goals, {"r1": (1.0, 0.0)}, ctx)
     assert len(out.observed) == 1
     np.testing.assert_array_equal(out.observed[0], goals[0])
+
+
+def test_a_robot_the_makespan_leaves_idle_takes_the_last_stop_it_reaches_first():
+    """Robot 0 is far from everything, so the makespan is its 10 s trip; robot 1 could take every other
+    stop within that (the least total travel even prefers it) and robot 2 would wait. Robot 2 takes the
+    last stop of robot 1's route, which it reaches sooner; no route ends later than the makespan."""
+    from shared.coordination.routing_coordinator import give_idle_robots_tails
+    from shared.routing.ortools_routing import Routes, route_costs
+
+    start = np.array([[10.0, 20.0, 20.0], [20.0, 1.0, 2.0], [20.0, 5.0, 1.5]])  # robot x viewpoint (s)
+    cost = np.array([[0.0, 20.0, 20.0], [20.0, 0.0, 1.0], [20.0, 1.0, 0.0]])
+    routes = Routes([[0], [1, 2], []], route_costs([[0], [1, 2], []], start, cost))
+    out, firsts = give_idle_robots_tails(routes, [0, 1, None], start, cost)
+    assert out.routes == [[0], [1], [2]] and firsts == [0, 1, 2]
+    assert out.makespan_s <= routes.makespan_s
+    again, _ = give_idle_robots_tails(out, firsts, start, cost)
+    assert again is out  # nobody idle: unchanged
+    far = np.array([[10.0, 20.0, 20.0], [20.0, 1.0, 2.0], [20.0, 5.0, 9.0]])  # robot 2 arrives later
+    held = Routes([[0], [1, 2], []], route_costs([[0], [1, 2], []], far, cost))
+    kept, firsts = give_idle_robots_tails(held, [0, 1, None], far, cost)
+    assert kept.routes == [[0], [1, 2], []] and firsts[2] is None
