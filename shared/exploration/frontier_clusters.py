@@ -78,8 +78,6 @@ class FrontierClusters:
         self._tiles: dict[tuple[int, int], list[Cluster]] = {}
         self.last_update_tiles = 0  # how many tiles the last update recomputed
         self._forced = False  # tiles must be recomputed although the map did not change there
-        # The x/y box (lo, hi) in metres the last update recomputed; None when nothing changed.
-        self.changed_box_m: tuple[tuple[float, float], tuple[float, float]] | None = None
         self.rebuilt = False  # the last update read the whole area anew
         # Area x/y columns whose gain states changed (updates, give-ups) since ``take_changes``.
         self._changed = np.zeros((0, 0), dtype=bool)
@@ -131,7 +129,6 @@ class FrontierClusters:
         hi = np.ceil(np.asarray(area.hi) * inv - _INDEX_EPS).astype(np.int64)
         hi = np.maximum(hi, lo + 1)
         key = (res, tuple(lo.tolist()), tuple(hi.tolist()), boundary)
-        self.changed_box_m = None
         self.rebuilt = False
         if key != self._key or vmap.scan_count < self._scan:
             self.rebuilt = True
@@ -199,8 +196,6 @@ class FrontierClusters:
         front = _frontier_of(states) & keep
         self.frontier[a[0] : b[0], a[1] : b[1], :] = front
         self._recluster(front, a)
-        lo_m, hi_m = (self.lo_index[:2] + a[:2]) * res, (self.lo_index[:2] + b[:2]) * res
-        self.changed_box_m = (tuple(float(v) for v in lo_m), tuple(float(v) for v in hi_m))
 
     def _tile_origin_rel(self, rel_xy: np.ndarray) -> np.ndarray:
         """Return the area-relative x/y index of the tile corner holding area-relative voxel ``rel_xy``."""

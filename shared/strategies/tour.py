@@ -288,10 +288,11 @@ class Tour(ExplorationStrategy):
             # it is often seen on the way); the TSP then orders them.
             ranked = reps[np.argsort(-vps.gain[reps] / (t_robot[reps] + s.rate_offset_s), kind="stable")]
             reps = ranked[: s.max_tour_clusters]
-            if len(_stale_clusters(vps, vps.cluster[reps])) == 0:
-                break
             # Settle the runners-up too (SETTLE_AHEAD times the tour): they are next when a bound falls.
-            vps = self.finder.settle(_stale_clusters(vps, vps.cluster[ranked[: SETTLE_AHEAD * len(reps)]]))
+            stale = _stale_clusters(vps, vps.cluster[ranked[: SETTLE_AHEAD * len(reps)]])
+            if not np.isin(vps.cluster[reps], stale).any():
+                break
+            vps = self.finder.settle(stale)
             if len(vps) == 0:
                 return Plan.empty()
         reps = reps[np.argsort(t_robot[reps], kind="stable")]
