@@ -144,7 +144,7 @@ class RobotService:
         if kind in _OWN_SIM_KEYS and not self._own_sim_msg(kind, msg):
             return
         if kind == "odom":
-            s.on_odometry(Pose2D(msg.x, msg.y, msg.yaw))
+            s.on_odometry(Pose2D(msg.x, msg.y, msg.yaw), msg.stamp_s, msg.v_mps, msg.w_radps)
         elif kind == "slam":
             s.on_slam(Pose2D(msg.x, msg.y, msg.yaw))
         elif kind == "depth":

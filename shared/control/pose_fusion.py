@@ -2,7 +2,13 @@
 
 from __future__ import annotations
 
+import math
+
 from shared.geometry import Pose2D, wrap_angle
+
+# A sensor frame is placed at the odometry propagated to its stamp by the odometry's own twist, over at most
+# this much time (s): a few odometry periods (20 Hz). Beyond it the twist says little about the motion.
+MAX_POSE_PROPAGATION_S = 0.25
 
 
 class PoseFusion:
@@ -16,6 +22,9 @@ class PoseFusion:
     def __init__(self) -> None:
         self._odom = Pose2D()
         self._delta = Pose2D()
+        self._odom_stamp_s: float | None = None  # None: unstamped odometry, frames use the latest pose
+        self._twist = (0.0, 0.0)  # the odometry's measured (v m/s, ω rad/s)
+        self.propagation_capped = 0  # frames whose stamp lay further than MAX_POSE_PROPAGATION_S away
 
     @property
     def odometry(self) -> Pose2D:
@@ -27,9 +36,13 @@ class PoseFusion:
         """Return the current correction Δ (x, y, yaw)."""
         return self._delta
 
-    def on_odometry(self, pose: Pose2D) -> None:
-        """Take a new odometry pose."""
+    def on_odometry(
+        self, pose: Pose2D, stamp_s: float | None = None, v_mps: float = 0.0, w_radps: float = 0.0
+    ) -> None:
+        """Take a new odometry pose, optionally with its stamp and measured twist (for ``fused_at``)."""
         self._odom = pose
+        self._odom_stamp_s = stamp_s
+        self._twist = (v_mps, w_radps)
 
     def on_slam(self, pose: Pose2D) -> None:
         """Take a SLAM pose: Δ ← SLAM − latest odometry (Algorithm 6, lines 4-9)."""
@@ -39,5 +52,34 @@ class PoseFusion:
 
     def fused(self) -> Pose2D:
         """Return odometry + Δ (Algorithm 6, lines 10-15)."""
-        o, d = self._odom, self._delta
+        return self._plus_delta(self._odom)
+
+    def fused_at(self, stamp_s: float) -> Pose2D:
+        """Return the fused pose at ``stamp_s``: the latest odometry moved by its twist to that stamp.
+
+        A depth frame is taken at its stamp, but the odometry that came before it may be a period older;
+        integrating the frame at that older pose puts a robot turning at 1.2 rad/s 3.4° off at 20 Hz
+        odometry, which smears obstacles 15 cm at 2.5 m and carves their corners free."""
+        if self._odom_stamp_s is None:
+            return self.fused()
+        dt = stamp_s - self._odom_stamp_s
+        if abs(dt) > MAX_POSE_PROPAGATION_S:
+            self.propagation_capped += 1
+            dt = math.copysign(MAX_POSE_PROPAGATION_S, dt)
+        return self._plus_delta(_propagate(self._odom, *self._twist, dt))
+
+    def _plus_delta(self, o: Pose2D) -> Pose2D:
+        d = self._delta
         return Pose2D(o.x + d.x, o.y + d.y, wrap_angle(o.yaw + d.yaw))
+
+
+def _propagate(pose: Pose2D, v_mps: float, w_radps: float, dt_s: float) -> Pose2D:
+    """Return ``pose`` moved by a constant twist for ``dt_s`` (negative: back): the exact arc's chord."""
+    half = w_radps * dt_s / 2.0
+    chord_m = v_mps * dt_s * (math.sin(half) / half if abs(half) > 1e-9 else 1.0)
+    mid = pose.yaw + half
+    return Pose2D(
+        pose.x + chord_m * math.cos(mid),
+        pose.y + chord_m * math.sin(mid),
+        wrap_angle(pose.yaw + w_radps * dt_s),
+    )

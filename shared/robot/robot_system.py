@@ -152,9 +152,11 @@ class RobotSystem:
         """Return the fused pose (Algorithm 6) in the robot's own frame."""
         return self.fusion.fused()
 
-    def on_odometry(self, pose: Pose2D) -> None:
-        """Take a high-rate odometry pose."""
-        self.fusion.on_odometry(pose)
+    def on_odometry(
+        self, pose: Pose2D, stamp_s: float | None = None, v_mps: float = 0.0, w_radps: float = 0.0
+    ) -> None:
+        """Take a high-rate odometry pose, with its stamp and measured twist when known."""
+        self.fusion.on_odometry(pose, stamp_s, v_mps, w_radps)
 
     def on_slam(self, pose: Pose2D) -> None:
         """Take a low-rate SLAM pose."""
@@ -163,7 +165,7 @@ class RobotSystem:
     def on_depth(self, stamp_s: float, ranges_m: np.ndarray) -> CloudFrame:
         """Integrate one depth frame at the fused pose and return it as a cloud frame for the server; the
         other robots' bodies are cut out of it first (they are no obstacles)."""
-        p, body = self.pose, self.cfg.body
+        p, body = self.fusion.fused_at(stamp_s), self.cfg.body  # where the robot was when it was taken
         origin, hits, ends = ranges_to_points(self.cfg.sensor, ranges_m, p.x, p.y, p.yaw)
         others = self.neighbours.xy(stamp_s)
         height = body.filter_height_m()

@@ -2,7 +2,7 @@ import math
 
 import pytest
 
-from shared.control.pose_fusion import PoseFusion
+from shared.control.pose_fusion import MAX_POSE_PROPAGATION_S, PoseFusion
 from shared.geometry import Pose2D
 
 
@@ -38,3 +38,35 @@ def test_slam_before_odometry_uses_zero_odometry():
     f = PoseFusion()
     f.on_slam(Pose2D(1.0, 1.0, 1.0))
     assert f.fused() == Pose2D(1.0, 1.0, 1.0)
+
+
+def test_fused_at_without_stamps_is_the_latest_pose():
+    f = PoseFusion()
+    f.on_odometry(Pose2D(1.0, 0.0, 0.0))
+    assert f.fused_at(5.0) == f.fused()
+
+
+def test_fused_at_moves_the_odometry_by_its_twist_to_the_stamp():
+    f = PoseFusion()
+    f.on_odometry(Pose2D(0.0, 0.0, 0.0), stamp_s=10.0, v_mps=0.0, w_radps=1.2)
+    f.on_slam(Pose2D(0.5, 0.0, 0.1))  # Δ = (0.5, 0, 0.1)
+    p = f.fused_at(10.05)  # a frame taken one 20 Hz odometry period later, turning in place
+    assert p.as_tuple() == pytest.approx((0.5, 0.0, 0.1 + 1.2 * 0.05))
+    back = f.fused_at(9.95)
+    assert back.yaw == pytest.approx(0.1 - 1.2 * 0.05)
+
+
+def test_fused_at_follows_an_arc():
+    f = PoseFusion()
+    f.on_odometry(Pose2D(0.0, 0.0, 0.0), stamp_s=0.0, v_mps=1.0, w_radps=math.pi)
+    p = f.fused_at(0.2)  # a constant twist drives a circle of radius v/ω: compare with the exact arc
+    r, th = 1.0 / math.pi, math.pi * 0.2
+    assert (p.x, p.y, p.yaw) == pytest.approx((r * math.sin(th), r * (1 - math.cos(th)), th), abs=1e-9)
+
+
+def test_fused_at_caps_a_far_stamp_and_counts_it():
+    f = PoseFusion()
+    f.on_odometry(Pose2D(0.0, 0.0, 0.0), stamp_s=0.0, v_mps=1.0, w_radps=0.0)
+    p = f.fused_at(100.0)
+    assert p.x == pytest.approx(MAX_POSE_PROPAGATION_S)
+    assert f.propagation_capped == 1
