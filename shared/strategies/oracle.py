@@ -43,7 +43,7 @@ from shared.planning.path_costs import travel_time_matrix
 from shared.routing.ortools_routing import RoutingSettings, min_makespan_routes
 from shared.strategies.base import ExplorationContext, ExplorationStrategy, register
 
-TOUR_VERSION = 2
+TOUR_VERSION = 3
 # The robot turns a full circle at its start (RobotConfig.scan_at_start): that many frames of it count.
 START_SCAN_FRAMES = 12
 # A turn sharper than this (rad) makes the waypoint follower stop and turn in place (its heading tolerance).
@@ -82,12 +82,20 @@ class OracleSettings:
     face_tolerance_rad: float = 0.3
     min_rate_m3ps: float = 0.01
     max_cells: int = 400
+    # The staged plan: first the least-makespan cover of this share of the explorable volume, then the rest
+    # from where it ends (0 turns it off). It is kept when it reaches 95 % sooner than the one-stage plan
+    # and its makespan is at most (1 + staged_slack) times that plan's: a table asks the oracle to be the
+    # fastest both to 95 % and to done, and one least-makespan tour spreads its gain evenly to the end.
+    staged_share: float = 0.96
+    staged_slack: float = 0.25
 
     def __post_init__(self) -> None:
         if self.spacing_m <= 0 or self.headings < 1 or self.frame_step_m <= 0 or self.frame_turn_rad <= 0:
             raise ValueError("oracle: spacing_m, headings, frame_step_m and frame_turn_rad must be positive")
         if self.speed_mps <= 0 or self.yaw_rate_radps <= 0:
             raise ValueError("oracle: speed_mps and yaw_rate_radps must be positive")
+        if not (0.0 <= self.staged_share < 1.0) or self.staged_slack < 0:
+            raise ValueError("oracle: staged_share must be in [0, 1) and staged_slack non-negative")
 
 
 # --- what viewpoints see ----------------------------------------------------------------------------------
@@ -296,6 +304,9 @@ class FleetPlan:
 
 # The least insertion time (s) a viewpoint's gain is divided by: a turn in place is not free.
 MIN_INSERTION_S = 0.5
+# The share of the explorable volume whose planned time decides between the one-stage and the staged plan:
+# the tables' "time to 95 % explored".
+PLANNED_SHARE = 0.95
 # Candidates (the best by their own frame's gain per second) whose ways' gains are estimated per insertion.
 SHORTLIST = 24
 
@@ -420,11 +431,19 @@ class OraclePlanner:
 
     # --- the phases ---
 
-    def add(self, routes: list[list[int]], counts: np.ndarray) -> None:
+    def add(
+        self,
+        routes: list[list[int]],
+        counts: np.ndarray,
+        lo: list[int] | None = None,
+        until: int | None = None,
+    ) -> None:
         """Insert viewpoints, the most new voxels per second of added travel first, until none gains
-        ``min_gain_voxels``; a route longer than the makespan pays its excess twice (balance)."""
+        ``min_gain_voxels`` (or the plan sees ``until`` voxels); a route longer than the makespan pays its
+        excess twice (balance). Robot r's first ``lo[r]`` viewpoints stay first (a staged plan's prefix)."""
         s, v = self.s, self.views
-        while True:
+        lo = lo or [0] * len(routes)
+        while until is None or np.count_nonzero(counts) < until:
             vals = (counts == 0)[v.indices].astype(np.int64)
             gains = np.add.reduceat(np.append(vals, 0), v.indptr[:-1]) * (np.diff(v.indptr) > 0)
             if gains.max(initial=0) < max(s.min_gain_voxels, 1):
@@ -437,6 +456,8 @@ class OraclePlanner:
                 delta = np.full(len(self.cand), np.inf)
                 where = np.zeros(len(self.cand), dtype=int)
                 for i, a in enumerate(nodes):
+                    if i < lo[r]:
+                        continue
                     d = self.estimates.out_times(a).copy()
                     if i + 1 < len(nodes):
                         b = nodes[i + 1]
@@ -491,15 +512,16 @@ class OraclePlanner:
         counts[self.views.row(c)] += 1
         routes[r].insert(i - 1, c)
 
-    def prune(self, routes: list[list[int]], counts: np.ndarray) -> None:
+    def prune(self, routes: list[list[int]], counts: np.ndarray, lo: list[int] | None = None) -> None:
         """Drop viewpoints whose removal leaves fewer than ``min_gain_voxels`` unseen (the ways and the other
         viewpoints see the rest), or fewer than ``min_rate_m3ps`` per second saved, the least useful per
-        second first, until none can go."""
+        second first, until none can go; robot r's first ``lo[r]`` viewpoints stay."""
+        lo = lo or [0] * len(routes)
         while True:
             best = None
             for r, route in enumerate(routes):
                 nodes = self.chain(r, route)
-                for i in range(1, len(nodes)):
+                for i in range(1 + lo[r], len(nodes)):
                     lost, saved = self._removal(counts, nodes, i)
                     idle = lost < self.s.min_gain_voxels or lost < self.min_rate * saved
                     if idle and saved > 0 and (best is None or lost / saved < best[0]):
@@ -539,39 +561,90 @@ class OraclePlanner:
             counts[idx] += sign
         return gone
 
-    def reroute(self, routes: list[list[int]]) -> list[list[int]]:
-        """Return the same viewpoints in the routes of least makespan over exact hop times."""
-        chosen = sorted(v for route in routes for v in route)
+    def reroute(self, routes: list[list[int]], lo: list[int] | None = None) -> list[list[int]]:
+        """Return the same viewpoints in the routes of least makespan over exact hop times; robot r's first
+        ``lo[r]`` viewpoints stay its prefix, and the rest are routed on from the prefix's end."""
+        lo = lo or [0] * len(routes)
+        chosen = sorted(v for r, route in enumerate(routes) for v in route[lo[r]:])
         n = len(chosen)
         cost = np.zeros((n, n))
         for i in range(n):
             for j in range(n):
                 if i != j:
                     cost[i, j] = self.hop(chosen[i], chosen[j]).time_s
+        ends = [self.chain(r, routes[r])[lo[r]] for r in range(len(routes))]
+        spent = [self.route_time(r, routes[r][: lo[r]]) for r in range(len(routes))]
         start_cost = np.array(
-            [[self.hop(-1 - r, v).time_s for v in chosen] for r in range(len(self.starts))]
-        ).reshape(len(self.starts), n)
+            [[spent[r] + self.hop(ends[r], v).time_s for v in chosen] for r in range(len(routes))]
+        ).reshape(len(routes), n)
         solved = min_makespan_routes(start_cost, cost, RoutingSettings(time_limit_s=self.s.solver_time_s))
-        return [[chosen[v] for v in r] for r in solved.routes]
+        return [routes[r][: lo[r]] + [chosen[v] for v in tail] for r, tail in enumerate(solved.routes)]
 
     def plan(self) -> FleetPlan:
-        """Return the fastest plan found: insert, route, prune, until the routes stop changing."""
+        """Return the fastest plan found: the one-stage plan, or the staged one where it reaches 95 %
+        sooner at a makespan within ``staged_slack`` of the one-stage plan's."""
+        one = self.one_stage()
+        if self.s.staged_share <= 0:
+            return one
+        staged = self.staged(self.s.staged_share)
+        floor = one.seen_voxels - self.s.coverage_slack * self.total
+        sooner = self.time_to(staged.routes, PLANNED_SHARE) < self.time_to(one.routes, PLANNED_SHARE)
+        short = staged.makespan_s <= (1.0 + self.s.staged_slack) * one.makespan_s
+        return staged if sooner and short and staged.seen_voxels >= floor else one
+
+    def one_stage(self) -> FleetPlan:
+        """Return the least-makespan plan found: insert, route, prune, until the routes stop changing."""
         routes: list[list[int]] = [[] for _ in self.starts]
+        rounds = self._rounds(routes, [0] * len(routes), None)
+        floor = max(p.seen_voxels for p in rounds) - self.s.coverage_slack * self.total
+        fit = [p for p in rounds if p.seen_voxels >= floor]
+        return min(fit, key=lambda p: (round(p.makespan_s, 6), -p.seen_voxels))
+
+    def staged(self, share: float) -> FleetPlan:
+        """Return the plan that covers ``share`` of the explorable volume first (least makespan), then the
+        rest from where each route has got to."""
+        routes: list[list[int]] = [[] for _ in self.starts]
+        self._rounds(routes, [0] * len(routes), int(math.ceil(share * self.total)))
+        self._rounds(routes, [len(r) for r in routes], None)
+        return self.fleet_plan(routes)
+
+    def _rounds(self, routes: list[list[int]], lo: list[int], until: int | None) -> list[FleetPlan]:
+        """Insert, route, prune and insert again in place (after each robot's first ``lo[r]`` viewpoints,
+        until the plan sees ``until`` voxels), until the routes stop changing; return each round's plan."""
         counts = self.counts_of(routes)
-        self.add(routes, counts)
-        self.rounds.append(self.fleet_plan(routes))
+        self.add(routes, counts, lo, until)
+        rounds = [self.fleet_plan(routes)]
         for _ in range(max(1, self.s.max_rounds)):
             before = [list(r) for r in routes]
-            routes = self.reroute(routes)
+            routes[:] = self.reroute(routes, lo)
             counts = self.counts_of(routes)
-            self.prune(routes, counts)
-            self.add(routes, counts)
-            self.rounds.append(self.fleet_plan(routes))
+            self.prune(routes, counts, lo)
+            self.add(routes, counts, lo, until)
+            rounds.append(self.fleet_plan(routes))
             if routes == before:
                 break
-        floor = max(p.seen_voxels for p in self.rounds) - self.s.coverage_slack * self.total
-        fit = [p for p in self.rounds if p.seen_voxels >= floor]
-        return min(fit, key=lambda p: (round(p.makespan_s, 6), -p.seen_voxels))
+        self.rounds.extend(rounds)
+        return rounds
+
+    def time_to(self, routes: list[list[int]], share: float) -> float:
+        """Return the planned time (s) at which the fleet has seen ``share`` of the explorable volume (a
+        hop's way counts when the hop ends); inf if the plan never does."""
+        events = []
+        for r, route in enumerate(routes):
+            nodes, t = self.chain(r, route), 0.0
+            for a, b in zip(nodes[:-1], nodes[1:], strict=True):
+                t += self.hop(a, b).time_s
+                events.append((t, self.way(a, b), self.views.row(b)))
+        seen = self.pre.copy()
+        need = share * self.total
+        if np.count_nonzero(seen) >= need:
+            return 0.0
+        for t, way, view in sorted(events, key=lambda e: e[0]):
+            seen[way] = True
+            seen[view] = True
+            if np.count_nonzero(seen) >= need:
+                return t
+        return math.inf
 
     def table(self, plan: FleetPlan) -> np.ndarray:
         """Return the plan as rows (robot index, x, y, yaw) in visiting order."""

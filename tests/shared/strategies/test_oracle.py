@@ -242,3 +242,50 @@ def test_a_real_worlds_plan_sees_its_explorable_volume(monkeypatch, tmp_path) ->
     plan = OraclePlanner(k, k.fleet_starts(), settings).plan()
     assert plan.seen_voxels >= 0.99 * k.explorable_volume().count
     assert len(plan.routes) == 2
+
+
+def pocket_and_hall() -> WedgeKnowledge:
+    """An 8 x 1 m strip, the robot at x = 2 m: a pocket of 5 voxels (3 % of them) 1.9 m behind it, the
+    hall's walls (140 voxels) from 2.5 m ahead to the far end. The least-makespan tour takes the pocket
+    first, so it reaches 95 % only at the far end of the hall."""
+    return WedgeKnowledge(
+        (8.0, 1.0),
+        lambda x, y: ((x < 0.1) & (y < 0.5)) | ((x > 4.5) & ((y < 0.25) | (y > 0.75))),
+        [(2.0, 0.5, 0.0)],
+        range_m=1.2,
+        hfov_deg=90.0,
+    )
+
+
+def test_the_staged_plan_sees_the_hall_first_and_sooner() -> None:
+    """Staged at 96 % (the hall alone): its first viewpoints are ahead, and it reaches 95 % sooner than
+    the one-stage plan, which goes back for the pocket first; both see the whole strip."""
+    k = pocket_and_hall()
+    p = OraclePlanner(k, k.fleet_starts(), SETTINGS)
+    one, staged = p.one_stage(), p.staged(0.96)
+    assert p_first_x(p, one) < 2.0  # the pocket first
+    assert p_first_x(p, staged) > 2.0  # the hall first
+    assert p.time_to(staged.routes, 0.95) < p.time_to(one.routes, 0.95)
+    assert min(one.seen_voxels, staged.seen_voxels) >= 0.99 * k.vol.count
+    assert p.time_to(one.routes, 1.01) == math.inf
+
+
+def test_the_staged_plan_is_kept_only_within_its_makespan_slack() -> None:
+    """The staged plan drives the strip twice: kept with a slack of 100 % (it is sooner to the share),
+    refused with 10 % (too long), and off at share 0."""
+    k = pocket_and_hall()
+    base = dict(spacing_m=0.5, headings=8, min_gain_voxels=3, solver_time_s=0.2, min_rate_m3ps=0.0)
+    ps = [
+        OraclePlanner(k, k.fleet_starts(), OracleSettings(**base, staged_slack=slack))
+        for slack in (1.0, 0.1)
+    ]
+    one = OraclePlanner(k, k.fleet_starts(), OracleSettings(**base, staged_share=0.0)).plan()
+    loose, tight = (p.plan() for p in ps)
+    assert loose.makespan_s > 1.1 * one.makespan_s
+    assert p_first_x(ps[0], loose) > 2.0 and p_first_x(ps[1], tight) < 2.0
+    assert tight.routes == one.routes
+
+
+def p_first_x(p: OraclePlanner, plan) -> float:
+    """Return the x (m) of the plan's first viewpoint."""
+    return float(p.cand[plan.routes[0][0], 0])
