@@ -246,10 +246,7 @@ class Registrar:
         c, v = np.concatenate(cells), np.concatenate(views)
         if len(c):
             c = (np.unique(np.floor(c / cm).astype(np.int64), axis=0) + 0.5) * cm
-        if len(c) and len(v):
-            d, _ = cKDTree(v).query(c)
-            c = c[d > self.s.path_clear_m]
-        return c, v
+        return self._off_paths(c, v), v
 
     # --- the step -------------------------------------------------------------------------------------
 
@@ -395,15 +392,27 @@ class Registrar:
         rec.last_check_s = now_s
         r = self.s.registration
         target, tviews = self.placed_cells(exclude=rec.name)
+        # Before it was placed, each map took the other robots' bodies for walls along their paths: cells on
+        # this robot's path in the others' maps, and on theirs in its own, are bodies, not structure.
+        own_path = transform_xy(rec.T_root, np.asarray(rec.views, dtype=float).reshape(-1, 2))
+        target = self._off_paths(target, own_path)
+        source = self._off_paths(self._cells(rec), transform_xy(rec.T_root.inverse(), tviews))
         if len(target) < r.min_target_cells:
             return True
-        fit = check_transform(self._cells(rec), target, rec.T_root, r, tviews, self.placed_free(rec.name))
+        fit = check_transform(source, target, rec.T_root, r, tviews, self.placed_free(rec.name))
         if fit.overlap_cells < r.min_overlap_cells:
             return True  # too little shared structure to judge either way
         d_m, d_deg = pose_distance(fit.transform, rec.T_root)
         moved = d_m > self.s.withdraw_m or d_deg > self.s.withdraw_deg
         verdict = verify_fit(fit, r)
         return not moved and verdict is not Verdict.POOR_FIT
+
+    def _off_paths(self, cells: np.ndarray, path_xy: np.ndarray) -> np.ndarray:
+        """Return the cells farther than ``path_clear_m`` from every point of a robot path (same frame)."""
+        if not len(cells) or not len(path_xy):
+            return cells
+        d, _ = cKDTree(path_xy).query(cells)
+        return cells[d > self.s.path_clear_m]
 
     def _withdraw(self, rec: RobotMaps, now_s: float) -> None:
         """Take a robot's transform back: it is unplaced and registered again."""

@@ -164,3 +164,36 @@ def test_twin_rooms_never_merge_wrong_and_merge_right_once_told_apart() -> None:
     assert maps.state is MergeState.MERGED
     d_m, d_deg = pose_distance(maps.T_root, truth)
     assert d_m <= 0.05 and d_deg <= 1.0, (d_m, d_deg)
+
+
+BODY_M = 0.18  # the robots' body radius
+
+
+def _body_trail_frames(robot: str, seen: list[tuple[float, float]], k0: int, t0: float) -> list[CloudFrame]:
+    """Frames of ``robot`` that see another robot's body (a ring of band-height hits) at each point of
+    ``seen`` (own frame): the trail a robot leaves in the others' maps while its pose is unknown to them."""
+    ring = np.linspace(0.0, 2.0 * math.pi, 24, endpoint=False)
+    out = []
+    for j, (x, y) in enumerate(seen):
+        pts = np.column_stack([x + BODY_M * np.cos(ring), y + BODY_M * np.sin(ring), np.full(24, 0.3)])
+        origin = np.array([x - 1.0, y, 0.35])
+        out.append(CloudFrame(robot, k0 + j, t0 + 0.2 * j, origin, pts, np.zeros((0, 3)), Pose2D()))
+    return out
+
+
+def test_a_right_transform_is_not_withdrawn_for_the_other_robots_body_in_its_map() -> None:
+    """r2 saw r1 all along r1's path (unplaced robots cut nothing out of their frames): the ongoing check
+    ignores cells on the placed robots' paths, so r2's right transform stays."""
+    core = _server()
+    frames = {"r1": _frames("r1", ROOT, 80, 1), "r2": _frames("r2", JOINER, 80, 2)}
+    _feed(core, frames, 0.0, 20)
+    maps = core.registrar.robots["r2"]
+    assert maps.state is MergeState.MERGED
+    r1_path = core.registrar.robots["r1"].views
+    in_r2 = [TRUTH.inverse().transform_point(x, y) for x, y in r1_path for _ in range(3)]
+    for f in _body_trail_frames("r2", in_r2, 1000, 30.0):
+        core.registrar.on_frame(f)
+    assert len(core.registrar._cells(maps)) > 0
+    maps.last_check_s = -math.inf
+    core.register(40.0)
+    assert maps.state is MergeState.MERGED and maps.withdrawn == 0
