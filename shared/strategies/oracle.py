@@ -19,10 +19,11 @@ from the simulator), for the whole fleet from every robot's start:
    fewer than ``min_gain_voxels`` unseen (or too few per second saved) are dropped, what the new ways miss
    is covered again (3), and the routes are solved again (4), until they stop changing. The plan with the
    least makespan that sees as much as the best (within ``coverage_slack``) is kept.
-6. the staged plan: steps 3-5 first only until the plan sees ``staged_share`` (96 %) of the explorable
-   volume, then again for the rest after each route's end. A least-makespan tour spreads its gain evenly
-   to its end, so it reaches 95 % late. The staged plan is kept when its planned time to 95 % is sooner and
-   its makespan is within ``staged_slack`` (25 %) of the one-stage plan's, at the same coverage.
+6. optionally (``staged_share`` > 0, off by default), the staged plan: steps 3-5 first only until the
+   plan sees ``staged_share`` of the explorable volume, then again for the rest after each route's end. A
+   least-makespan tour spreads its gain evenly to its end, so it reaches 95 % late. The staged plan is kept
+   when its planned time to 95 % is sooner and its makespan is within ``staged_slack`` (25 %) of the
+   one-stage plan's, at the same coverage.
 Every robot's oracle computes the same joint plan (it is cached per world, settings and starts) and
 follows its own route: to each viewpoint, then it turns to the viewpoint's yaw (a short goal ahead in
 that direction) unless it already faces it. No full-circle scan on arrival.
@@ -90,7 +91,9 @@ class OracleSettings:
     # from where it ends (0 turns it off). It is kept when it reaches 95 % sooner than the one-stage plan
     # and its makespan is at most (1 + staged_slack) times that plan's: a table asks the oracle to be the
     # fastest both to 95 % and to done, and one least-makespan tour spreads its gain evenly to the end.
-    staged_share: float = 0.96
+    # Off by default: measured at 0.96 it cut thesis-single's time to 95 % (47.4 -> 43.0 s) but not
+    # cluttered-hall's (169.5 -> 167.4 s), and cost 4 and 43 s to done (docs/results/oracle/FINDINGS.md).
+    staged_share: float = 0.0
     staged_slack: float = 0.25
 
     def __post_init__(self) -> None:

@@ -271,12 +271,12 @@ def test_the_staged_plan_sees_the_hall_first_and_sooner() -> None:
 
 
 def test_the_staged_plan_is_kept_only_within_its_makespan_slack() -> None:
-    """The staged plan drives the strip twice: kept with a slack of 100 % (it is sooner to the share),
-    refused with 10 % (too long), and off at share 0."""
+    """The staged plan drives the strip twice: kept with a slack of 100 % (it is sooner to 95 %), refused
+    with 10 % (too long), and off at share 0 (the default)."""
     k = pocket_and_hall()
     base = dict(spacing_m=0.5, headings=8, min_gain_voxels=3, solver_time_s=0.2, min_rate_m3ps=0.0)
     ps = [
-        OraclePlanner(k, k.fleet_starts(), OracleSettings(**base, staged_slack=slack))
+        OraclePlanner(k, k.fleet_starts(), OracleSettings(**base, staged_share=0.96, staged_slack=slack))
         for slack in (1.0, 0.1)
     ]
     one = OraclePlanner(k, k.fleet_starts(), OracleSettings(**base, staged_share=0.0)).plan()
