@@ -362,7 +362,10 @@ class OraclePlanner:
     for the least makespan, and dropped when the routes' ways see what they would.
 
     Nodes are candidate indices (>= 0) or a robot's start (-1 - robot). ``counts`` holds, per explorable
-    voxel, how many frames of the plan see it: the start scans, each viewpoint, and each hop's way."""
+    voxel, how many frames of the plan see it: the start scans, each viewpoint, and each hop's way.
+
+    Size: the phases (insert, route, prune, the one-stage and staged plans, the planned time to a share)
+    share the hop, way and insertion-estimate caches, which cost minutes to fill on a large floor."""
 
     def __init__(self, knowledge: WorldKnowledge, starts: np.ndarray, s: OracleSettings) -> None:
         self.k, self.s = knowledge, s
