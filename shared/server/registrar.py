@@ -20,7 +20,7 @@ import math
 import zlib
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 
 import numpy as np
@@ -67,6 +67,10 @@ class RegistrarSettings:
     check_period_s: float = 4.0  # a placed robot's transform is re-checked this often
     withdraw_m: float = 0.15  # a re-check that moves the transform farther than this withdraws it ...
     withdraw_deg: float = 3.0  # ... or turns it more than this
+    # ... or when its fit lays more of this share of the overlap on the others' free space. Hysteresis: a
+    # transform is accepted at no more than the registration's max_conflict_share (5 %), and a right one
+    # was seen at 5.5 % after 380 s of growth (office, 2 robots, seed 2) and withdrawn for it.
+    withdraw_conflict_share: float = 0.10
     view_step_m: float = 0.1  # a sensor position is kept (viewpoint, trajectory) every this far
     # Agreement as the map grows: a verified registration is a candidate; the next one, on a grown map, must
     # land within this of it before the robot is placed.
@@ -404,8 +408,13 @@ class Registrar:
             return True  # too little shared structure to judge either way
         d_m, d_deg = pose_distance(fit.transform, rec.T_root)
         moved = d_m > self.s.withdraw_m or d_deg > self.s.withdraw_deg
-        verdict = verify_fit(fit, r)
+        verdict = verify_fit(fit, self.withdraw_settings())
         return not moved and verdict is not Verdict.POOR_FIT
+
+    def withdraw_settings(self) -> RegistrationSettings:
+        """Return the registration settings that an accepted transform's re-check is judged by."""
+        r = self.s.registration
+        return replace(r, max_conflict_share=max(r.max_conflict_share, self.s.withdraw_conflict_share))
 
     def _off_paths(self, cells: np.ndarray, path_xy: np.ndarray) -> np.ndarray:
         """Return the cells farther than ``path_clear_m`` from every point of a robot path (same frame)."""

@@ -197,3 +197,19 @@ def test_a_right_transform_is_not_withdrawn_for_the_other_robots_body_in_its_map
     maps.last_check_s = -math.inf
     core.register(40.0)
     assert maps.state is MergeState.MERGED and maps.withdrawn == 0
+
+
+def test_a_re_check_withdraws_only_past_a_wider_conflict_share() -> None:
+    """Hysteresis: a fit with 7 % of its overlap on free space is refused for acceptance but kept by the
+    re-check of an accepted transform; 12 % is poor for both."""
+    from shared.registration.planar import Fit, Verdict, verify_fit
+
+    reg = Registrar()
+    accept, keep = reg.s.registration, reg.withdraw_settings()
+
+    def fit(conflicts: int) -> Fit:
+        return Fit(Pose2D(), 1000, 900, 0.9, 0.01, 0.3, conflicts)
+
+    assert verify_fit(fit(70), accept) is Verdict.POOR_FIT
+    assert verify_fit(fit(70), keep) is Verdict.ACCEPTED
+    assert verify_fit(fit(120), keep) is Verdict.POOR_FIT
