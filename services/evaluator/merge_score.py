@@ -23,6 +23,7 @@ class RobotMerge:
     joined_s: float
     state: str = "unmerged"
     accepted_at_s: float | None = None
+    first_accepted_at_s: float | None = None  # kept through withdrawals: when the robot was first merged
     translation_error_m: float | None = None
     yaw_error_deg: float | None = None
     withdrawn: int = 0
@@ -62,6 +63,8 @@ class MergeScore:
                 d_deg = abs(math.degrees(wrap_angle(e.yaw - truth.yaw)))
                 if rec.accepted_at_s != accepted_s.get(n):  # a new acceptance
                     rec.accepted_at_s = float(accepted_s.get(n))
+                    if rec.first_accepted_at_s is None:
+                        rec.first_accepted_at_s = rec.accepted_at_s
                     rec.translation_error_m, rec.yaw_error_deg = d_m, d_deg
                     if d_m > WRONG_M or d_deg > WRONG_DEG:
                         rec.wrong_accepted += 1
@@ -86,6 +89,10 @@ class MergeScore:
                 "withdrawn": r.withdrawn,
                 "wrong_accepted": r.wrong_accepted,
                 "wrong_longest_s": round(r.wrong_longest_s, 4),
+                "first_accepted_at_s": _round(r.first_accepted_at_s),
+                "first_time_to_merge_s": None
+                if r.first_accepted_at_s is None
+                else _round(r.first_accepted_at_s - r.joined_s),
             }
         return out
 
