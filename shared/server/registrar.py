@@ -67,10 +67,14 @@ class RegistrarSettings:
     check_period_s: float = 4.0  # a placed robot's transform is re-checked this often
     withdraw_m: float = 0.15  # a re-check that moves the transform farther than this withdraws it ...
     withdraw_deg: float = 3.0  # ... or turns it more than this
-    # ... or when its fit lays more of this share of the overlap on the others' free space. Hysteresis: a
-    # transform is accepted at no more than the registration's max_conflict_share (5 %), and a right one
-    # was seen at 5.5 % after 380 s of growth (office, 2 robots, seed 2) and withdrawn for it.
+    # ... or when its fit is clearly poor: more of this share of the overlap on the others' free space, an
+    # inlier RMSE above the registration's limit times withdraw_rmse_factor, or a fitness below its limit
+    # times withdraw_fitness_factor. Hysteresis: acceptance asks for 5 %, 3 cm and 0.6. Right transforms
+    # (1-2 cm and 0.1-1 deg off) were withdrawn at 5.5 % (office, 2 robots, seed 2, 383 s) and at
+    # 3.05 cm (seed 3, 529 s), and seed 3 was never merged again.
     withdraw_conflict_share: float = 0.10
+    withdraw_rmse_factor: float = 1.5
+    withdraw_fitness_factor: float = 0.8
     view_step_m: float = 0.1  # a sensor position is kept (viewpoint, trajectory) every this far
     # Agreement as the map grows: a verified registration is a candidate; the next one, on a grown map, must
     # land within this of it before the robot is placed.
@@ -413,8 +417,13 @@ class Registrar:
 
     def withdraw_settings(self) -> RegistrationSettings:
         """Return the registration settings that an accepted transform's re-check is judged by."""
-        r = self.s.registration
-        return replace(r, max_conflict_share=max(r.max_conflict_share, self.s.withdraw_conflict_share))
+        r, w = self.s.registration, self.s
+        return replace(
+            r,
+            max_conflict_share=max(r.max_conflict_share, w.withdraw_conflict_share),
+            max_rmse_m=r.max_rmse_m * w.withdraw_rmse_factor,
+            min_fitness=r.min_fitness * w.withdraw_fitness_factor,
+        )
 
     def _off_paths(self, cells: np.ndarray, path_xy: np.ndarray) -> np.ndarray:
         """Return the cells farther than ``path_clear_m`` from every point of a robot path (same frame)."""
