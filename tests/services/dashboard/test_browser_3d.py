@@ -73,6 +73,10 @@ READY_3D_JS = """() => {
   const d = window.dashboard3d;
   return d && d.stats.voxels > 0 && d.stats.frames > 0 && window.dashboard.state.snap?.robots.length === 2;
 }"""
+# The colour test judges a map, not a start: under load the fleet can be seconds into its run when the 3D view
+# first has voxels (1951 voxels drew 2 % of the canvas in one full-suite run), so it waits for this many.
+MIN_VOXELS_DRAWN = 8000
+READY_DRAWN_JS = READY_3D_JS.replace("d.stats.voxels > 0", f"d.stats.voxels >= {MIN_VOXELS_DRAWN}")
 # In one go (one frame): the 3D canvas as PNG, the view's stats, the camera, and each robot's projection.
 CANVAS_3D_JS = """() => {
   const d = window.dashboard3d;
@@ -182,7 +186,7 @@ def test_2d_is_the_default_and_three_js_loads_on_demand(page3d):
 
 def test_3d_canvas_draws_the_voxels_coloured_by_height(page3d):
     page3d.click("#view-3d")
-    page3d.wait_for_function(READY_3D_JS, timeout=VOXELS_TIMEOUT_MS)
+    page3d.wait_for_function(READY_DRAWN_JS, timeout=VOXELS_TIMEOUT_MS)
     frames = page3d.evaluate("window.dashboard3d.stats.frames")
     page3d.evaluate("window.dashboard3d.render()")
     _wait_frames_after(page3d, frames)
