@@ -69,14 +69,15 @@ MIN_ORBIT_RAD = 0.3
 WHEEL_PX = 500
 VOXELS_ROUTE = "**/api/map/voxels*"
 EMPTY_404 = {"detail": "the merged map has no occupied voxels", "status": 404}
-READY_3D_JS = """() => {
+_READY_3D_TEMPLATE = """() => {
   const d = window.dashboard3d;
-  return d && d.stats.voxels > 0 && d.stats.frames > 0 && window.dashboard.state.snap?.robots.length === 2;
+  return d && d.stats.voxels >= %d && d.stats.frames > 0 && window.dashboard.state.snap?.robots.length === 2;
 }"""
+READY_3D_JS = _READY_3D_TEMPLATE % 1
 # The colour test judges a map, not a start: under load the fleet can be seconds into its run when the 3D view
 # first has voxels (1951 voxels drew 2 % of the canvas in one full-suite run), so it waits for this many.
 MIN_VOXELS_DRAWN = 8000
-READY_DRAWN_JS = READY_3D_JS.replace("d.stats.voxels > 0", f"d.stats.voxels >= {MIN_VOXELS_DRAWN}")
+READY_DRAWN_JS = _READY_3D_TEMPLATE % MIN_VOXELS_DRAWN
 # In one go (one frame): the 3D canvas as PNG, the view's stats, the camera, and each robot's projection.
 CANVAS_3D_JS = """() => {
   const d = window.dashboard3d;
