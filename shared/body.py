@@ -20,6 +20,9 @@ class RobotBody:
     # The robot's sticky obstacle memory never forgets, so it keeps a wider berth: a body seen while this
     # robot turns smears by up to ~0.15 m (pose latency), and a remembered phantom could close a doorway.
     memory_radius_margin_m: float = 0.35
+    # Where another robot's centre has been, nothing stands within its radius; one 5 cm map cell more covers
+    # the returns on its surface (placement error <= 4 cm, issue 15). Forgets an unplaced robot's trail.
+    trail_clear_margin_m: float = 0.05
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -38,6 +41,10 @@ class RobotBody:
     def memory_filter_radius_m(self) -> float:
         """Return the radius around another robot within which returns never enter the sticky memory."""
         return self.radius_m + self.memory_radius_margin_m
+
+    def trail_clear_radius_m(self) -> float:
+        """Return the radius around a point another robot's centre passed within which memory is forgotten."""
+        return self.radius_m + self.trail_clear_margin_m
 
 
 DEFAULT_BODY = RobotBody()  # the one place the configs take their default geometry from

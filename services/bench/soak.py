@@ -136,6 +136,7 @@ def robot_events(robot_service) -> dict:
         "boxed_in": s.boxed_in,
         "recoveries": getattr(s, "recoveries", 0),
         "unseen_drops": getattr(s, "unseen_drops", 0),
+        "peer_trail_cells_cleared": getattr(s, "peer_trail_cells_cleared", 0),
         "goals_finished": s.pursuit.finished_goals,
         "held_s": round(getattr(watch, "held_s", 0.0), 2),
         "held_by_robot_s": round(getattr(watch, "held_by_robot_s", 0.0), 2),

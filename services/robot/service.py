@@ -27,6 +27,7 @@ from shared.messages import (
     StateMsg,
     UnreachableMsg,
 )
+from shared.robot.peer_trail import PeerTrail
 from shared.robot.robot_system import RobotConfig, RobotSystem
 from shared.strategies import make_strategy, strategy_class
 from shared.strategies.base import STRATEGIES
@@ -76,6 +77,7 @@ class RobotService:
         # placed it (and the others) from server/frames; until then it has no place for peers or boundary.
         self.frame_known = frame_known
         self.frame_starts: dict[str, tuple[float, float, float] | None] = {}
+        self.trails: dict[str, PeerTrail] = {}  # peers heard while they (or this robot) were unplaced
         self.keys = Keys(settings.fleet)
         self.shell = ServiceShell(bus, f"robot-{settings.name}", settings.input_workers)
         name, k = settings.name, self.keys
@@ -154,9 +156,7 @@ class RobotService:
                 return
             s.on_goals(self.now_s, msg.goals, list(msg.manual), msg.done, msg.goal_yaw_rad)
         elif kind == "peer" and msg.robot != self.settings.name:
-            initial = self._peer_initial(msg)
-            if initial is not None:  # a peer nobody has placed yet is nowhere in this robot's frame
-                s.on_neighbour(msg.robot, initial, Pose2D(*msg.pose), self.now_s, msg.goal, msg.waiting_on)
+            self._on_peer(msg)
         elif kind == "frames":
             self.frame_starts = dict(msg.starts)
         elif kind == "peer_alive":
@@ -167,6 +167,18 @@ class RobotService:
             frame = self._in_own_fleet_frame(Pose2D(*msg.frame_pose))
             if frame is not None:
                 s.set_area(Aabb(tuple(msg.min), tuple(msg.max)), frame)
+
+    def _on_peer(self, msg: StateMsg) -> None:
+        """Take a peer's state: a peer nobody has placed yet is nowhere in this robot's frame, so only its
+        trail is kept; once placed, the memory along that trail is forgotten (its body was no wall)."""
+        initial = self._peer_initial(msg)
+        if initial is None:
+            self.trails.setdefault(msg.robot, PeerTrail()).add(msg.pose[0], msg.pose[1])
+            return
+        trail = self.trails.pop(msg.robot, None)
+        if trail is not None:
+            self.system.forget_peer_trail(initial, trail.points())
+        self.system.on_neighbour(msg.robot, initial, Pose2D(*msg.pose), self.now_s, msg.goal, msg.waiting_on)
 
     def _own_start(self) -> Pose2D | None:
         """Return this robot's start in the fleet frame: known, or as the server placed it (else None)."""

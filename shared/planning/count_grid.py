@@ -38,6 +38,25 @@ class CountGrid:
         out[ok] = self._counts[idx[ok, 0], idx[ok, 1]]
         return out
 
+    def clear_within(self, xy: np.ndarray, radius_m: float) -> int:
+        """Zero every cell whose centre lies within ``radius_m`` of one of the (N, 2) points; return how many
+        non-zero cells were cleared."""
+        pts = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        if len(pts) == 0 or self._counts.size == 0:
+            return 0
+        reach = int(np.ceil(radius_m / self.cell_m))
+        offsets = np.arange(-reach, reach + 1)
+        ox, oy = np.meshgrid(offsets, offsets, indexing="ij")
+        around = np.stack([ox.ravel(), oy.ravel()], axis=1)
+        cells = (self.cells_of(pts)[:, None, :] + around[None]).reshape(-1, 2)
+        centres = (cells + 0.5) * self.cell_m
+        near = np.hypot(*(centres - np.repeat(pts, len(around), axis=0)).T) <= radius_m
+        idx = np.unique(cells[near], axis=0) - self._lo
+        idx = idx[np.all((idx >= 0) & (idx < self._counts.shape), axis=1)]
+        cleared = int(np.count_nonzero(self._counts[idx[:, 0], idx[:, 1]]))
+        self._counts[idx[:, 0], idx[:, 1]] = 0
+        return cleared
+
     def block(self, origin_xy: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
         """Return the counts of a grid of ``shape`` whose cell [0,0] lower corner is ``origin_xy``."""
         lo = np.round(np.asarray(origin_xy, dtype=np.float64) / self.cell_m).astype(np.int64)

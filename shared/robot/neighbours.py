@@ -72,7 +72,7 @@ class NeighbourTable:
         """Take a robot's report (pose and goal in its own frame) and keep it in this robot's frame."""
         if name == self.me:
             return
-        T = self.initial_pose_fleet.inverse().compose(initial_pose_fleet)
+        T = self.from_peer(initial_pose_fleet)
         p = T.compose(pose_own)
         goal = None if goal_own is None else T.transform_point(goal_own[0], goal_own[1])
         old = self._by_name.get(name)
@@ -81,6 +81,11 @@ class NeighbourTable:
             since = stamp_s if old is None or old.waiting_since_s is None else old.waiting_since_s
         velocity = self._velocity(old, (p.x, p.y), stamp_s)
         self._by_name[name] = Neighbour((p.x, p.y), stamp_s, p.yaw, goal, waiting_on, since, velocity)
+
+    def from_peer(self, initial_pose_fleet: Pose2D) -> Pose2D:
+        """Return the transform from the own frame of a robot that started at ``initial_pose_fleet`` to this
+        robot's own frame."""
+        return self.initial_pose_fleet.inverse().compose(initial_pose_fleet)
 
     def _velocity(
         self, old: Neighbour | None, xy: tuple[float, float], stamp_s: float

@@ -3,7 +3,8 @@
 OctoMap's probabilistic updates let grazing rays erode the surface voxels of round or thin obstacles, so a
 sphere seen once as a wall can later look free in the 3D map. For driving, a column that has been hit in the
 robot's height band in ``min_hits`` separate frames stays an obstacle. Other robots never enter it: their
-returns are split off before integration. The 3D map keeps its OctoMap semantics untouched.
+returns are split off before integration. A robot not yet placed (initial poses unknown) cannot be split off;
+the columns along its trail are forgotten once it is placed. The 3D map keeps its OctoMap semantics untouched.
 """
 
 from __future__ import annotations
@@ -26,6 +27,11 @@ class ObstacleMemory:
         band = hits[(hits[:, 2] >= self.z_lo_m) & (hits[:, 2] <= self.z_hi_m)] if len(hits) else hits
         if len(band):
             self.grid.increment(np.unique(self.grid.cells_of(band), axis=0))
+
+    def forget_within(self, xy: np.ndarray, radius_m: float) -> int:
+        """Forget the columns within ``radius_m`` of the (N, 2) points (where a body is known to have stood,
+        so no obstacle can); return how many remembered columns were cleared."""
+        return self.grid.clear_within(xy, radius_m)
 
     def obstacle_at(self, xy: np.ndarray) -> np.ndarray:
         """Return a bool mask: which (N, 2) points lie in remembered obstacle columns."""

@@ -141,6 +141,7 @@ class RobotSystem:
         self.last_recovery_s: float | None = None
         self.phase = Phase.START
         self.frames_integrated = 0  # also the sequence number of the last cloud frame
+        self.peer_trail_cells_cleared = 0  # memory columns forgotten along peers' trails once placed
         self.stalls = self.peeks = self.boxed_in = self.yields = 0
         self.unseen_drops = 0  # goals given up because the way stayed unknown after a peek (see _look_ahead)
         self.waiting_on = ""  # the robot that stops this one's look-ahead right now
@@ -192,6 +193,16 @@ class RobotSystem:
     ) -> None:
         """Take another robot's report (pose and goal in its own frame, the robot it waits on)."""
         self.neighbours.report(name, initial_pose_fleet, pose_own, stamp_s, goal_own, waiting_on)
+
+    def forget_peer_trail(self, initial_pose_fleet: Pose2D, trail_own: np.ndarray) -> int:
+        """Forget the sticky memory along a peer's trail (N, 2 positions in the peer's own frame, heard while
+        it could not be placed, so its body entered the memory) now that its start is known; return how many
+        remembered columns were cleared."""
+        xy = np.asarray(trail_own, dtype=np.float64).reshape(-1, 2)
+        own = self.neighbours.from_peer(initial_pose_fleet).transform_points(xy)
+        cleared = self.memory.forget_within(own, self.cfg.body.trail_clear_radius_m())
+        self.peer_trail_cells_cleared += cleared
+        return cleared
 
     def forget_neighbour(self, name: str) -> None:
         """Drop a robot that left the fleet."""

@@ -79,3 +79,20 @@ def test_block_partly_outside_the_grid_is_zero_there():
     np.testing.assert_array_equal(block, expected)
     # Entirely away from the allocation.
     assert not g.block(np.array([100.0, 100.0]), (3, 3)).any()
+
+
+def test_clear_within_zeroes_exactly_the_cells_whose_centres_lie_within_the_radius():
+    g = CountGrid(0.1)
+    rng = np.random.default_rng(3)
+    pts = rng.uniform(-1.0, 1.0, size=(400, 2))
+    g.increment(np.unique(g.cells_of(pts), axis=0))
+    centre, radius = np.array([[0.13, -0.27]]), 0.35
+    before = g.counts_at(pts)
+    cleared = g.clear_within(centre, radius)
+    cell_centres = (g.cells_of(pts) + 0.5) * 0.1
+    inside = np.hypot(*(cell_centres - centre).T) <= radius
+    after = g.counts_at(pts)
+    assert (after[inside] == 0).all()
+    assert (after[~inside] == before[~inside]).all()
+    assert cleared == len(np.unique(g.cells_of(pts[inside]), axis=0))
+    assert CountGrid(0.1).clear_within(centre, radius) == 0  # an empty grid

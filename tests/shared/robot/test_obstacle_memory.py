@@ -45,3 +45,16 @@ def test_block_matches_obstacle_at():
     assert block.sum() == 2
     assert block[(-11) - (-20), (-6) - (-10)]
     assert block[2 - (-20), 0 - (-10)]
+
+
+def test_forget_within_clears_the_columns_near_the_points_only():
+    m = _mem(min_hits=1)
+    ring = np.array([[1.0 + 0.2 * np.cos(a), 1.0 + 0.2 * np.sin(a), 0.3] for a in np.linspace(0, 6.2, 40)])
+    wall = np.array([[1.0 + 0.6, 1.0, 0.3]])  # 0.6 m from the centre: beyond the radius
+    m.add_hits(np.concatenate([ring, wall]))
+    cleared = m.forget_within(np.array([[1.0, 1.0]]), 0.23)
+    assert cleared > 0
+    assert not m.obstacle_at(ring[:, :2]).any()
+    assert m.obstacle_at(wall[:, :2]).all()
+    assert m.forget_within(np.array([[1.0, 1.0]]), 0.23) == 0  # nothing left to forget
+    assert m.forget_within(np.zeros((0, 2)), 0.23) == 0
