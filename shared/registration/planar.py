@@ -171,7 +171,7 @@ def fpfh_features(xy: np.ndarray, normals: np.ndarray, s: RegistrationSettings) 
 # --- RANSAC ------------------------------------------------------------------------------------------------
 
 
-def _rigid_2d(src: np.ndarray, dst: np.ndarray) -> Pose2D:
+def rigid_2d(src: np.ndarray, dst: np.ndarray) -> Pose2D:
     """Return the least-squares planar transform taking ``src`` (N, 2) onto ``dst`` (N, 2)."""
     cs, cd = src.mean(axis=0), dst.mean(axis=0)
     a, b = src - cs, dst - cd
@@ -213,7 +213,7 @@ def ransac_hypotheses(
         if counts[h] < 3 or len(modes) >= s.top_modes:
             break
         m = inl[h]
-        T = _rigid_2d(src[m], dst[m])  # re-fit on the hypothesis' inliers
+        T = rigid_2d(src[m], dst[m])  # re-fit on the hypothesis' inliers
         if all(not _same_mode(T, other, s.mode_separation_m, s.mode_separation_deg) for _, other in modes):
             modes.append((int(counts[h]), T))
     return modes
@@ -410,3 +410,33 @@ def check_transform(
                             target_free)
     src = np.asarray(source_cells, dtype=float)
     return evaluate_fit(src, grid, icp_planar(src, grid, T, settings), settings)
+
+
+def check_seeded(
+    source_cells: np.ndarray,
+    target_cells: np.ndarray,
+    T0: Pose2D,
+    settings: RegistrationSettings = RegistrationSettings(),
+    target_views: np.ndarray | None = None,
+    target_free: np.ndarray | None = None,
+) -> Fit:
+    """Return the fit of a transform that other evidence gives (robots' sightings of each other), refined by
+    ICP only as far as the maps constrain it: along a direction the walls leave free (a corridor, one wall),
+    the source's centroid keeps where T0 puts it, and the ICP's yaw and its other direction are kept."""
+    grid = TargetGrid.build(np.asarray(target_cells, dtype=float), target_views, settings.normal_neighbours,
+                            target_free)
+    src = np.asarray(source_cells, dtype=float)
+    T = icp_planar(src, grid, T0, settings)
+    fit = evaluate_fit(src, grid, T, settings)
+    if fit.constraint >= settings.min_constraint or fit.inliers < 3:
+        return fit
+    d, idx = grid.tree.query(transform_xy(T, src), distance_upper_bound=settings.inlier_m)
+    nrm = grid.normals[idx[np.isfinite(d)]]
+    weak = np.linalg.eigh(nrm.T @ nrm)[1][:, 0]  # the translation the walls do not fix
+    c = src.mean(axis=0)
+    at_icp, at_seed = transform_xy(T, c[None])[0], transform_xy(T0, c[None])[0]
+    slide = at_icp - at_seed
+    want = at_seed + slide - weak * float(slide @ weak)
+    rotated = transform_xy(Pose2D(0.0, 0.0, T.yaw), c[None])[0]
+    T2 = Pose2D(float(want[0] - rotated[0]), float(want[1] - rotated[1]), T.yaw)
+    return evaluate_fit(src, grid, T2, settings)

@@ -8,9 +8,13 @@ cannot cut them out of its frames.
 A robot whose frame is unknown is tried once its cells are enough structure, and again as they grow; it is
 placed when a verified registration (shared/registration/planar.py) connects it to the root, directly
 against the placed robots' cells (the merged map's structure) or through other unplaced robots (the pose
-graph of pairwise registrations). Each placed robot is re-checked against the others as the maps grow; a
-transform that no longer agrees is withdrawn, and the robot is registered again. The server core merges a
-placed robot's kept frames, and rebuilds its map from the kept frames after a withdrawal.
+graph of pairwise registrations). Robots also see each other: a robot-sized body in one robot's frame,
+paired with the other robot's own position at that time, gives point pairs whose rigid transform seeds the
+map check (shared/registration/sighting.py); the maps must still fit, but the sightings settle what the
+map alone leaves ambiguous (robots side by side in a plain room). Each placed robot is re-checked against
+the others as the maps grow; a transform that no longer agrees is withdrawn, and the robot is registered
+again. The server core merges a placed robot's kept frames, and rebuilds its map from the kept frames after
+a withdrawal.
 """
 
 from __future__ import annotations
@@ -34,13 +38,14 @@ from shared.registration.planar import (
     Registration,
     RegistrationSettings,
     Verdict,
-    check_transform,
+    check_seeded,
     pose_distance,
     register_planar,
     transform_xy,
     verify_fit,
 )
 from shared.registration.pose_graph import Edge, PoseGraphSettings, place
+from shared.registration.sighting import SightingSettings, detect_bodies, transform_from_pairs
 
 log = logging.getLogger("octofleet.registrar")
 MAX_ATTEMPTS_KEPT = 2000  # the record of attempts (status, bench) keeps the latest
@@ -89,6 +94,19 @@ class RegistrarSettings:
     same_time_s: float = 0.25
     max_frames_kept: int = 50_000  # per robot (the rebuild's input): ~2.8 h at 5 Hz
     max_pairwise_robots: int = 4  # unplaced robots registered pairwise with each other (the pose graph)
+    sightings: SightingSettings | None = SightingSettings()  # None: the maps alone
+    max_sightings_kept: int = 2000  # per robot, the newest
+    # The map check refines the sightings' transform; one it moves farther than this is refused (the
+    # sightings' own error: ~1 cm and 1-2 deg on thesis-multi at 15 s).
+    sighting_agree_m: float = 0.2
+    sighting_agree_deg: float = 4.0
+    # The structure the map check asks of a sightings' transform: half the maps' own floors (250 cells to
+    # try, 300 shared), since the sightings are evidence of their own and need no confirming second fit;
+    # fitness, RMSE and free-space conflicts still hold. Robots that start side by side see each other in
+    # their start-up spins, and must be placed before they drive off into each other (thesis-multi: in
+    # contact 9 s after the start, when the maps first held 250 cells).
+    sighting_min_cells: int = 120
+    sighting_min_overlap_cells: int = 120
 
 
 @dataclass
@@ -110,6 +128,8 @@ class RobotMaps:
     last_verdict: str = ""
     candidate: Pose2D | None = None  # a verified registration waiting for a confirming one
     path: list[tuple[float, float, float]] = field(default_factory=list)  # (sim s, x, y) own frame, per frame
+    sightings: deque = field(default_factory=deque)  # (sim s, x, y) own frame: robot-sized bodies it saw
+    sighting_pairs_tried: int = 0  # the sighting pairs of the last try by sightings (a new pair: try again)
     frames_dropped: int = 0
     _cells: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     _free: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
@@ -217,10 +237,20 @@ class Registrar:
         if rec.map is None:
             rec.map = VoxelMap(resolution_m=self.s.registration.cell_m)
         rec.map.insert_scan(np.asarray(frame.origin, dtype=float), frame.hits, frame.ends)
+        self._sight(rec, frame)
         o = (float(frame.origin[0]), float(frame.origin[1]))
         last = rec.views[-1] if rec.views else None
         if last is None or math.hypot(o[0] - last[0], o[1] - last[1]) >= self.s.view_step_m:
             rec.views.append(o)
+
+    def _sight(self, rec: RobotMaps, frame: CloudFrame) -> None:
+        """Keep the bodies this frame saw, while some robot is unplaced (they place it)."""
+        if self.s.sightings is None or all(r.placed for r in self.robots.values()):
+            return
+        for x, y in detect_bodies(frame.origin, frame.hits, self.s.sightings):
+            rec.sightings.append((float(frame.stamp_s), float(x), float(y)))
+        while len(rec.sightings) > self.s.max_sightings_kept:
+            rec.sightings.popleft()
 
     def _cells(self, rec: RobotMaps) -> np.ndarray:
         """Return a robot's occupied band cells (own frame)."""
@@ -259,7 +289,8 @@ class Registrar:
     # --- the step -------------------------------------------------------------------------------------
 
     def step(self, now_s: float) -> RegistrarEvents:
-        """Re-check the placed robots that are due, then try the unplaced ones that are due."""
+        """Re-check the placed robots that are due, then try the unplaced ones: by their sightings when new
+        ones came in, by their maps when due."""
         ev = RegistrarEvents()
         for n in sorted(self.robots):
             rec = self.robots[n]
@@ -269,11 +300,17 @@ class Registrar:
                 ev.withdrawn.append(n)
         due = [n for n in sorted(self.robots) if self._due(self.robots[n], now_s)]
         root = self.robots.get(self.root) if self.root is not None else None
-        if not due or root is None or not root.placed:
+        if root is None or not root.placed or all(r.placed for r in self.robots.values()):
             return ev
         target, tviews = self.placed_cells()
         tfree = self.placed_free()
         edges: list[Edge] = []
+        for n in sorted(self.robots):
+            rec = self.robots[n]
+            reg = None if rec.placed else self._by_sightings(rec, target, tviews, now_s, tfree)
+            if reg is not None and reg.accepted and not self.collides(rec, reg.fit.transform):
+                edges.append(Edge(self.root, n, reg.fit.transform, float(reg.fit.inliers)))
+                due = [d for d in due if d != n]
         for n in due:
             rec = self.robots[n]
             rec.last_try_s, rec.last_try_cells = now_s, len(self._cells(rec))
@@ -309,6 +346,77 @@ class Registrar:
         if reg.verdict not in (Verdict.TOO_LITTLE_STRUCTURE, Verdict.SMALL_OVERLAP):
             log.info("registration %s vs %s at %.1f s: %s %s", rec.name, against, now_s, reg.verdict.value,
                      reg.detail)
+        return reg
+
+    def sighting_pairs(self, rec: RobotMaps) -> tuple[np.ndarray, np.ndarray]:
+        """Return the point pairs (``rec``'s own frame, root frame) of the sightings between ``rec`` and the
+        placed robots: a placed robot saw a body where ``rec`` was, or ``rec`` saw one where it was."""
+        src, dst = [np.zeros((0, 2))], [np.zeros((0, 2))]
+        for n, other in sorted(self.robots.items()):
+            if n == rec.name or not other.placed:
+                continue
+            theirs = np.asarray(other.sightings, dtype=float).reshape(-1, 3)
+            at, ok = self._positions_at(rec, theirs[:, 0])
+            src.append(at[ok])
+            dst.append(transform_xy(other.T_root, theirs[ok, 1:]))
+            mine = np.asarray(rec.sightings, dtype=float).reshape(-1, 3)
+            at, ok = self._positions_at(other, mine[:, 0])
+            src.append(mine[ok, 1:])
+            dst.append(transform_xy(other.T_root, at[ok]))
+        return np.concatenate(src), np.concatenate(dst)
+
+    def _positions_at(self, rec: RobotMaps, stamps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Return ``rec``'s own positions nearest to ``stamps`` and which lie within ``same_time_s``."""
+        if not rec.path or not len(stamps):
+            return np.zeros((len(stamps), 2)), np.zeros(len(stamps), dtype=bool)
+        path = np.asarray(rec.path)
+        j = np.clip(np.searchsorted(path[:, 0], stamps), 1, max(len(path) - 1, 1))
+        if len(path) == 1:
+            j = np.zeros(len(stamps), dtype=int)
+        else:
+            j = np.where(np.abs(path[j - 1, 0] - stamps) < np.abs(path[j, 0] - stamps), j - 1, j)
+        return path[j, 1:], np.abs(path[j, 0] - stamps) <= self.s.same_time_s
+
+    def _by_sightings(self, rec: RobotMaps, target: np.ndarray, tviews: np.ndarray, now_s: float,
+                      tfree: np.ndarray) -> Registration | None:
+        """Return the map check of the transform the sightings give (None: no new pairs, or they give none).
+        A verified one places the robot at once: the sightings and the maps are two independent fits."""
+        if self.s.sightings is None:
+            return None
+        src, dst = self.sighting_pairs(rec)
+        if len(src) == rec.sighting_pairs_tried or len(self._cells(rec)) < self.s.sighting_min_cells:
+            return None
+        rec.sighting_pairs_tried = len(src)
+        seed = zlib.crc32(f"{rec.name}/sightings/{rec.attempts}".encode())
+        T, support = transform_from_pairs(src, dst, self.s.sightings, seed)
+        if T is None:
+            return None
+        rec.attempts += 1
+        r = self.s.registration
+        t0 = self.stopwatch()
+        if len(target) < self.s.sighting_min_cells:
+            reg = Registration(Verdict.TOO_LITTLE_STRUCTURE)
+        else:
+            # Each map holds the other robot's body where it stood (neither could cut it out): cells on
+            # either path, as the sightings place them, are bodies, not structure.
+            own_path = transform_xy(T, np.asarray(rec.views, dtype=float).reshape(-1, 2))
+            source = self._off_paths(self._cells(rec), transform_xy(T.inverse(), tviews))
+            fit = check_seeded(source, self._off_paths(target, own_path), T, r, tviews, tfree)
+            moved_m, moved_deg = pose_distance(fit.transform, T)
+            # The sightings fix the translation the walls may leave free (check_seeded keeps theirs there),
+            # and the RMSE may reach the re-check's limit: start-up maps of walls 3-4 m off fit to ~3.1 cm
+            # (thesis-multi seed 2 at 4 s: fitness 0.91, 3 cm from the truth).
+            seeded = replace(r, min_overlap_cells=self.s.sighting_min_overlap_cells, min_constraint=0.0,
+                             max_rmse_m=r.max_rmse_m * self.s.withdraw_rmse_factor)
+            verdict = verify_fit(fit, seeded)
+            if moved_m > self.s.sighting_agree_m or moved_deg > self.s.sighting_agree_deg:
+                verdict = Verdict.DISAGREE  # the maps pull away from what the sightings say
+            reg = Registration(verdict, fit, 0.0, f"{support} sighting pairs, {fit}")
+        wall_ms = (self.stopwatch() - t0) * 1e3
+        self.attempts.append(Attempt(rec.name, "sightings", now_s, reg.verdict.value, wall_ms))
+        rec.last_verdict = reg.verdict.value
+        log.info("registration %s by %d sighting pairs at %.1f s: %s %s", rec.name, support, now_s,
+                 reg.verdict.value, reg.detail)
         return reg
 
     def collides(self, rec: RobotMaps, T_root: Pose2D) -> str:
@@ -407,7 +515,8 @@ class Registrar:
         source = self._off_paths(self._cells(rec), transform_xy(rec.T_root.inverse(), tviews))
         if len(target) < r.min_target_cells:
             return True
-        fit = check_transform(source, target, rec.T_root, r, tviews, self.placed_free(rec.name))
+        # A slide along what the walls leave free (a corridor) is no evidence against the transform.
+        fit = check_seeded(source, target, rec.T_root, r, tviews, self.placed_free(rec.name))
         if fit.overlap_cells < r.min_overlap_cells:
             return True  # too little shared structure to judge either way
         d_m, d_deg = pose_distance(fit.transform, rec.T_root)

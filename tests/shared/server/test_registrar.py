@@ -6,14 +6,16 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from shared.coordination.voronoi_coordinator import VoronoiCoordinator, VoronoiSettings
 from shared.geometry import Aabb, Pose2D
 from shared.merging import CloudFrame
 from shared.registration.planar import pose_distance
+from shared.registration.sighting import SightingSettings
 from shared.server.registrar import MergeState, Registrar, RegistrarSettings
 from shared.server.server_core import InitialPoses, ServerConfig, ServerCore
-from tests.shared.registration.scenes import office_scene, twin_rooms_scene
+from tests.shared.registration.scenes import corridor_scene, office_scene, twin_rooms_scene
 
 AREA = Aabb((-4.0, -3.0, 0.0), (4.0, 3.0, 0.5))
 ROOT = Pose2D(-2.0, -1.5, 0.4)  # true start poses in the fleet frame
@@ -23,10 +25,12 @@ PATCH_M = 2.0  # each synthetic frame sees the walls within this distance of a p
 NO_MOVE = Pose2D()
 
 
-def _frames(robot: str, start: Pose2D, n: int, seed: int) -> list[CloudFrame]:
+def _frames(
+    robot: str, start: Pose2D, n: int, seed: int, walls: np.ndarray | None = None
+) -> list[CloudFrame]:
     """Frames of a robot that knows only its own frame (started at ``start``): patches of the room's walls
     (band heights), each seen from 2 m up and 0.6 m into the room, so that no ray crosses another wall."""
-    walls = office_scene()
+    walls = office_scene() if walls is None else walls
     rng = np.random.default_rng(seed)
     own = start.inverse()
     out = []
@@ -217,3 +221,41 @@ def test_a_re_check_withdraws_only_past_wider_fit_limits() -> None:
         assert verify_fit(borderline, keep) is Verdict.ACCEPTED
         assert verify_fit(poor, keep) is Verdict.POOR_FIT
     assert verify_fit(fit(), accept) is Verdict.ACCEPTED
+
+
+def _sighting_frames(robot: str, other_own: tuple[float, float], n: int, t0: float) -> list[CloudFrame]:
+    """Frames of a robot standing at its own origin that see another robot's body at ``other_own`` (own
+    frame): the near side of its cylinder, as the depth sensor returns it."""
+    cx, cy = other_own
+    toward = math.atan2(-cy, -cx)  # from the body's centre toward the sensor
+    arc = toward + np.radians(np.linspace(-70.0, 70.0, 30))
+    ring = np.column_stack([cx + BODY_M * np.cos(arc), cy + BODY_M * np.sin(arc)])
+    pts = np.concatenate([np.column_stack([ring, np.full(30, z)]) for z in (0.15, 0.25)])
+    return [CloudFrame(robot, 5000 + j, t0 + 0.25 * j, np.array([0.0, 0.0, 0.35]), pts, np.zeros((0, 3)),
+                       Pose2D()) for j in range(n)]
+
+
+@pytest.mark.parametrize("sightings", [True, False])
+def test_robots_that_see_each_other_are_placed_where_the_map_alone_cannot_tell(sightings: bool) -> None:
+    """A featureless corridor: the maps alone never fix the shift along it (refused, however long they
+    grow); the robots' sightings of each other (2 m apart, facing each other) do, and the walls the rest."""
+    root_start, joiner_start = Pose2D(-1.0, 0.1, 0.05), Pose2D(1.0, -0.1, math.pi - 0.1)
+    truth = root_start.inverse().compose(joiner_start)
+    settings = RegistrarSettings(retry_anyway_s=3.0, sightings=SightingSettings() if sightings else None)
+    cfg = ServerConfig(area_fleet=AREA, root_robot="r1", initial_poses=InitialPoses.UNKNOWN,
+                       registrar=settings)
+    core = ServerCore(cfg, VoronoiCoordinator(VoronoiSettings(min_goal_distance_m=0.0)))
+    walls = corridor_scene()
+    frames = {"r1": _frames("r1", root_start, 80, 1, walls), "r2": _frames("r2", joiner_start, 80, 2, walls)}
+    for n, other in (("r1", truth), ("r2", truth.inverse())):
+        sights = _sighting_frames(n, (other.x, other.y), 20, 0.0)
+        frames[n] = [f for pair in zip(frames[n][:20], sights, strict=True) for f in pair] + frames[n][20:]
+    _feed(core, frames, 0.0, 25)
+    maps = core.registrar.robots["r2"]
+    if not sightings:
+        assert maps.state is MergeState.UNMERGED and maps.attempts > 0, core.registrar.status()
+        return
+    assert maps.state is MergeState.MERGED, core.registrar.status()
+    d_m, d_deg = pose_distance(maps.T_root, truth)
+    assert d_m <= 0.05 and d_deg <= 1.0, (d_m, d_deg)
+    assert any(a.against == "sightings" and a.verdict == "accepted" for a in core.registrar.attempts)
