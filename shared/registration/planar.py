@@ -440,3 +440,17 @@ def check_seeded(
     rotated = transform_xy(Pose2D(0.0, 0.0, T.yaw), c[None])[0]
     T2 = Pose2D(float(want[0] - rotated[0]), float(want[1] - rotated[1]), T.yaw)
     return evaluate_fit(src, grid, T2, settings)
+
+
+def fit_at(
+    source_cells: np.ndarray,
+    target_cells: np.ndarray,
+    T: Pose2D,
+    settings: RegistrationSettings = RegistrationSettings(),
+    target_views: np.ndarray | None = None,
+    target_free: np.ndarray | None = None,
+) -> Fit:
+    """Return the fit of ``T`` as it is, not refined."""
+    grid = TargetGrid.build(np.asarray(target_cells, dtype=float), target_views, settings.normal_neighbours,
+                            target_free)
+    return evaluate_fit(np.asarray(source_cells, dtype=float), grid, T, settings)

@@ -28,7 +28,7 @@ from scipy.spatial import cKDTree
 from shared.geometry import Pose2D
 from shared.registration.planar import rigid_2d, transform_xy
 
-
+MAX_HYPOTHESES = 2000  # pairs of pairs tried (all of them up to 63 pairs)
 FIT_ITERATIONS = 10  # Gauss-Newton steps of the fixed-radius fit (it converges in 3-4 from Kasa's centre)
 
 
@@ -135,31 +135,34 @@ def _arc_span(angles: np.ndarray) -> float:
 
 def transform_from_pairs(
     src: np.ndarray, dst: np.ndarray, s: SightingSettings = SightingSettings(), seed: int = 0
-) -> tuple[Pose2D | None, int]:
-    """Return (T with T · src ≈ dst, its inliers) by RANSAC over point pairs, or (None, best inliers) when
-    no transform has ``min_inliers`` pairs spanning ``min_spread_m`` in both frames."""
+) -> tuple[Pose2D | None, np.ndarray]:
+    """Return (T with T · src ≈ dst, the inlier mask) by RANSAC over point pairs; T is None when no
+    transform has ``min_inliers`` pairs spanning ``min_spread_m`` in both frames."""
     src, dst = np.asarray(src, dtype=float).reshape(-1, 2), np.asarray(dst, dtype=float).reshape(-1, 2)
     n = len(src)
+    best_T, best_in = None, np.zeros(n, dtype=bool)
     if n < 2:
-        return None, 0
+        return None, best_in
     rng = np.random.default_rng(seed)
     i, j = np.triu_indices(n, 1)
-    if len(i) > 2000:
-        pick = rng.choice(len(i), 2000, replace=False)
+    if len(i) > MAX_HYPOTHESES:
+        pick = rng.choice(len(i), MAX_HYPOTHESES, replace=False)
         i, j = i[pick], j[pick]
     # A pair of pairs is a hypothesis only if it is rigid: the same distance in both frames.
     ds, dd = np.hypot(*(src[i] - src[j]).T), np.hypot(*(dst[i] - dst[j]).T)
     ok = (ds >= s.min_spread_m) & (np.abs(ds - dd) <= 2 * s.inlier_m)
-    best_T, best_in = None, np.zeros(n, dtype=bool)
     for a, b in zip(i[ok], j[ok], strict=True):
         T = rigid_2d(src[[a, b]], dst[[a, b]])
         inl = np.hypot(*(transform_xy(T, src) - dst).T) <= s.inlier_m
         if inl.sum() > best_in.sum():
             best_T, best_in = T, inl
-    count = int(best_in.sum())
-    if best_T is None or count < s.min_inliers:
-        return None, count
-    spread = min(np.ptp(src[best_in], axis=0).max(), np.ptp(dst[best_in], axis=0).max())
-    if spread < s.min_spread_m:
-        return None, count
-    return rigid_2d(src[best_in], dst[best_in]), count
+    if best_T is None or best_in.sum() < s.min_inliers:
+        return None, best_in
+    if min(spread_m(src[best_in]), spread_m(dst[best_in])) < s.min_spread_m:
+        return None, best_in
+    return rigid_2d(src[best_in], dst[best_in]), best_in
+
+
+def spread_m(xy: np.ndarray) -> float:
+    """Return the larger side of the bounding box of (N, 2) points (0 for none)."""
+    return float(np.ptp(xy, axis=0).max()) if len(xy) else 0.0

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field, replace
 from enum import StrEnum
 
 import numpy as np
+from scipy.ndimage import binary_erosion
 from scipy.spatial import cKDTree
 
 from shared.geometry import Pose2D
@@ -39,16 +40,18 @@ from shared.registration.planar import (
     RegistrationSettings,
     Verdict,
     check_seeded,
+    fit_at,
     pose_distance,
     register_planar,
     transform_xy,
     verify_fit,
 )
 from shared.registration.pose_graph import Edge, PoseGraphSettings, place
-from shared.registration.sighting import SightingSettings, detect_bodies, transform_from_pairs
+from shared.registration.sighting import SightingSettings, detect_bodies, spread_m, transform_from_pairs
 
 log = logging.getLogger("octofleet.registrar")
 MAX_ATTEMPTS_KEPT = 2000  # the record of attempts (status, bench) keeps the latest
+SEEN_BY_PLACED, SEEN_BY_IT = 0, 1  # a sighting pair's kind (Registrar.sighting_pairs)
 
 
 class MergeState(StrEnum):
@@ -150,7 +153,12 @@ class RobotMaps:
                 grid, corner = self.map.project_2d(band_lo_m, band_hi_m, (lo[0] * res, lo[1] * res),
                                                    (hi[0] * res, hi[1] * res))
                 self._cells = corner + (np.argwhere(grid == OCCUPIED) + 0.5) * res
-                self._free = corner + (np.argwhere(grid == FREE) + 0.5) * res
+                # Free-space evidence is the seen-through floor, not its edge: a free cell counts when its
+                # 8 neighbours are free too. At a surface, grazing rays erode the map (OctoMap semantics):
+                # a box corner or a sphere's side seen free by one robot and as a wall by the other
+                # counted 7.5 % of the overlap against a right transform (thesis-multi seed 2, 129 s).
+                interior = binary_erosion(grid == FREE, structure=np.ones((3, 3), dtype=bool))
+                self._free = corner + (np.argwhere(interior) + 0.5) * res
             self._cells_scan = self.map.scan_count
         return self._cells
 
@@ -311,6 +319,7 @@ class Registrar:
             if reg is not None and reg.accepted and not self.collides(rec, reg.fit.transform):
                 edges.append(Edge(self.root, n, reg.fit.transform, float(reg.fit.inliers)))
                 due = [d for d in due if d != n]
+                break  # one a step: the next robot's pairs and collisions then see this one placed
         for n in due:
             rec = self.robots[n]
             rec.last_try_s, rec.last_try_cells = now_s, len(self._cells(rec))
@@ -348,22 +357,52 @@ class Registrar:
                      reg.detail)
         return reg
 
-    def sighting_pairs(self, rec: RobotMaps) -> tuple[np.ndarray, np.ndarray]:
+    def sighting_pairs(self, rec: RobotMaps) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return the point pairs (``rec``'s own frame, root frame) of the sightings between ``rec`` and the
-        placed robots: a placed robot saw a body where ``rec`` was, or ``rec`` saw one where it was."""
-        src, dst = [np.zeros((0, 2))], [np.zeros((0, 2))]
+        placed robots, and their kind: SEEN_BY_PLACED (a placed robot saw a body where ``rec`` was; a body
+        where another placed robot stood is that one, and left out) or SEEN_BY_IT (``rec`` saw one where a
+        placed robot was)."""
+        src, dst, kind = [np.zeros((0, 2))], [np.zeros((0, 2))], [np.zeros(0, dtype=int)]
         for n, other in sorted(self.robots.items()):
             if n == rec.name or not other.placed:
                 continue
             theirs = np.asarray(other.sightings, dtype=float).reshape(-1, 3)
+            seen = transform_xy(other.T_root, theirs[:, 1:])
             at, ok = self._positions_at(rec, theirs[:, 0])
+            ok &= ~self._at_placed_robot(theirs[:, 0], seen, exclude=n)
             src.append(at[ok])
-            dst.append(transform_xy(other.T_root, theirs[ok, 1:]))
+            dst.append(seen[ok])
+            kind.append(np.full(int(ok.sum()), SEEN_BY_PLACED))
             mine = np.asarray(rec.sightings, dtype=float).reshape(-1, 3)
             at, ok = self._positions_at(other, mine[:, 0])
             src.append(mine[ok, 1:])
             dst.append(transform_xy(other.T_root, at[ok]))
-        return np.concatenate(src), np.concatenate(dst)
+            kind.append(np.full(int(ok.sum()), SEEN_BY_IT))
+        return np.concatenate(src), np.concatenate(dst), np.concatenate(kind)
+
+    def _at_placed_robot(self, stamps: np.ndarray, xy_root: np.ndarray, exclude: str) -> np.ndarray:
+        """Return which root-frame points lay within ``min_separation_m`` of a placed robot (not
+        ``exclude``) at their stamps."""
+        out = np.zeros(len(stamps), dtype=bool)
+        for n, other in sorted(self.robots.items()):
+            if n == exclude or not other.placed:
+                continue
+            at, ok = self._positions_at(other, stamps)
+            near = np.hypot(*(transform_xy(other.T_root, at) - xy_root).T) < self.s.min_separation_m
+            out |= ok & near
+        return out
+
+    def _identity_shown(self, src: np.ndarray, dst: np.ndarray, kind: np.ndarray, inliers: np.ndarray,
+                        rec: RobotMaps) -> bool:
+        """Return True when the sighted bodies must be the robots the pairs say: no other robot is
+        unplaced, or a body was seen to move as the robot it is taken for did (over ``min_spread_m``).
+        Bodies are anonymous: robots side by side in a row, spinning at their starts, give pairs as rigid
+        for "the next robot" as for the right one."""
+        if all(r.placed for n, r in self.robots.items() if n != rec.name):
+            return True
+        need = self.s.sightings.min_spread_m
+        return (spread_m(src[inliers & (kind == SEEN_BY_PLACED)]) >= need
+                or spread_m(dst[inliers & (kind == SEEN_BY_IT)]) >= need)
 
     def _positions_at(self, rec: RobotMaps, stamps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Return ``rec``'s own positions nearest to ``stamps`` and which lie within ``same_time_s``."""
@@ -383,14 +422,15 @@ class Registrar:
         A verified one places the robot at once: the sightings and the maps are two independent fits."""
         if self.s.sightings is None:
             return None
-        src, dst = self.sighting_pairs(rec)
+        src, dst, kind = self.sighting_pairs(rec)
         if len(src) == rec.sighting_pairs_tried or len(self._cells(rec)) < self.s.sighting_min_cells:
             return None
         rec.sighting_pairs_tried = len(src)
         seed = zlib.crc32(f"{rec.name}/sightings/{rec.attempts}".encode())
-        T, support = transform_from_pairs(src, dst, self.s.sightings, seed)
-        if T is None:
+        T, inliers = transform_from_pairs(src, dst, self.s.sightings, seed)
+        if T is None or not self._identity_shown(src, dst, kind, inliers, rec):
             return None
+        support = int(inliers.sum())
         rec.attempts += 1
         r = self.s.registration
         t0 = self.stopwatch()
@@ -516,13 +556,23 @@ class Registrar:
         if len(target) < r.min_target_cells:
             return True
         # A slide along what the walls leave free (a corridor) is no evidence against the transform.
-        fit = check_seeded(source, target, rec.T_root, r, tviews, self.placed_free(rec.name))
+        tfree = self.placed_free(rec.name)
+        fit = check_seeded(source, target, rec.T_root, r, tviews, tfree)
         if fit.overlap_cells < r.min_overlap_cells:
             return True  # too little shared structure to judge either way
         d_m, d_deg = pose_distance(fit.transform, rec.T_root)
         moved = d_m > self.s.withdraw_m or d_deg > self.s.withdraw_deg
         verdict = verify_fit(fit, self.withdraw_settings())
-        return not moved and verdict is not Verdict.POOR_FIT
+        if verdict is Verdict.POOR_FIT and not moved:
+            # The ICP may settle a few cm off in a worse fit (thesis-multi seed 2, 129 s: 8 cm off, 52
+            # conflicts, where the transform it started from had 16): the transform stands while it fits.
+            as_is = fit_at(source, target, rec.T_root, r, tviews, tfree)
+            verdict = verify_fit(as_is, self.withdraw_settings())
+        if moved or verdict is Verdict.POOR_FIT:
+            log.info("re-check of %s at %.1f s: moved %.3f m / %.2f deg, %s: %s", rec.name, now_s, d_m, d_deg,
+                     verdict.value, fit)
+            return False
+        return True
 
     def withdraw_settings(self) -> RegistrationSettings:
         """Return the registration settings that an accepted transform's re-check is judged by."""

@@ -100,7 +100,7 @@ def test_two_spinning_robots_sightings_give_the_transform():
     src = np.concatenate([src, [[2.0, 2.0], [-1.0, 0.5]]])  # sightings of something else
     dst = np.concatenate([dst, [[0.5, 3.0], [1.0, 1.0]]])
     T, inliers = transform_from_pairs(src, dst, S, seed=1)
-    assert T is not None and inliers == 10
+    assert T is not None and inliers.tolist() == [True] * 10 + [False] * 2
     d_m, d_deg = pose_distance(T, TRUTH)
     assert d_m <= 0.02 and d_deg <= 1.5
 

@@ -259,3 +259,57 @@ def test_robots_that_see_each_other_are_placed_where_the_map_alone_cannot_tell(s
     d_m, d_deg = pose_distance(maps.T_root, truth)
     assert d_m <= 0.05 and d_deg <= 1.0, (d_m, d_deg)
     assert any(a.against == "sightings" and a.verdict == "accepted" for a in core.registrar.attempts)
+
+
+def _seeing(robot: str, seq: int, stamp_s: float, pose_own: Pose2D, bodies_own: list[tuple[float, float]]):
+    """Return one frame of ``robot`` standing at ``pose_own`` (own frame) that sees robot bodies at
+    ``bodies_own`` (own frame): the near side of each cylinder."""
+    parts = []
+    for cx, cy in bodies_own:
+        toward = math.atan2(pose_own.y - cy, pose_own.x - cx)
+        arc = toward + np.radians(np.linspace(-70.0, 70.0, 30))
+        ring = np.column_stack([cx + BODY_M * np.cos(arc), cy + BODY_M * np.sin(arc)])
+        parts += [np.column_stack([ring, np.full(30, z)]) for z in (0.15, 0.25)]
+    origin = np.array([pose_own.x, pose_own.y, 0.35])
+    return CloudFrame(robot, seq, stamp_s, origin, np.concatenate(parts), np.zeros((0, 3)), pose_own)
+
+
+def test_robots_in_a_row_are_not_taken_for_each_other() -> None:
+    """Three robots 1 m apart in a corridor, the root at one end: the root sees the middle robot, the far
+    one sees only the middle one. Bodies are anonymous, so "the far robot stands where the middle one does"
+    fits their sightings as well as the truth. No one is placed from sightings at rest while another robot
+    is unplaced; once the middle robot moves under the root's eyes it is placed, and then the far one, both
+    right (the corridor's maps alone place neither)."""
+    walls = corridor_scene()
+    starts = {"r1": Pose2D(-1.0, 0.0, 0.0), "r2": Pose2D(0.0, 0.0, 0.0), "r3": Pose2D(1.0, 0.0, 0.0)}
+    truth = {n: starts["r1"].inverse().compose(p) for n, p in starts.items()}
+    reg = Registrar(RegistrarSettings(retry_anyway_s=3.0))
+    reg.add_robot("r1", Pose2D(), root=True)
+    reg.add_robot("r2", None)
+    reg.add_robot("r3", None)
+    maps = {n: _frames(n, p, 80, i + 1, walls) for i, (n, p) in enumerate(starts.items())}
+    sees = {"r1": [(1.0, 0.0)], "r2": [(-1.0, 0.0), (1.0, 0.0)], "r3": [(-1.0, 0.0)]}  # own frames, at rest
+
+    def check_placements() -> None:
+        for n in ("r2", "r3"):
+            if reg.robots[n].placed:
+                d_m, d_deg = pose_distance(reg.robots[n].T_root, truth[n])
+                assert d_m <= 0.05 and d_deg <= 1.0, (n, "placed wrong", reg.robots[n].T_root)
+
+    for k in range(40):  # 10 s at rest
+        t = 0.25 * k
+        for n in starts:
+            reg.on_frame(maps[n][k])
+            reg.on_frame(_seeing(n, 1000 + k, t, Pose2D(), sees[n]))
+        reg.step(t)
+        check_placements()
+    assert not reg.robots["r2"].placed and not reg.robots["r3"].placed
+    for k in range(20):  # the middle robot moves 0.5 m sideways; the root sees it all the way
+        t, y = 10.0 + 0.25 * k, 0.025 * k
+        reg.on_frame(maps["r1"][40 + k])
+        reg.on_frame(_seeing("r1", 2000 + k, t, Pose2D(), [(1.0, y)]))
+        reg.on_frame(_seeing("r2", 2000 + k, t, Pose2D(0.0, y, 0.0), [(-1.0, 0.0)]))
+        reg.on_frame(_seeing("r3", 2000 + k, t, Pose2D(), [(-1.0, y)]))
+        reg.step(t)
+        check_placements()
+    assert reg.robots["r2"].placed and reg.robots["r3"].placed, reg.status()
