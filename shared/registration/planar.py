@@ -406,10 +406,21 @@ def check_transform(
     target_free: np.ndarray | None = None,
 ) -> Fit:
     """Return the fit of an accepted transform re-refined locally on the current maps (the ongoing check)."""
+    src, grid = _source_and_grid(source_cells, target_cells, settings, target_views, target_free)
+    return evaluate_fit(src, grid, icp_planar(src, grid, T, settings), settings)
+
+
+def _source_and_grid(
+    source_cells: np.ndarray,
+    target_cells: np.ndarray,
+    settings: RegistrationSettings,
+    target_views: np.ndarray | None,
+    target_free: np.ndarray | None,
+) -> tuple[np.ndarray, TargetGrid]:
+    """Return the source cells as floats and the target's grid (normals, views, free cells) for a check."""
     grid = TargetGrid.build(np.asarray(target_cells, dtype=float), target_views, settings.normal_neighbours,
                             target_free)
-    src = np.asarray(source_cells, dtype=float)
-    return evaluate_fit(src, grid, icp_planar(src, grid, T, settings), settings)
+    return np.asarray(source_cells, dtype=float), grid
 
 
 def check_seeded(
@@ -423,9 +434,7 @@ def check_seeded(
     """Return the fit of a transform that other evidence gives (robots' sightings of each other), refined by
     ICP only as far as the maps constrain it: along a direction the walls leave free (a corridor, one wall),
     the source's centroid keeps where T0 puts it, and the ICP's yaw and its other direction are kept."""
-    grid = TargetGrid.build(np.asarray(target_cells, dtype=float), target_views, settings.normal_neighbours,
-                            target_free)
-    src = np.asarray(source_cells, dtype=float)
+    src, grid = _source_and_grid(source_cells, target_cells, settings, target_views, target_free)
     T = icp_planar(src, grid, T0, settings)
     fit = evaluate_fit(src, grid, T, settings)
     if fit.constraint >= settings.min_constraint or fit.inliers < 3:
@@ -451,6 +460,5 @@ def fit_at(
     target_free: np.ndarray | None = None,
 ) -> Fit:
     """Return the fit of ``T`` as it is, not refined."""
-    grid = TargetGrid.build(np.asarray(target_cells, dtype=float), target_views, settings.normal_neighbours,
-                            target_free)
-    return evaluate_fit(np.asarray(source_cells, dtype=float), grid, T, settings)
+    src, grid = _source_and_grid(source_cells, target_cells, settings, target_views, target_free)
+    return evaluate_fit(src, grid, T, settings)

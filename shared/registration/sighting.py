@@ -11,7 +11,7 @@ known radius in the depth returns. Each sighting pairs a point of one frame with
   Roumeliotis, IROS 2006, where robots measure each other's relative pose).
 
 A sighting may be of another robot or a round obstacle, so the pairs go through RANSAC; the hypothesis only
-seeds the map check (``check_transform``): the maps must still fit, without the ambiguity test that the
+seeds the map check (``check_seeded``): the maps must still fit, without the ambiguity test that the
 sightings settle.
 """
 
