@@ -15,7 +15,13 @@ from shared.boundary import Boundary
 from shared.mapping.voxel_map import VoxelMap
 from shared.planning.astar import astar
 from shared.planning.escape import escape_cell
-from shared.planning.grid import OccupancyGrid2D, blocked_mask, clearance_cost, nearest_free_cell
+from shared.planning.grid import (
+    OccupancyGrid2D,
+    blocked_mask,
+    clearance_cost,
+    distance_to_mask_m,
+    nearest_free_cell,
+)
 from shared.planning.path_simplify import cells_to_waypoints, shortcut_path, simplify_path
 from shared.planning.projection import project_band
 from shared.robot.obstacle_memory import ObstacleMemory
@@ -36,6 +42,10 @@ class PlanningSettings:
     escape_radius_m: float = 0.6
     planning_margin_m: float = 0.6
     neighbour_radius_m: float = 0.3  # body + pose staleness: centres 0.48 m apart clear the look-ahead
+    # A pruned path may pass this much nearer the blocked zone than the searched path it replaces (a cell:
+    # a chord's sag on a bend); more, and every bend is pulled onto the inflated zone's edge, where a round
+    # obstacle's side that grazing rays eroded from the map is hit (soak, cluttered-hall seed 3, 144.8 s).
+    shortcut_slack_m: float = 0.05
 
     def __post_init__(self) -> None:
         if self.body.radius_m <= 0 or self.band_hi_m <= self.band_lo_m:
@@ -130,7 +140,9 @@ class PlanningModule:
         cells, mask, by_robots = self._search(grid, static, start, goal, neighbours)
         if cells is None:
             return PlanResult(None, failure=PlanFailure.NO_PATH)
-        cells = shortcut_path(mask, simplify_path(cells))  # shortcuts must respect what A* avoided
+        # Shortcuts must respect what A* avoided: the blocked cells and the clearance it kept.
+        clearance = distance_to_mask_m(mask, res)
+        cells = shortcut_path(mask, simplify_path(cells), clearance, s.shortcut_slack_m)
         waypoints = cells_to_waypoints(grid, cells)
         return PlanResult(
             waypoints[1:] or [grid.cell_to_world(*goal)],
