@@ -48,11 +48,15 @@ class OccupancyGrid2D:
 INFLATE_TOLERANCE_M = 1e-9
 
 
-def obstacle_mask(grid: OccupancyGrid2D, unknown_is_free: bool) -> np.ndarray:
-    """Return the bool (nx, ny) of OCCUPIED cells, plus UNKNOWN ones unless unknown_is_free."""
+def obstacle_mask(grid: OccupancyGrid2D, unknown_is_free: bool, unseen_side_m: float = 0.0) -> np.ndarray:
+    """Return the bool (nx, ny) of OCCUPIED cells, plus UNKNOWN ones unless unknown_is_free; with
+    ``unseen_side_m`` > 0, also the UNKNOWN cells within that distance of an OCCUPIED one (an obstacle's side
+    that the sensor has not seen yet: it looks ahead and sees nothing up close)."""
     obstacles = grid.cells == OCCUPIED
     if not unknown_is_free:
         obstacles |= grid.cells == UNKNOWN
+    elif unseen_side_m > 0.0 and obstacles.any():
+        obstacles |= (grid.cells == UNKNOWN) & inflated_mask(obstacles, unseen_side_m, grid.resolution_m)
     return obstacles
 
 
@@ -84,10 +88,12 @@ def _disc_half_width(dy: int, radius_m: float, resolution_m: float, reach: int) 
     return max(inside) if inside else -1
 
 
-def blocked_mask(grid: OccupancyGrid2D, robot_radius_m: float, unknown_is_free: bool) -> np.ndarray:
-    """Return the bool (nx, ny) of cells whose centre is within robot_radius_m of an obstacle cell centre,
-    or in the grid's keep-out mask."""
-    obstacles = obstacle_mask(grid, unknown_is_free)
+def blocked_mask(
+    grid: OccupancyGrid2D, robot_radius_m: float, unknown_is_free: bool, unseen_side_m: float = 0.0
+) -> np.ndarray:
+    """Return the bool (nx, ny) of cells whose centre is within robot_radius_m of an obstacle cell centre
+    (``obstacle_mask``), or in the grid's keep-out mask."""
+    obstacles = obstacle_mask(grid, unknown_is_free, unseen_side_m)
     if robot_radius_m > 0.0:
         obstacles = inflated_mask(obstacles, robot_radius_m + INFLATE_TOLERANCE_M, grid.resolution_m)
     return obstacles if grid.keep_out is None else obstacles | grid.keep_out

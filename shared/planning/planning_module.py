@@ -46,6 +46,10 @@ class PlanningSettings:
     # a chord's sag on a bend); more, and every bend is pulled onto the inflated zone's edge, where a round
     # obstacle's side that grazing rays eroded from the map is hit (soak, cluttered-hall seed 3, 144.8 s).
     shortcut_slack_m: float = 0.05
+    # UNKNOWN cells this near an OCCUPIED one count as obstacles: a round obstacle's side the robot has not
+    # seen bulges up to its radius beyond the cells that were hit (soak, cluttered-hall: 0.15 m). 0 = off,
+    # the default until a soak has run with it (it changes every strategy's paths).
+    unseen_side_m: float = 0.0
 
     def __post_init__(self) -> None:
         if self.body.radius_m <= 0 or self.band_hi_m <= self.band_lo_m:
@@ -106,7 +110,7 @@ class PlanningModule:
         """Return the inflated blocked mask, with other robots' discs added."""
         s = self.settings
         r = s.body.radius_m
-        mask = blocked_mask(grid, r + s.inflation_margin_m, s.unknown_is_free)
+        mask = blocked_mask(grid, r + s.inflation_margin_m, s.unknown_is_free, s.unseen_side_m)
         return mark_discs(mask, grid, neighbours, s.neighbour_radius_m + r + s.inflation_margin_m)
 
     def plan(

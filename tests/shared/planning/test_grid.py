@@ -95,3 +95,15 @@ def test_inflated_mask_equals_the_distance_transforms_threshold(radius_m):
 
 def test_inflated_mask_of_an_empty_mask_is_empty():
     assert not inflated_mask(np.zeros((10, 10), dtype=bool), 0.3, 0.05).any()
+
+
+def test_unknown_cells_beside_an_obstacle_count_as_its_unseen_side():
+    cells = np.full((1, 8), UNKNOWN)
+    cells[0, 0] = OCCUPIED
+    cells[0, 5:] = FREE
+    g = make_grid(cells)  # 0.1 m cells
+    assert blocked_mask(g, 0.0, True).sum() == 1  # off: only the hit cell
+    b = blocked_mask(g, 0.0, True, unseen_side_m=0.2)
+    assert b[0, :3].all() and not b[0, 3:].any()  # the unknown cells within 0.2 m, and no further
+    cells[0, 1] = FREE  # a cell seen free stays free
+    assert blocked_mask(make_grid(cells), 0.0, True, unseen_side_m=0.2)[0].tolist()[:3] == [True, False, True]
