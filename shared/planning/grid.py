@@ -105,7 +105,12 @@ def clearance_cost(
     """Return float32 (nx, ny) extra step cost: max_cost on blocked cells, linearly down to 0 at decay_m."""
     if decay_m <= 0.0:
         return np.zeros(blocked.shape, dtype=np.float32)
-    d_m = distance_to_mask_m(blocked, grid.resolution_m)
+    return cost_of_clearance(distance_to_mask_m(blocked, grid.resolution_m), decay_m, max_cost)
+
+
+def cost_of_clearance(d_m: np.ndarray, decay_m: float, max_cost: float = 2.0) -> np.ndarray:
+    """Return float32 extra step cost for clearances ``d_m`` (metres to the blocked zone): max_cost at 0,
+    linearly down to 0 at decay_m (> 0)."""
     return (max_cost * np.clip(1.0 - d_m / decay_m, 0.0, 1.0)).astype(np.float32)
 
 

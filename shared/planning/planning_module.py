@@ -18,7 +18,7 @@ from shared.planning.escape import escape_cell
 from shared.planning.grid import (
     OccupancyGrid2D,
     blocked_mask,
-    clearance_cost,
+    cost_of_clearance,
     distance_to_mask_m,
     nearest_free_cell,
 )
@@ -141,11 +141,10 @@ class PlanningModule:
         goal = nearest_free_cell(static, grid.world_to_cell(*goal_xy), int(s.goal_snap_radius_m / res))
         if goal is None:
             return PlanResult(None, failure=PlanFailure.GOAL_IN_OBSTACLE)
-        cells, mask, by_robots = self._search(grid, static, start, goal, neighbours)
+        cells, mask, clearance, by_robots = self._search(grid, static, start, goal, neighbours)
         if cells is None:
             return PlanResult(None, failure=PlanFailure.NO_PATH)
         # Shortcuts must respect what A* avoided: the blocked cells and the clearance it kept.
-        clearance = distance_to_mask_m(mask, res)
         cells = shortcut_path(mask, simplify_path(cells), clearance, s.shortcut_slack_m)
         waypoints = cells_to_waypoints(grid, cells)
         return PlanResult(
@@ -155,10 +154,14 @@ class PlanningModule:
         )
 
     def _search(self, grid, static, start, goal, neighbours):
-        """Return (cells or None, the mask A* searched, blocked_by_robots): around the other robots first,
-        then, if they close every way, through them (they will move)."""
+        """Return (cells or None, the mask A* searched, its clearance in metres, blocked_by_robots): around
+        the other robots first, then, if they close every way, through them (they will move)."""
         s = self.settings
-        extra = clearance_cost(grid, static, s.clearance_decay_m)
+        d_static = distance_to_mask_m(static, grid.resolution_m)  # one distance transform: cost and shortcuts
+        if s.clearance_decay_m > 0.0:
+            extra = cost_of_clearance(d_static, s.clearance_decay_m)
+        else:
+            extra = np.zeros(static.shape, dtype=np.float32)
         cells, by_robots, mask = None, False, static
         if neighbours:
             dynamic = mark_discs(static.copy(), grid, neighbours, s.neighbour_radius_m + s.body.radius_m)
@@ -167,7 +170,8 @@ class PlanningModule:
         if cells is None:
             cells, mask = astar(static, start, goal, extra), static
             by_robots = cells is not None and bool(neighbours)
-        return cells, mask, by_robots
+        clearance = d_static if mask is static else distance_to_mask_m(mask, grid.resolution_m)
+        return cells, mask, clearance, by_robots
 
 
 def mark_discs(
