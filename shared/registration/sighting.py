@@ -29,6 +29,7 @@ from shared.geometry import Pose2D
 from shared.registration.planar import rigid_2d, transform_xy
 
 MAX_HYPOTHESES = 2000  # pairs of pairs tried (all of them up to 63 pairs)
+MAX_DISTINCT = 4  # distinct transforms kept from one set of pairs
 FIT_ITERATIONS = 10  # Gauss-Newton steps of the fixed-radius fit (it converges in 3-4 from Kasa's centre)
 
 
@@ -138,11 +139,24 @@ def transform_from_pairs(
 ) -> tuple[Pose2D | None, np.ndarray]:
     """Return (T with T · src ≈ dst, the inlier mask) by RANSAC over point pairs; T is None when no
     transform has ``min_inliers`` pairs spanning ``min_spread_m`` in both frames."""
+    found = transform_hypotheses(src, dst, s, seed, max_kept=1)
+    if found:
+        return found[0]
+    return None, np.zeros(len(np.asarray(src).reshape(-1, 2)), dtype=bool)
+
+
+def transform_hypotheses(
+    src: np.ndarray, dst: np.ndarray, s: SightingSettings = SightingSettings(), seed: int = 0,
+    max_kept: int = MAX_DISTINCT,
+) -> list[tuple[Pose2D, np.ndarray]]:
+    """Return up to ``max_kept`` distinct transforms (T · src ≈ dst) that the pairs support, best first,
+    each with its inlier mask: ``min_inliers`` pairs spanning ``min_spread_m`` in both frames. Distinct: on
+    some inlier point they land more than ``inlier_m`` apart (robots in a row seen from the middle fit both
+    "the one ahead" and "the one behind")."""
     src, dst = np.asarray(src, dtype=float).reshape(-1, 2), np.asarray(dst, dtype=float).reshape(-1, 2)
     n = len(src)
-    best_T, best_in = None, np.zeros(n, dtype=bool)
     if n < 2:
-        return None, best_in
+        return []
     rng = np.random.default_rng(seed)
     i, j = np.triu_indices(n, 1)
     if len(i) > MAX_HYPOTHESES:
@@ -151,16 +165,29 @@ def transform_from_pairs(
     # A pair of pairs is a hypothesis only if it is rigid: the same distance in both frames.
     ds, dd = np.hypot(*(src[i] - src[j]).T), np.hypot(*(dst[i] - dst[j]).T)
     ok = (ds >= s.min_spread_m) & (np.abs(ds - dd) <= 2 * s.inlier_m)
+    tried: list[tuple[int, np.ndarray]] = []
     for a, b in zip(i[ok], j[ok], strict=True):
         T = rigid_2d(src[[a, b]], dst[[a, b]])
         inl = np.hypot(*(transform_xy(T, src) - dst).T) <= s.inlier_m
-        if inl.sum() > best_in.sum():
-            best_T, best_in = T, inl
-    if best_T is None or best_in.sum() < s.min_inliers:
-        return None, best_in
-    if min(spread_m(src[best_in]), spread_m(dst[best_in])) < s.min_spread_m:
-        return None, best_in
-    return rigid_2d(src[best_in], dst[best_in]), best_in
+        if inl.sum() >= s.min_inliers:
+            tried.append((int(inl.sum()), inl))
+    tried.sort(key=lambda t: -t[0])
+    kept: list[tuple[Pose2D, np.ndarray]] = []
+    for _, inl in tried:
+        if min(spread_m(src[inl]), spread_m(dst[inl])) < s.min_spread_m:
+            continue
+        T = rigid_2d(src[inl], dst[inl])
+        if any(_apart_m(T, K, src[inl | kin]) <= s.inlier_m for K, kin in kept):
+            continue
+        kept.append((T, inl))
+        if len(kept) >= max_kept:
+            break
+    return kept
+
+
+def _apart_m(A: Pose2D, B: Pose2D, xy: np.ndarray) -> float:
+    """Return how far apart (m) two transforms put the farthest of ``xy``."""
+    return float(np.hypot(*(transform_xy(A, xy) - transform_xy(B, xy)).T).max())
 
 
 def spread_m(xy: np.ndarray) -> float:

@@ -23,7 +23,7 @@ import logging
 import math
 import zlib
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
 from enum import StrEnum
 
@@ -47,11 +47,14 @@ from shared.registration.planar import (
     verify_fit,
 )
 from shared.registration.pose_graph import Edge, PoseGraphSettings, place
-from shared.registration.sighting import SightingSettings, detect_bodies, spread_m, transform_from_pairs
+from shared.registration.sighting import SightingSettings, detect_bodies, spread_m, transform_hypotheses
+from shared.server.joint_sightings import JointSearchSettings, agreed_placements
 
 log = logging.getLogger("octofleet.registrar")
 MAX_ATTEMPTS_KEPT = 2000  # the record of attempts (status, bench) keeps the latest
-SEEN_BY_PLACED, SEEN_BY_IT = 0, 1  # a sighting pair's kind (Registrar.sighting_pairs)
+# A sighting pair's kind (Registrar.sighting_pairs): SEEN_BY_PLACED or SEEN_BY_IT, plus KINDS times the
+# index of the placed robot it pairs with.
+SEEN_BY_PLACED, SEEN_BY_IT, KINDS = 0, 1, 2
 
 
 class MergeState(StrEnum):
@@ -110,6 +113,10 @@ class RegistrarSettings:
     # contact 9 s after the start, when the maps first held 250 cells).
     sighting_min_cells: int = 120
     sighting_min_overlap_cells: int = 120
+    joint: JointSearchSettings = JointSearchSettings()  # several unplaced robots placed together
+    # A robot's sightings count once every unplaced robot has sent this many frames: a body seen may be one
+    # that has not spoken yet (2 s at the sensor's 5 Hz).
+    joint_min_frames: int = 10
 
 
 @dataclass
@@ -132,7 +139,6 @@ class RobotMaps:
     candidate: Pose2D | None = None  # a verified registration waiting for a confirming one
     path: list[tuple[float, float, float]] = field(default_factory=list)  # (sim s, x, y) own frame, per frame
     sightings: deque = field(default_factory=deque)  # (sim s, x, y) own frame: robot-sized bodies it saw
-    sighting_pairs_tried: int = 0  # the sighting pairs of the last try by sightings (a new pair: try again)
     frames_dropped: int = 0
     _cells: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     _free: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
@@ -209,6 +215,8 @@ class Registrar:
         self.pair_candidates: dict[tuple[str, str], Pose2D] = {}
         self.attempts: deque[Attempt] = deque(maxlen=MAX_ATTEMPTS_KEPT)
         self.withdrawals_total = 0
+        self.joint_exhausted = 0  # sighting searches that ran out of states (nothing placed by them)
+        self._sightings_signature: tuple = ()
 
     # --- intake -----------------------------------------------------------------------------------------
 
@@ -312,14 +320,8 @@ class Registrar:
             return ev
         target, tviews = self.placed_cells()
         tfree = self.placed_free()
-        edges: list[Edge] = []
-        for n in sorted(self.robots):
-            rec = self.robots[n]
-            reg = None if rec.placed else self._by_sightings(rec, target, tviews, now_s, tfree)
-            if reg is not None and reg.accepted and not self.collides(rec, reg.fit.transform):
-                edges.append(Edge(self.root, n, reg.fit.transform, float(reg.fit.inliers)))
-                due = [d for d in due if d != n]
-                break  # one a step: the next robot's pairs and collisions then see this one placed
+        edges = self._by_sightings(target, tviews, now_s, tfree)
+        due = [d for d in due if d not in {e.b for e in edges}]
         for n in due:
             rec = self.robots[n]
             rec.last_try_s, rec.last_try_cells = now_s, len(self._cells(rec))
@@ -357,52 +359,49 @@ class Registrar:
                      reg.detail)
         return reg
 
-    def sighting_pairs(self, rec: RobotMaps) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def placements(self) -> dict[str, Pose2D]:
+        """Return the placed robots' transforms (own frame to root frame)."""
+        return {n: r.T_root for n, r in sorted(self.robots.items()) if r.placed}
+
+    def sighting_pairs(self, rec: RobotMaps, placed: Mapping[str, Pose2D] | None = None
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return the point pairs (``rec``'s own frame, root frame) of the sightings between ``rec`` and the
-        placed robots, and their kind: SEEN_BY_PLACED (a placed robot saw a body where ``rec`` was; a body
-        where another placed robot stood is that one, and left out) or SEEN_BY_IT (``rec`` saw one where a
-        placed robot was)."""
+        robots ``placed`` (default: the placed ones), and their kind: SEEN_BY_PLACED (a placed robot saw a
+        body where ``rec`` was; a body where another placed robot stood is that one, and left out) or
+        SEEN_BY_IT (``rec`` saw one where a placed robot was), plus KINDS times the placed robot's index."""
+        placed = self.placements() if placed is None else placed
         src, dst, kind = [np.zeros((0, 2))], [np.zeros((0, 2))], [np.zeros(0, dtype=int)]
-        for n, other in sorted(self.robots.items()):
-            if n == rec.name or not other.placed:
+        mine = np.asarray(rec.sightings, dtype=float).reshape(-1, 3)
+        for i, (n, T) in enumerate(sorted(placed.items())):
+            other = self.robots.get(n)
+            if n == rec.name or other is None:
                 continue
             theirs = np.asarray(other.sightings, dtype=float).reshape(-1, 3)
-            seen = transform_xy(other.T_root, theirs[:, 1:])
+            seen = transform_xy(T, theirs[:, 1:])
             at, ok = self._positions_at(rec, theirs[:, 0])
-            ok &= ~self._at_placed_robot(theirs[:, 0], seen, exclude=n)
+            ok &= ~self._at_placed_robot(theirs[:, 0], seen, n, placed)
             src.append(at[ok])
             dst.append(seen[ok])
-            kind.append(np.full(int(ok.sum()), SEEN_BY_PLACED))
-            mine = np.asarray(rec.sightings, dtype=float).reshape(-1, 3)
+            kind.append(np.full(int(ok.sum()), SEEN_BY_PLACED + KINDS * i))
             at, ok = self._positions_at(other, mine[:, 0])
             src.append(mine[ok, 1:])
-            dst.append(transform_xy(other.T_root, at[ok]))
-            kind.append(np.full(int(ok.sum()), SEEN_BY_IT))
+            dst.append(transform_xy(T, at[ok]))
+            kind.append(np.full(int(ok.sum()), SEEN_BY_IT + KINDS * i))
         return np.concatenate(src), np.concatenate(dst), np.concatenate(kind)
 
-    def _at_placed_robot(self, stamps: np.ndarray, xy_root: np.ndarray, exclude: str) -> np.ndarray:
-        """Return which root-frame points lay within ``min_separation_m`` of a placed robot (not
+    def _at_placed_robot(self, stamps: np.ndarray, xy_root: np.ndarray, exclude: str,
+                         placed: Mapping[str, Pose2D]) -> np.ndarray:
+        """Return which root-frame points lay within ``min_separation_m`` of a robot ``placed`` (not
         ``exclude``) at their stamps."""
         out = np.zeros(len(stamps), dtype=bool)
-        for n, other in sorted(self.robots.items()):
-            if n == exclude or not other.placed:
+        for n, T in sorted(placed.items()):
+            other = self.robots.get(n)
+            if n == exclude or other is None:
                 continue
             at, ok = self._positions_at(other, stamps)
-            near = np.hypot(*(transform_xy(other.T_root, at) - xy_root).T) < self.s.min_separation_m
+            near = np.hypot(*(transform_xy(T, at) - xy_root).T) < self.s.min_separation_m
             out |= ok & near
         return out
-
-    def _identity_shown(self, src: np.ndarray, dst: np.ndarray, kind: np.ndarray, inliers: np.ndarray,
-                        rec: RobotMaps) -> bool:
-        """Return True when the sighted bodies must be the robots the pairs say: no other robot is
-        unplaced, or a body was seen to move as the robot it is taken for did (over ``min_spread_m``).
-        Bodies are anonymous: robots side by side in a row, spinning at their starts, give pairs as rigid
-        for "the next robot" as for the right one."""
-        if all(r.placed for n, r in self.robots.items() if n != rec.name):
-            return True
-        need = self.s.sightings.min_spread_m
-        return (spread_m(src[inliers & (kind == SEEN_BY_PLACED)]) >= need
-                or spread_m(dst[inliers & (kind == SEEN_BY_IT)]) >= need)
 
     def _positions_at(self, rec: RobotMaps, stamps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Return ``rec``'s own positions nearest to ``stamps`` and which lie within ``same_time_s``."""
@@ -416,21 +415,91 @@ class Registrar:
             j = np.where(np.abs(path[j - 1, 0] - stamps) < np.abs(path[j, 0] - stamps), j - 1, j)
         return path[j, 1:], np.abs(path[j, 0] - stamps) <= self.s.same_time_s
 
-    def _by_sightings(self, rec: RobotMaps, target: np.ndarray, tviews: np.ndarray, now_s: float,
-                      tfree: np.ndarray) -> Registration | None:
-        """Return the map check of the transform the sightings give (None: no new pairs, or they give none).
-        A verified one places the robot at once: the sightings and the maps are two independent fits."""
+    def _by_sightings(self, target: np.ndarray, tviews: np.ndarray, now_s: float,
+                      tfree: np.ndarray) -> list[Edge]:
+        """Return the edges of the robots that the sightings place (shared/server/joint_sightings.py): every
+        most complete interpretation of them puts the robot at one transform, and the maps verify it. Run
+        when sightings came in; a verified one places the robot at once (two independent fits)."""
         if self.s.sightings is None:
-            return None
-        src, dst, kind = self.sighting_pairs(rec)
-        if len(src) == rec.sighting_pairs_tried or len(self._cells(rec)) < self.s.sighting_min_cells:
-            return None
-        rec.sighting_pairs_tried = len(src)
-        seed = zlib.crc32(f"{rec.name}/sightings/{rec.attempts}".encode())
-        T, inliers = transform_from_pairs(src, dst, self.s.sightings, seed)
-        if T is None or not self._identity_shown(src, dst, kind, inliers, rec):
-            return None
-        support = int(inliers.sum())
+            return []
+        unplaced = [n for n, r in sorted(self.robots.items()) if not r.placed]
+        signature = tuple((n, len(r.sightings), r.placed) for n, r in sorted(self.robots.items()))
+        if signature == self._sightings_signature or any(
+                len(self.robots[n].path) < self.s.joint_min_frames for n in unplaced):
+            return []  # nothing new; or a robot too new to tell whether a body seen is it
+        self._sightings_signature = signature
+        checked: dict[tuple, Registration] = {}
+        hypotheses: dict[tuple, list[Pose2D]] = {}
+
+        def candidates(n: str, state: Mapping[str, Pose2D]) -> list[Pose2D]:
+            key = (n, frozenset((k, v.as_tuple()) for k, v in state.items()))
+            if key not in hypotheses:
+                hypotheses[key] = self._sighting_candidates(self.robots[n], state, target, tviews, tfree,
+                                                            now_s, checked)
+            return hypotheses[key]
+
+        found = agreed_placements(self.placements(), unplaced, candidates, self.s.joint)
+        if found.exhausted:
+            self.joint_exhausted += 1
+            log.info("sightings: the joint search ran out at %d states (%s unplaced)", found.states,
+                     ", ".join(unplaced))
+        edges = []
+        for n, T in sorted(found.placements.items()):
+            reg = checked[(n, T.as_tuple())]
+            if reg.accepted and len(self._cells(self.robots[n])) >= self.s.sighting_min_cells:
+                edges.append(Edge(self.root, n, reg.fit.transform, float(reg.fit.inliers)))
+        return edges
+
+    def _sighting_candidates(self, rec: RobotMaps, state: Mapping[str, Pose2D], target: np.ndarray,
+                             tviews: np.ndarray, tfree: np.ndarray, now_s: float,
+                             checked: dict[tuple, Registration]) -> list[Pose2D]:
+        """Return the transforms that ``rec``'s sightings with the robots of ``state`` give, which put it on
+        none of them at one time and which the maps do not refute (too little structure to tell keeps a
+        transform in: the robot it would put elsewhere may be the one that body was)."""
+        src, dst, kind = self.sighting_pairs(rec, state)
+        if not len(src):
+            return []
+        seed = zlib.crc32(f"{rec.name}/sightings/{len(src)}".encode())
+        found = transform_hypotheses(src, dst, self.s.sightings, seed)
+        moved = [self._moved_as_seen(src, dst, kind, inl) for _, inl in found]
+        if any(moved):
+            found = [f for f, m in zip(found, moved, strict=True) if m]
+        out = []
+        for T, inliers in found:
+            if self.collides(rec, T, state):
+                continue
+            key = (rec.name, T.as_tuple())
+            if key not in checked:
+                checked[key] = self._check_sighting(rec, T, int(inliers.sum()), target, tviews, tfree, now_s)
+            if not self._refuted(checked[key]):
+                out.append(T)
+        return out
+
+    def _moved_as_seen(self, src: np.ndarray, dst: np.ndarray, kind: np.ndarray, inliers: np.ndarray) -> bool:
+        """Return True when a transform's pairs show a body moving as the robot it is taken for did (over
+        ``min_spread_m``): a body seen to follow a robot's own path is that robot, and a transform that fits
+        only bodies at rest yields to one that fits it (robots at rest in a row fit "ahead" and "behind")."""
+        need = self.s.sightings.min_spread_m
+        if spread_m(src[inliers & (kind % KINDS == SEEN_BY_PLACED)]) >= need:
+            return True  # bodies seen where the robot went
+        # The robot saw a body go where one robot went (the spread of two robots' places is no motion).
+        return any(spread_m(dst[inliers & (kind == k)]) >= need
+                   for k in np.unique(kind[kind % KINDS == SEEN_BY_IT]))
+
+    def _refuted(self, reg: Registration) -> bool:
+        """Return True when the maps rule a sightings' transform out: they pull away from it, or it fits as
+        poorly as a withdrawn one, on enough shared structure to say so."""
+        if reg.verdict is Verdict.DISAGREE:
+            return True
+        if reg.fit is None:
+            return False
+        judge = replace(self.withdraw_settings(), min_overlap_cells=self.s.sighting_min_overlap_cells,
+                        min_constraint=0.0)
+        return verify_fit(reg.fit, judge) is Verdict.POOR_FIT
+
+    def _check_sighting(self, rec: RobotMaps, T: Pose2D, support: int, target: np.ndarray,
+                        tviews: np.ndarray, tfree: np.ndarray, now_s: float) -> Registration:
+        """Return the map check of a transform that ``support`` sighting pairs give, and record it."""
         rec.attempts += 1
         r = self.s.registration
         t0 = self.stopwatch()
@@ -459,15 +528,17 @@ class Registrar:
                  reg.verdict.value, reg.detail)
         return reg
 
-    def collides(self, rec: RobotMaps, T_root: Pose2D) -> str:
-        """Return the placed robot that ``rec``'s path, placed by ``T_root``, meets at one time ("" if none):
-        such a transform is impossible."""
+    def collides(self, rec: RobotMaps, T_root: Pose2D, placed: Mapping[str, Pose2D] | None = None) -> str:
+        """Return the robot ``placed`` (default: the placed ones) that ``rec``'s path, placed by ``T_root``,
+        meets at one time ("" if none): such a transform is impossible."""
         if not rec.path:
             return ""
+        placed = self.placements() if placed is None else placed
         mine = np.asarray(rec.path)
         mine_xy = transform_xy(T_root, mine[:, 1:])
-        for n, other in sorted(self.robots.items()):
-            if n == rec.name or not other.placed or not other.path:
+        for n, T_other in sorted(placed.items()):
+            other = self.robots.get(n)
+            if n == rec.name or other is None or not other.path:
                 continue
             theirs = np.asarray(other.path)
             j = np.clip(np.searchsorted(theirs[:, 0], mine[:, 0]), 1, len(theirs) - 1)
@@ -475,7 +546,7 @@ class Registrar:
             if len(theirs) == 1:
                 j = np.zeros(len(mine), dtype=int)
             same = np.abs(theirs[j, 0] - mine[:, 0]) <= self.s.same_time_s
-            their_xy = transform_xy(other.T_root, theirs[j, 1:])
+            their_xy = transform_xy(T_other, theirs[j, 1:])
             near = np.hypot(*(mine_xy - their_xy).T) < self.s.min_separation_m
             if np.any(same & near):
                 return n

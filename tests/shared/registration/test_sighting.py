@@ -11,7 +11,12 @@ import pytest
 from shared.body import DEFAULT_BODY
 from shared.geometry import Pose2D
 from shared.registration.planar import pose_distance, transform_xy
-from shared.registration.sighting import SightingSettings, detect_bodies, transform_from_pairs
+from shared.registration.sighting import (
+    SightingSettings,
+    detect_bodies,
+    transform_from_pairs,
+    transform_hypotheses,
+)
 from shared.sensor import SensorSpec
 
 S = SightingSettings()
@@ -111,3 +116,21 @@ def test_sightings_of_one_side_only_give_no_yaw_and_no_transform():
     assert T is None
     T, _ = transform_from_pairs(src[:1], dst[:1], S)
     assert T is None
+
+
+def test_a_robot_between_two_at_rest_fits_ahead_and_behind_alike():
+    """B stands 1 m from the root A and 1 m from C, in a row: A saw B, and B saw a body on each side. "A is
+    behind me" and "A is ahead of me" (turned round) are both rigid, and both are returned."""
+    rng = np.random.default_rng(5)
+    b0, a0 = np.zeros((1, 2)), np.zeros((1, 2))
+    src = np.concatenate([np.repeat(b0, 6, 0),  # A saw a body at (1, 0): B's own (0, 0)
+                          [[-1.0, 0.0]] * 6, [[1.0, 0.0]] * 6])  # B saw bodies on each side, paired with A
+    dst = np.concatenate([[[1.0, 0.0]] * 6, np.repeat(a0, 12, 0)])
+    src = src + rng.normal(0, 0.005, src.shape)
+    found = transform_hypotheses(src, dst, S, seed=2)
+    assert len(found) >= 2
+    truths = [Pose2D(1.0, 0.0, 0.0), Pose2D(1.0, 0.0, math.pi)]
+    for truth, (T, inliers) in zip(truths, sorted(found[:2], key=lambda f: abs(f[0].yaw)), strict=True):
+        d_m, d_deg = pose_distance(T, truth)
+        assert d_m <= 0.03 and d_deg <= 2.0 and inliers.sum() == 12
+    assert transform_from_pairs(src, dst, S, seed=2)[0] is not None  # the best of them

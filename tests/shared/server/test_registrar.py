@@ -277,9 +277,10 @@ def _seeing(robot: str, seq: int, stamp_s: float, pose_own: Pose2D, bodies_own: 
 def test_robots_in_a_row_are_not_taken_for_each_other() -> None:
     """Three robots 1 m apart in a corridor, the root at one end: the root sees the middle robot, the far
     one sees only the middle one. Bodies are anonymous, so "the far robot stands where the middle one does"
-    fits their sightings as well as the truth. No one is placed from sightings at rest while another robot
-    is unplaced; once the middle robot moves under the root's eyes it is placed, and then the far one, both
-    right (the corridor's maps alone place neither)."""
+    fits the far robot's sightings as well as the truth; but it leaves the middle robot nowhere, and the
+    truth places both. At rest the far robot is placed, right. The middle one sees a body on each side, so
+    "the root is behind me" and "the root is ahead" fit alike (the corridor's maps tell neither): it waits
+    until it moves under the root's eyes, and is then placed right."""
     walls = corridor_scene()
     starts = {"r1": Pose2D(-1.0, 0.0, 0.0), "r2": Pose2D(0.0, 0.0, 0.0), "r3": Pose2D(1.0, 0.0, 0.0)}
     truth = {n: starts["r1"].inverse().compose(p) for n, p in starts.items()}
@@ -303,7 +304,7 @@ def test_robots_in_a_row_are_not_taken_for_each_other() -> None:
             reg.on_frame(_seeing(n, 1000 + k, t, Pose2D(), sees[n]))
         reg.step(t)
         check_placements()
-    assert not reg.robots["r2"].placed and not reg.robots["r3"].placed
+    assert not reg.robots["r2"].placed and reg.robots["r3"].placed
     for k in range(20):  # the middle robot moves 0.5 m sideways; the root sees it all the way
         t, y = 10.0 + 0.25 * k, 0.025 * k
         reg.on_frame(maps["r1"][40 + k])
