@@ -28,6 +28,9 @@ from scipy.spatial import cKDTree
 
 from shared.geometry import Pose2D, wrap_angle
 
+WALL_SIDE_M = 0.3  # the free floor this close to an agreeing wall tells the side it was seen from
+FREE_MATCH_CELLS = 2.0  # a free cell within this many cells of the other map's free floor is seen by both
+
 
 @dataclass(frozen=True)
 class RegistrationSettings:
@@ -77,6 +80,7 @@ class Verdict(StrEnum):
     DEGENERATE = "degenerate"
     AMBIGUOUS = "ambiguous"
     DISAGREE = "disagree"
+    WRONG_SIDE = "wrong_side"  # the source saw the walls it matches from their far side
 
 
 @dataclass(frozen=True)
@@ -291,6 +295,41 @@ def evaluate_fit(src: np.ndarray, target: TargetGrid, T: Pose2D, s: Registration
             df, _ = target.free_tree.query(off_walls, distance_upper_bound=s.cell_m * 0.75)
             conflicts = int(np.isfinite(df).sum())
     return Fit(T, n_ov, n_in, n_in / n_ov if n_ov else 0.0, rmse, constraint, conflicts)
+
+
+def wrong_side_share(
+    source_cells: np.ndarray,
+    source_free: np.ndarray,
+    target_cells: np.ndarray,
+    target_free: np.ndarray,
+    T: Pose2D,
+    s: RegistrationSettings = RegistrationSettings(),
+) -> tuple[float, int]:
+    """Return (the share of the source's free cells beside the walls it agrees on that lie where the
+    target saw no free floor, their count). A wall is seen from its free side: a map laid on the far side of
+    a wall has its free floor behind the target's wall (an arena's east wall laid on its west wall puts the
+    robot's map outside, 10 m off, on thesis-multi), which no overlap or fitness test refuses, since
+    outside nobody saw anything to conflict with. Laid right, the floor in front of a shared wall is
+    mostly seen by both."""
+    src = np.asarray(source_cells, dtype=float).reshape(-1, 2)
+    tgt = np.asarray(target_cells, dtype=float).reshape(-1, 2)
+    sf = np.asarray(source_free, dtype=float).reshape(-1, 2)
+    tf = np.asarray(target_free, dtype=float).reshape(-1, 2)
+    if len(src) < 3 or len(tgt) < 3 or not len(sf) or not len(tf):
+        return 0.0, 0
+    p = transform_xy(T, src)
+    d, _ = cKDTree(tgt).query(p, distance_upper_bound=s.inlier_m)
+    agree = p[np.isfinite(d)]
+    if not len(agree):
+        return 0.0, 0
+    q = transform_xy(T, sf)
+    near, _ = cKDTree(agree).query(q, distance_upper_bound=WALL_SIDE_M)
+    q = q[np.isfinite(near)]
+    if not len(q):
+        return 0.0, 0
+    seen, _ = cKDTree(tf).query(q, distance_upper_bound=FREE_MATCH_CELLS * s.cell_m)
+    wrong = ~np.isfinite(seen)
+    return float(wrong.mean()), int(wrong.sum())
 
 
 # --- the registration --------------------------------------------------------------------------------------

@@ -45,6 +45,7 @@ from shared.registration.planar import (
     register_planar,
     transform_xy,
     verify_fit,
+    wrong_side_share,
 )
 from shared.registration.pose_graph import Edge, PoseGraphSettings, place
 from shared.registration.sighting import SightingSettings, detect_bodies, spread_m, transform_hypotheses
@@ -114,6 +115,12 @@ class RegistrarSettings:
     sighting_min_cells: int = 120
     sighting_min_overlap_cells: int = 120
     joint: JointSearchSettings = JointSearchSettings()  # several unplaced robots placed together
+    # Walls seen from their far side (shared/registration/planar.py: wrong_side_share): a transform with
+    # more than this share of its agreeing cells so is refused, and a placed one withdrawn above the second
+    # (hysteresis); fewer than min_wrong_side_cells such cells say nothing.
+    max_wrong_side_share: float = 0.3
+    withdraw_wrong_side_share: float = 0.45
+    min_wrong_side_cells: int = 20
     # A robot's sightings count once every unplaced robot has sent this many frames: a body seen may be one
     # that has not spoken yet (2 s at the sensor's 5 Hz).
     joint_min_frames: int = 10
@@ -326,7 +333,7 @@ class Registrar:
             rec = self.robots[n]
             rec.last_try_s, rec.last_try_cells = now_s, len(self._cells(rec))
             reg = self._register(rec, target, tviews, "merged", now_s, tfree, in_root=True)
-            if self._confirmed(rec, reg):
+            if self._confirmed(rec, reg, target, tfree):
                 edges.append(Edge(self.root, n, reg.fit.transform, float(reg.fit.inliers)))
         edges += self._pairwise(now_s)
         self._place(edges, now_s, ev)
@@ -490,12 +497,15 @@ class Registrar:
         """Return True when the maps rule a sightings' transform out: they pull away from it, or it fits as
         poorly as a withdrawn one, on enough shared structure to say so."""
         if reg.verdict is Verdict.DISAGREE:
-            return True
+            return True  # (a wall seen from its far side only vetoes: refuting truths would leave the rest)
         if reg.fit is None:
             return False
         judge = replace(self.withdraw_settings(), min_overlap_cells=self.s.sighting_min_overlap_cells,
                         min_constraint=0.0)
-        return verify_fit(reg.fit, judge) is Verdict.POOR_FIT
+        # Cells on the others' seen-free floor refute it even where the walls barely overlap (a robot
+        # turned round puts the wall behind it on the floor ahead: 100 such cells, 0 shared, thesis-multi).
+        floor = judge.max_conflict_share * max(reg.fit.overlap_cells, judge.min_overlap_cells)
+        return reg.fit.conflicts > floor or verify_fit(reg.fit, judge) is Verdict.POOR_FIT
 
     def _check_sighting(self, rec: RobotMaps, T: Pose2D, support: int, target: np.ndarray,
                         tviews: np.ndarray, tfree: np.ndarray, now_s: float) -> Registration:
@@ -520,6 +530,8 @@ class Registrar:
             verdict = verify_fit(fit, seeded)
             if moved_m > self.s.sighting_agree_m or moved_deg > self.s.sighting_agree_deg:
                 verdict = Verdict.DISAGREE  # the maps pull away from what the sightings say
+            elif self.wrong_side(rec, fit.transform, target, tfree) > self.s.max_wrong_side_share:
+                verdict = Verdict.WRONG_SIDE
             reg = Registration(verdict, fit, 0.0, f"{support} sighting pairs, {fit}")
         wall_ms = (self.stopwatch() - t0) * 1e3
         self.attempts.append(Attempt(rec.name, "sightings", now_s, reg.verdict.value, wall_ms))
@@ -552,7 +564,15 @@ class Registrar:
                 return n
         return ""
 
-    def _confirmed(self, rec: RobotMaps, reg: Registration) -> bool:
+    def wrong_side(self, rec: RobotMaps, T_root: Pose2D, target: np.ndarray, tfree: np.ndarray) -> float:
+        """Return the share of ``rec``'s cells agreeing with ``target`` (root frame) that ``rec``, placed by
+        ``T_root``, saw from the side of the wall the others did not: its free floor beside them lies where
+        theirs (``tfree``) does not (0 with too few cells to say)."""
+        share, n = wrong_side_share(self._cells(rec), self._free(rec), target, tfree, T_root,
+                                    self.s.registration)
+        return share if n >= self.s.min_wrong_side_cells else 0.0
+
+    def _confirmed(self, rec: RobotMaps, reg: Registration, target: np.ndarray, tfree: np.ndarray) -> bool:
         """Return True when a verified registration agrees with the previous one (on a smaller map) and puts
         the robot nowhere another robot was at the same time; keep it as the candidate (refusals clear it)."""
         if reg.accepted:
@@ -560,6 +580,13 @@ class Registrar:
             if hit:
                 log.info("registration %s: refused, it would put %s on %s's path", rec.name, rec.name, hit)
                 rec.last_verdict = "collides"
+                rec.candidate = None
+                return False
+            wrong = self.wrong_side(rec, reg.fit.transform, target, tfree)
+            if wrong > self.s.max_wrong_side_share:
+                log.info("registration %s: refused, %.0f %% of its walls seen from their far side", rec.name,
+                         100 * wrong)
+                rec.last_verdict = "wrong_side"
                 rec.candidate = None
                 return False
         if not reg.accepted:
@@ -642,6 +669,13 @@ class Registrar:
         if moved or verdict is Verdict.POOR_FIT:
             log.info("re-check of %s at %.1f s: moved %.3f m / %.2f deg, %s: %s", rec.name, now_s, d_m, d_deg,
                      verdict.value, fit)
+            return False
+        wrong = self.wrong_side(rec, rec.T_root, target, tfree)
+        log.debug("re-check of %s at %.1f s: %.2f of its walls seen from their far side", rec.name, now_s,
+                  wrong)
+        if wrong > self.s.withdraw_wrong_side_share:
+            log.info("re-check of %s at %.1f s: %.0f %% of its walls seen from their far side", rec.name,
+                     now_s, 100 * wrong)
             return False
         return True
 

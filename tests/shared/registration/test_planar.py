@@ -16,6 +16,7 @@ from shared.registration.planar import (
     grid_cells,
     register_planar,
     transform_xy,
+    wrong_side_share,
 )
 from tests.shared.registration.scenes import (
     CELL_M,
@@ -128,3 +129,20 @@ def test_free_space_tells_a_near_symmetric_room_apart() -> None:
     # pushes it far back.
     walls_only = register_planar(src, target, S, seed=0)
     assert walls_only.runner_up_ratio > 0.85 and reg.runner_up_ratio < walls_only.runner_up_ratio - 0.08
+
+
+def test_a_wall_matched_from_its_far_side_is_seen():
+    """An arena's east wall (seen from inside, its free floor to the west) laid on its west wall (seen
+    from inside, its free floor to the east), the source robot's map outside: the walls agree, but the
+    source's floor beside them lies where the target saw none. Laid right, the floors meet."""
+    cells = grid_cells(segments_points([(0.0, 0.0, 0.0, 4.0)]), CELL_M)  # a wall along x = 0
+    g = np.arange(0.1, 2.0, CELL_M)
+    xs, ys = np.meshgrid(g, np.arange(0.0, 4.0, CELL_M))
+    east = np.column_stack([xs.ravel(), ys.ravel()])  # the free floor east of the wall
+    west = east * [-1.0, 1.0]
+    share, n = wrong_side_share(cells, east, cells, east, Pose2D(), S)
+    assert share == 0.0 and n == 0
+    share, n = wrong_side_share(cells, west, cells, east, Pose2D(), S)
+    assert share == 1.0 and n > 100
+    moved = Pose2D(-10.0, 0.0, 0.0)  # the source map 10 m away: nothing agrees, nothing to say
+    assert wrong_side_share(cells, east, cells, east, moved, S) == (0.0, 0)
