@@ -116,10 +116,12 @@ class RegistrarSettings:
     sighting_min_overlap_cells: int = 120
     joint: JointSearchSettings = JointSearchSettings()  # several unplaced robots placed together
     # Walls seen from their far side (shared/registration/planar.py: wrong_side_share): a transform with
-    # more than this share of its agreeing cells so is refused, and a placed one withdrawn above the second
-    # (hysteresis); fewer than min_wrong_side_cells such cells say nothing.
-    max_wrong_side_share: float = 0.3
-    withdraw_wrong_side_share: float = 0.45
+    # more than this share of the floor beside its agreeing walls unseen by the others is refused, and a
+    # placed one withdrawn above the second (hysteresis); fewer than min_wrong_side_cells such cells say
+    # nothing. Right transforms: 0-0.11 on thesis-multi, 0.12-0.42 in the office (thin inner walls, seen
+    # from both sides by robots in neighbouring rooms); an arena's east wall laid on its west wall: 1.0.
+    max_wrong_side_share: float = 0.6
+    withdraw_wrong_side_share: float = 0.75
     min_wrong_side_cells: int = 20
     # A robot's sightings count once every unplaced robot has sent this many frames: a body seen may be one
     # that has not spoken yet (2 s at the sensor's 5 Hz).
@@ -655,6 +657,14 @@ class Registrar:
             return True
         # A slide along what the walls leave free (a corridor) is no evidence against the transform.
         tfree = self.placed_free(rec.name)
+        # A wall seen from its far side needs no overlap floor: one wall is all such a transform shares.
+        wrong = self.wrong_side(rec, rec.T_root, target, tfree)
+        log.debug("re-check of %s at %.1f s: %.2f of its walls seen from their far side", rec.name, now_s,
+                  wrong)
+        if wrong > self.s.withdraw_wrong_side_share:
+            log.info("re-check of %s at %.1f s: %.0f %% of its walls seen from their far side", rec.name,
+                     now_s, 100 * wrong)
+            return False
         fit = check_seeded(source, target, rec.T_root, r, tviews, tfree)
         if fit.overlap_cells < r.min_overlap_cells:
             return True  # too little shared structure to judge either way
@@ -669,13 +679,6 @@ class Registrar:
         if moved or verdict is Verdict.POOR_FIT:
             log.info("re-check of %s at %.1f s: moved %.3f m / %.2f deg, %s: %s", rec.name, now_s, d_m, d_deg,
                      verdict.value, fit)
-            return False
-        wrong = self.wrong_side(rec, rec.T_root, target, tfree)
-        log.debug("re-check of %s at %.1f s: %.2f of its walls seen from their far side", rec.name, now_s,
-                  wrong)
-        if wrong > self.s.withdraw_wrong_side_share:
-            log.info("re-check of %s at %.1f s: %.0f %% of its walls seen from their far side", rec.name,
-                     now_s, 100 * wrong)
             return False
         return True
 

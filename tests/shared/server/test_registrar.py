@@ -11,7 +11,7 @@ import pytest
 from shared.coordination.voronoi_coordinator import VoronoiCoordinator, VoronoiSettings
 from shared.geometry import Aabb, Pose2D
 from shared.merging import CloudFrame
-from shared.registration.planar import pose_distance
+from shared.registration.planar import Registration, Verdict, fit_at, pose_distance
 from shared.registration.sighting import SightingSettings
 from shared.server.registrar import MergeState, Registrar, RegistrarSettings
 from shared.server.server_core import InitialPoses, ServerConfig, ServerCore
@@ -108,6 +108,29 @@ def test_wrong_transform_is_withdrawn_the_map_rebuilt_and_the_robot_registered_a
     assert maps.state is MergeState.MERGED
     d_m, d_deg = pose_distance(maps.T_root, TRUTH)
     assert d_m <= 0.05 and d_deg <= 1.0
+
+
+def test_a_map_laid_on_the_far_side_of_a_wall_is_refused_and_withdrawn() -> None:
+    """The joiner's room laid 8 m west, its east wall on the root's west wall: the walls agree, and the rest
+    of its map lies outside, where nobody saw anything to conflict with. Its floor beside that wall lies
+    where the root saw none: refused, and withdrawn if it was placed; the right transform is neither."""
+    reg = Registrar(RegistrarSettings())
+    reg.add_robot("r1", Pose2D(), root=True)
+    rec = reg.add_robot("r2", None)
+    start = Pose2D(1.0, 0.5, 0.7)
+    for a, b in zip(_frames("r1", Pose2D(), 120, 1), _frames("r2", start, 120, 2), strict=True):
+        reg.on_frame(a)
+        reg.on_frame(b)
+    target, tfree = reg.placed_cells()[0], reg.placed_free()
+    beyond = Pose2D(start.x - 8.0, start.y, start.yaw)
+    assert reg.wrong_side(rec, start, target, tfree) <= 0.1
+    assert reg.wrong_side(rec, beyond, target, tfree) > reg.s.withdraw_wrong_side_share
+    fit = Registration(Verdict.ACCEPTED, fit_at(reg._cells(rec), target, beyond))
+    assert not reg._confirmed(rec, fit, target, tfree) and rec.last_verdict == "wrong_side"
+    rec.T_root, rec.state = beyond, MergeState.MERGED
+    assert not reg._still_agrees(rec, 10.0)
+    rec.T_root = start
+    assert reg._still_agrees(rec, 10.0)
 
 
 def test_registrar_waits_for_structure() -> None:
