@@ -85,9 +85,10 @@ def bench_server(
     return out
 
 
-def bench_registration(world: World, sim_s: float = 60.0, seed: int = 0) -> dict:
-    """Return the wall time per registration attempt (median, p95, max ms) of the server's registrar, fed two
-    wandering robots' real frames: r1 the root, r2 of unknown start; with the verdicts and r2's error."""
+def bench_registration(world: World, sim_s: float = 60.0, seed: int = 0, robots: int = 2) -> dict:
+    """Return the wall time per registration attempt (median, p95, max ms) and per registrar step of the
+    server's registrar, fed wandering robots' real frames: r1 the root, the others of unknown start; with
+    the verdicts and each one's merge time and error (r2's at the top level)."""
     import time
 
     from services.bench.recorded_frames import wander_frames
@@ -95,32 +96,43 @@ def bench_registration(world: World, sim_s: float = 60.0, seed: int = 0) -> dict
     from shared.server.registrar import Registrar
 
     reg = Registrar(stopwatch=time.perf_counter)
-    next_step_s, truth = 1.0, None
-    for now, starts, _poses, frames in wander_frames(world, 2, sim_s, seed=seed):
-        if truth is None:
+    next_step_s, truth, step_ms = 1.0, {}, []
+    for now, starts, _poses, frames in wander_frames(world, robots, sim_s, seed=seed):
+        if not truth:
             reg.add_robot("r1", starts["r1"].inverse().compose(starts["r1"]), root=True)
-            reg.add_robot("r2", None)
-            truth = starts["r1"].inverse().compose(starts["r2"])
+            for n in sorted(starts):
+                if n != "r1":
+                    reg.add_robot(n, None)
+                    truth[n] = starts["r1"].inverse().compose(starts[n])
         for f in frames:
             reg.on_frame(f)
         if now + 1e-9 >= next_step_s:
             next_step_s = now + 1.0
+            t0 = time.perf_counter()
             reg.step(now)
+            step_ms.append((time.perf_counter() - t0) * 1e3)
     ms = np.array([a.wall_ms for a in reg.attempts]) if reg.attempts else np.zeros(1)
     verdicts: dict[str, int] = {}
     for a in reg.attempts:
         verdicts[a.verdict] = verdicts.get(a.verdict, 0) + 1
-    r2 = reg.robots["r2"]
-    err = None if r2.T_root is None else pose_distance(r2.T_root, truth)
+    merged = {}
+    for n, T in sorted(truth.items()):
+        rec = reg.robots[n]
+        err = None if rec.T_root is None else pose_distance(rec.T_root, T)
+        merged[n] = {"merged_at_s": rec.accepted_at_s, "error_m": None if err is None else err[0],
+                     "error_deg": None if err is None else err[1]}
+    steps = np.array(step_ms) if step_ms else np.zeros(1)
     return {
         "attempts": len(reg.attempts),
         "median_ms": float(np.median(ms)),
         "p95_ms": float(np.percentile(ms, 95)),
         "max_ms": float(np.max(ms)),
         "verdicts": verdicts,
-        "merged_at_s": r2.accepted_at_s,
-        "error_m": None if err is None else err[0],
-        "error_deg": None if err is None else err[1],
+        **merged["r2"],
+        "robots": merged,
+        "step_median_ms": float(np.median(steps)),
+        "step_max_ms": float(np.max(steps)),
+        "joint_exhausted": reg.joint_exhausted,
     }
 
 

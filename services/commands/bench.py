@@ -118,12 +118,15 @@ def _bench_registration() -> None:
     """Print the registrar's wall time per registration attempt (initial poses unknown, issue 15)."""
     from services.bench.micro import bench_registration
 
-    r = bench_registration(load_world("thesis-multi"))
-    err = "not merged" if r["error_m"] is None else f"merged at {r['merged_at_s']:.0f} s, error " \
-        f"{r['error_m'] * 100:.1f} cm / {r['error_deg']:.2f} deg"
-    print(f"server registration thesis-multi, 2 robots (1 of unknown start), 60 sim s: {r['attempts']} "
-          f"attempts, median {r['median_ms']:.0f} ms, p95 {r['p95_ms']:.0f} ms, max {r['max_ms']:.0f} ms per "
-          f"attempt; verdicts {r['verdicts']}; {err}", flush=True)
+    for robots in (2, 3):
+        r = bench_registration(load_world("thesis-multi"), robots=robots)
+        errs = ", ".join(
+            f"{n} not merged" if m["error_m"] is None else f"{n} merged at {m['merged_at_s']:.0f} s, error "
+            f"{m['error_m'] * 100:.1f} cm / {m['error_deg']:.2f} deg" for n, m in r["robots"].items())
+        print(f"server registration thesis-multi, {robots} robots ({robots - 1} of unknown start), 60 sim s: "
+              f"{r['attempts']} attempts, median {r['median_ms']:.0f} ms, p95 {r['p95_ms']:.0f} ms, max "
+              f"{r['max_ms']:.0f} ms per attempt; registrar step median {r['step_median_ms']:.0f} ms, max "
+              f"{r['step_max_ms']:.0f} ms; verdicts {r['verdicts']}; {errs}", flush=True)
 
 
 def bench_bus() -> int:

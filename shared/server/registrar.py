@@ -77,13 +77,15 @@ class RegistrarSettings:
     retry_growth: float = 1.05  # ... and once its cells grew by this factor (new structure, new evidence)
     retry_anyway_s: float = 15.0  # ... or this long after the last try, grown or not
     check_period_s: float = 4.0  # a placed robot's transform is re-checked this often
-    withdraw_m: float = 0.15  # a re-check that moves the transform farther than this withdraws it ...
-    withdraw_deg: float = 3.0  # ... or turns it more than this
-    # ... or when its fit is clearly poor: more of this share of the overlap on the others' free space, an
-    # inlier RMSE above the registration's limit times withdraw_rmse_factor, or a fitness below its limit
-    # times withdraw_fitness_factor. Hysteresis: acceptance asks for 5 %, 3 cm and 0.6. Right transforms
-    # (1-2 cm and 0.1-1 deg off) were withdrawn at 5.5 % (office, 2 robots, seed 2, 383 s) and at
-    # 3.05 cm (seed 3, 529 s), and seed 3 was never merged again.
+    # A re-check that moves the transform farther than this, or turns it more than that, withdraws it if it
+    # no longer fits as it is (a slide to a slightly better fit as the maps drift is no evidence) ...
+    withdraw_m: float = 0.15
+    withdraw_deg: float = 3.0
+    # ... and so does one whose fit is clearly poor: more of this share of the overlap on the others' free
+    # space, an inlier RMSE above the registration's limit times withdraw_rmse_factor, or a fitness below
+    # its limit times withdraw_fitness_factor. Hysteresis: acceptance asks for 5 %, 3 cm and 0.6. Right
+    # transforms (1-2 cm and 0.1-1 deg off) were withdrawn at 5.5 % (office, 2 robots, seed 2, 383 s) and
+    # at 3.05 cm (seed 3, 529 s), and seed 3 was never merged again.
     withdraw_conflict_share: float = 0.10
     withdraw_rmse_factor: float = 1.5
     withdraw_fitness_factor: float = 0.8
@@ -671,14 +673,16 @@ class Registrar:
         d_m, d_deg = pose_distance(fit.transform, rec.T_root)
         moved = d_m > self.s.withdraw_m or d_deg > self.s.withdraw_deg
         verdict = verify_fit(fit, self.withdraw_settings())
-        if verdict is Verdict.POOR_FIT and not moved:
+        if verdict is Verdict.POOR_FIT or moved:
             # The ICP may settle a few cm off in a worse fit (thesis-multi seed 2, 129 s: 8 cm off, 52
-            # conflicts, where the transform it started from had 16): the transform stands while it fits.
+            # conflicts, where the transform it started from had 16), or slide 15-18 cm to a slightly better
+            # one, as the maps' own drift grows (3 robots, seed 2, 40 s and 193 s: right transforms, 3 cm
+            # off, withdrawn and placed again 11-17 cm off): the transform stands while it fits as it is.
             as_is = fit_at(source, target, rec.T_root, r, tviews, tfree)
             verdict = verify_fit(as_is, self.withdraw_settings())
-        if moved or verdict is Verdict.POOR_FIT:
-            log.info("re-check of %s at %.1f s: moved %.3f m / %.2f deg, %s: %s", rec.name, now_s, d_m, d_deg,
-                     verdict.value, fit)
+        if verdict in (Verdict.POOR_FIT, Verdict.SMALL_OVERLAP):
+            log.info("re-check of %s at %.1f s: moved %.3f m / %.2f deg, %s as it is: %s", rec.name, now_s,
+                     d_m, d_deg, verdict.value, fit)
             return False
         return True
 
