@@ -87,6 +87,7 @@ class RegistrarSettings:
     # transforms (1-2 cm and 0.1-1 deg off) were withdrawn at 5.5 % (office, 2 robots, seed 2, 383 s) and
     # at 3.05 cm (seed 3, 529 s), and seed 3 was never merged again.
     withdraw_conflict_share: float = 0.10
+    withdraw_overlap_share: float = 0.5  # a slid transform as it is keeps under this share of the re-fit's
     withdraw_rmse_factor: float = 1.5
     withdraw_fitness_factor: float = 0.8
     view_step_m: float = 0.1  # a sensor position is kept (viewpoint, trajectory) every this far
@@ -678,8 +679,12 @@ class Registrar:
             # conflicts, where the transform it started from had 16), or slide 15-18 cm to a slightly better
             # one, as the maps' own drift grows (3 robots, seed 2, 40 s and 193 s: right transforms, 3 cm
             # off, withdrawn and placed again 11-17 cm off): the transform stands while it fits as it is.
+            # Judged on its own overlap, near the floor that the re-fit passed (308 against 300 cells at
+            # 40 s of that run): only losing most of it says the transform is elsewhere.
             as_is = fit_at(source, target, rec.T_root, r, tviews, tfree)
-            verdict = verify_fit(as_is, self.withdraw_settings())
+            verdict = verify_fit(as_is, replace(self.withdraw_settings(), min_overlap_cells=0))
+            if as_is.overlap_cells < self.s.withdraw_overlap_share * fit.overlap_cells:
+                verdict = Verdict.SMALL_OVERLAP
         if verdict in (Verdict.POOR_FIT, Verdict.SMALL_OVERLAP):
             log.info("re-check of %s at %.1f s: moved %.3f m / %.2f deg, %s as it is: %s", rec.name, now_s,
                      d_m, d_deg, verdict.value, fit)
