@@ -85,8 +85,10 @@ class RegistrarSettings:
     # space, an inlier RMSE above the registration's limit times withdraw_rmse_factor, or a fitness below
     # its limit times withdraw_fitness_factor. Hysteresis: acceptance asks for 5 %, 3 cm and 0.6. Right
     # transforms (1-2 cm and 0.1-1 deg off) were withdrawn at 5.5 % (office, 2 robots, seed 2, 383 s) and
-    # at 3.05 cm (seed 3, 529 s), and seed 3 was never merged again.
-    withdraw_conflict_share: float = 0.10
+    # at 3.05 cm (seed 3, 529 s), and seed 3 was never merged again; at 10.4 % and 10.7 % on
+    # cluttered-hall (2 robots seed 1, 174 s; 3 robots seed 5, 149 s: 1.5-2.5 cm off, merged again only
+    # 160-185 s later), with fitness 0.71-0.72.
+    withdraw_conflict_share: float = 0.15
     withdraw_overlap_share: float = 0.5  # a slid transform as it is keeps under this share of the re-fit's
     withdraw_rmse_factor: float = 1.5
     withdraw_fitness_factor: float = 0.8
@@ -118,6 +120,9 @@ class RegistrarSettings:
     sighting_min_cells: int = 120
     sighting_min_overlap_cells: int = 120
     joint: JointSearchSettings = JointSearchSettings()  # several unplaced robots placed together
+    # A sightings' transform with more of this share of its overlap on the others' free floor is refuted
+    # in that search (a candidate no more; the acceptance asks for 5 %).
+    sighting_refute_conflict_share: float = 0.10
     # Walls seen from their far side (shared/registration/planar.py: wrong_side_share): a transform with
     # more than this share of the floor beside its agreeing walls unseen by the others is refused, and a
     # placed one withdrawn above the second (hysteresis); fewer than min_wrong_side_cells such cells say
@@ -506,7 +511,7 @@ class Registrar:
         if reg.fit is None:
             return False
         judge = replace(self.withdraw_settings(), min_overlap_cells=self.s.sighting_min_overlap_cells,
-                        min_constraint=0.0)
+                        min_constraint=0.0, max_conflict_share=self.s.sighting_refute_conflict_share)
         # Cells on the others' seen-free floor refute it even where the walls barely overlap (a robot
         # turned round puts the wall behind it on the floor ahead: 100 such cells, 0 shared, thesis-multi).
         floor = judge.max_conflict_share * max(reg.fit.overlap_cells, judge.min_overlap_cells)

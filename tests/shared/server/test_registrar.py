@@ -227,8 +227,8 @@ def test_a_right_transform_is_not_withdrawn_for_the_other_robots_body_in_its_map
 
 
 def test_a_re_check_withdraws_only_past_wider_fit_limits() -> None:
-    """Hysteresis: a fit with 7 % of its overlap on free space, or a 3.5 cm inlier RMSE, or a fitness of
-    0.55 is refused for acceptance but kept by the re-check of an accepted transform; 12 %, 5 cm or 0.4 is
+    """Hysteresis: a fit with 12 % of its overlap on free space, or a 3.5 cm inlier RMSE, or a fitness of
+    0.55 is refused for acceptance but kept by the re-check of an accepted transform; 18 %, 5 cm or 0.4 is
     poor for both."""
     from shared.registration.planar import Fit, Verdict, verify_fit
 
@@ -238,7 +238,7 @@ def test_a_re_check_withdraws_only_past_wider_fit_limits() -> None:
     def fit(conflicts: int = 0, rmse_m: float = 0.01, fitness: float = 0.9) -> Fit:
         return Fit(Pose2D(), 1000, int(1000 * fitness), fitness, rmse_m, 0.3, conflicts)
 
-    for borderline, poor in ((fit(conflicts=70), fit(conflicts=120)), (fit(rmse_m=0.035), fit(rmse_m=0.05)),
+    for borderline, poor in ((fit(conflicts=120), fit(conflicts=180)), (fit(rmse_m=0.035), fit(rmse_m=0.05)),
                              (fit(fitness=0.55), fit(fitness=0.4))):
         assert verify_fit(borderline, accept) is Verdict.POOR_FIT
         assert verify_fit(borderline, keep) is Verdict.ACCEPTED
