@@ -10,11 +10,6 @@ import math
 from collections import deque
 from dataclasses import dataclass
 
-# Let go for less than this, the robot is still held up: a replan's first tick turns in place (no corridor to
-# check) and had reset the timer every 2-6 s, so a robot faced a blocked waypoint 0.25 m ahead for 60 s, until
-# the progress watch gave up (thesis-multi, 3 robots, unknown poses, seed 4, 150-217 s).
-RELEASE_S = 1.0
-
 
 class StuckAction(enum.Enum):
     """What to do about being held up."""
@@ -32,7 +27,6 @@ class StuckWatch:
         self.abandon_s = abandon_s
         self.robot_wait_abandon_s = robot_wait_abandon_s
         self._since_s: float | None = None  # when the robot was first held up
-        self._free_since_s: float | None = None  # when it was last let go, while the timer still runs
         self._last_s: float | None = None  # the previous update's time
         self.held_s = 0.0  # time held up in all (for the measures of why a fleet slows down)
         self.held_by_robot_s = 0.0  # of which another robot was in the way
@@ -48,14 +42,8 @@ class StuckWatch:
             self.held_s += dt_s
             self.held_by_robot_s += dt_s if by_robot else 0.0
         if not held:
-            if self._free_since_s is None:
-                self._free_since_s = now_s
-            if now_s - self._free_since_s >= RELEASE_S:
-                self._since_s = None
-            return StuckAction.NONE
-        if self._free_since_s is not None and now_s - self._free_since_s >= RELEASE_S:
             self._since_s = None
-        self._free_since_s = None
+            return StuckAction.NONE
         if self._since_s is None:
             self._since_s = now_s
         waited = now_s - self._since_s

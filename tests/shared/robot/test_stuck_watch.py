@@ -80,19 +80,3 @@ def test_held_up_backing_off_with_no_goal_selects_anew_instead_of_crashing():
         phases.append(r.phase)
     assert phases[0] is Phase.BACKOUT
     assert Phase.BACKOUT not in phases[-5:]  # it gave the blocked back-off up
-
-
-def test_let_go_for_a_moment_it_is_still_held_up():
-    """A replan's first tick turns in place, with no corridor to check: that moment of freedom does not
-    restart the timer, so the goal is still given up after abandon_s; a second of freedom does."""
-    w = watch()
-    assert held(w, 0.0) is StuckAction.NONE
-    for t in (2.0, 4.0, 6.0):
-        assert w.update(t, False, False, True, NEVER) is StuckAction.NONE
-        held(w, t + 0.05, last_plan_s=t)
-    assert held(w, 8.0, last_plan_s=6.0) is StuckAction.ABANDON
-    w = watch()
-    held(w, 0.0)
-    w.update(5.0, False, False, True, NEVER)
-    w.update(6.0, False, False, True, NEVER)
-    assert held(w, 8.0) is StuckAction.NONE  # held only since 8.0 s
