@@ -562,14 +562,8 @@ class Registrar:
             other = self.robots.get(n)
             if n == rec.name or other is None or not other.path:
                 continue
-            theirs = np.asarray(other.path)
-            j = np.clip(np.searchsorted(theirs[:, 0], mine[:, 0]), 1, len(theirs) - 1)
-            j = np.where(np.abs(theirs[j - 1, 0] - mine[:, 0]) < np.abs(theirs[j, 0] - mine[:, 0]), j - 1, j)
-            if len(theirs) == 1:
-                j = np.zeros(len(mine), dtype=int)
-            same = np.abs(theirs[j, 0] - mine[:, 0]) <= self.s.same_time_s
-            their_xy = transform_xy(T_other, theirs[j, 1:])
-            near = np.hypot(*(mine_xy - their_xy).T) < self.s.min_separation_m
+            at, same = self._positions_at(other, mine[:, 0])
+            near = np.hypot(*(mine_xy - transform_xy(T_other, at)).T) < self.s.min_separation_m
             if np.any(same & near):
                 return n
         return ""
