@@ -100,6 +100,14 @@ class WaypointFollower:
         """Return the waypoints not reached yet."""
         return list(self._waypoints)
 
+    def next_waypoint(self, pose: Pose2D) -> tuple[float, float] | None:
+        """Return the waypoint the robot drives toward from ``pose``: the first one not yet within the
+        tolerance (the next update pops those), None when none is left."""
+        for w in self._waypoints:
+            if pose.distance_to(*w) > self.waypoint_tolerance_m:
+                return w
+        return None
+
     @property
     def last_command(self) -> tuple[float, float]:
         """Return the last (v, ω) output."""

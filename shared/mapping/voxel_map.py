@@ -203,6 +203,41 @@ class VoxelMap:
             ij = np.argwhere(self._block_scan > scan_id)
         return ij.astype(np.int64) * BLOCK_VOXELS + self._lo[:2]
 
+    def forget_occupied_within(self, xy: np.ndarray, radius_m: float, z_lo_m: float, z_hi_m: float) -> int:
+        """Make the OCCUPIED voxels between ``z_lo_m`` and ``z_hi_m`` in columns whose centre lies within
+        ``radius_m`` of any (N, 2) point unknown again (where a body is known to have stood, what the sensor
+        took for a wall was that body); count it as a change like a scan's. Return how many were forgotten."""
+        pts = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        pts = pts[np.isfinite(pts).all(axis=1)]
+        nx, ny, nz = self._logodds.shape
+        if pts.shape[0] == 0 or nx == 0 or radius_m <= 0.0:
+            return 0
+        res = self.resolution_m
+        iz = np.floor(np.array([z_lo_m, z_hi_m]) * self._inv_res + _INDEX_EPS).astype(np.int64) - self._lo[2]
+        z0, z1 = max(int(iz[0]), 0), min(int(iz[1]) + 1, nz)
+        r_vox = int(math.ceil(radius_m * self._inv_res)) + 1
+        forgotten = 0
+        for px, py in pts:
+            cx = int(math.floor(px * self._inv_res)) - int(self._lo[0])
+            cy = int(math.floor(py * self._inv_res)) - int(self._lo[1])
+            x0, x1 = max(cx - r_vox, 0), min(cx + r_vox + 1, nx)
+            y0, y1 = max(cy - r_vox, 0), min(cy + r_vox + 1, ny)
+            if x0 >= x1 or y0 >= y1 or z0 >= z1:
+                continue
+            gx = (np.arange(x0, x1) + self._lo[0] + 0.5) * res - px
+            gy = (np.arange(y0, y1) + self._lo[1] + 0.5) * res - py
+            near = (gx[:, None] ** 2 + gy[None, :] ** 2) <= radius_m**2
+            block = self._logodds[x0:x1, y0:y1, z0:z1]
+            hit = (block >= self._threshold) & near[:, :, None]
+            forgotten += int(np.count_nonzero(hit))
+            block[hit] = np.nan
+        if forgotten:
+            self._scan_id += 1
+            reach = np.column_stack([pts, np.zeros(len(pts))])
+            margin = np.array([[radius_m, radius_m, 0.0]])
+            self._mark_changed(np.vstack([reach - margin, reach + margin]))
+        return forgotten
+
     # -- queries -------------------------------------------------------------------------------------
 
     def states_at(self, points: np.ndarray) -> np.ndarray:

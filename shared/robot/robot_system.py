@@ -142,6 +142,7 @@ class RobotSystem:
         self.phase = Phase.START
         self.frames_integrated = 0  # also the sequence number of the last cloud frame
         self.peer_trail_cells_cleared = 0  # memory columns forgotten along peers' trails once placed
+        self.peer_trail_voxels_forgotten = 0  # and the map's occupied voxels there (made unknown)
         self.stalls = self.peeks = self.boxed_in = self.yields = 0
         self.unseen_drops = 0  # goals given up because the way stayed unknown after a peek (see _look_ahead)
         self.waiting_on = ""  # the robot that stops this one's look-ahead right now
@@ -200,8 +201,14 @@ class RobotSystem:
         remembered columns were cleared."""
         xy = np.asarray(trail_own, dtype=np.float64).reshape(-1, 2)
         own = self.neighbours.from_peer(initial_pose_fleet).transform_points(xy)
-        cleared = self.memory.forget_within(own, self.cfg.body.trail_clear_radius_m())
+        radius_m = self.cfg.body.trail_clear_radius_m()
+        cleared = self.memory.forget_within(own, radius_m)
         self.peer_trail_cells_cleared += cleared
+        # The map's occupied voxels there are the body too: a peer seen at its start stayed a wall in the map
+        # after the memory forgot it, and a robot beside it kept to a gap at the wall for 100 s (office, 3
+        # robots, unknown poses, seed 3; registration FINDINGS, session 12).
+        band = (self.cfg.planning.band_lo_m, self.cfg.planning.band_hi_m)
+        self.peer_trail_voxels_forgotten += self.map.forget_occupied_within(own, radius_m, *band)
         return cleared
 
     def forget_neighbour(self, name: str) -> None:
@@ -343,8 +350,11 @@ class RobotSystem:
         if self.phase not in MOVING or direction == 0:
             return False
         p = self.pose
-        wps = self.follower.remaining_waypoints
-        verdict = self.look_ahead.check(p, direction, wps[0] if wps else None, self.neighbours.live(now_s))
+        # The waypoint it drives toward, not one it stands on: a fresh plan begins at the robot's own cell,
+        # which shrank the corridor to nothing for the plan's first tick and restarted the stuck watch at
+        # every replan (a robot faced a blocked waypoint for 60 s: see the registration FINDINGS, session 12).
+        waypoint = self.follower.next_waypoint(p)
+        verdict = self.look_ahead.check(p, direction, waypoint, self.neighbours.live(now_s))
         if verdict.robot is not None:
             self.waiting_on = verdict.robot
             return True
@@ -404,7 +414,12 @@ class RobotSystem:
         """Replan, then give the goal up, when the look-ahead keeps the robot stopped (a yielding robot
         just holds: its hold ends by itself)."""
         held, goal = blocked and self.phase is not Phase.YIELD, self.pursuit.active is not None
-        action = self.stuck_watch.update(now_s, held, bool(self.waiting_on), goal, self.pursuit.last_plan_s)
+        # A replan's route begins by turning toward its first waypoint; that turn is no release (it had reset
+        # the timer every 2-6 s, so a robot faced a blocked waypoint for 60 s: see the registration FINDINGS).
+        turning = self.phase is Phase.FOLLOW and self.follower.mode is Mode.ROTATE
+        action = self.stuck_watch.update(
+            now_s, held, bool(self.waiting_on), goal, self.pursuit.last_plan_s, turning=turning
+        )
         if action is StuckAction.ABANDON:
             self.pursuit.abandon(now_s)
             self._enter(Phase.SELECT)

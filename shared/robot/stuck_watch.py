@@ -32,12 +32,22 @@ class StuckWatch:
         self.held_by_robot_s = 0.0  # of which another robot was in the way
 
     def update(
-        self, now_s: float, held: bool, by_robot: bool, has_goal: bool, last_plan_s: float
+        self,
+        now_s: float,
+        held: bool,
+        by_robot: bool,
+        has_goal: bool,
+        last_plan_s: float,
+        turning: bool = False,
     ) -> StuckAction:
         """Take this step's look-ahead result (``held``; ``by_robot``: another robot holds it up) and return
-        the action: abandon the goal, replan (at most once per ``replan_s`` of planning), or none."""
+        the action: abandon the goal, replan (at most once per ``replan_s`` of planning), or none.
+        ``turning``: the robot turns in place on its way, where the look-ahead has no corridor to check; that
+        tells nothing about the block, so the timer neither starts nor restarts."""
         dt_s = 0.0 if self._last_s is None else max(0.0, now_s - self._last_s)
         self._last_s = now_s
+        if turning:
+            return StuckAction.NONE
         if held:
             self.held_s += dt_s
             self.held_by_robot_s += dt_s if by_robot else 0.0

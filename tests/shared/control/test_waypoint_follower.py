@@ -158,3 +158,17 @@ def test_following_a_route_is_setting_its_path():
     assert f.remaining_waypoints == [(-1.0, 0.0)]
     v, _ = f.update(Pose2D(), DT)
     assert v < 0.0 and f.mode is Mode.BACKWARD
+
+
+def test_the_next_waypoint_is_the_first_beyond_the_tolerance():
+    """A fresh plan starts at the robot's own cell; the waypoint it drives toward is the one after."""
+    f = WaypointFollower()
+    pose = Pose2D(0.0, 0.0, 0.0)
+    assert f.next_waypoint(pose) is None
+    f.set_path([(0.03, 0.0), (1.0, 0.0), (2.0, 0.0)])
+    assert f.next_waypoint(pose) == (1.0, 0.0)
+    assert f.next_waypoint(Pose2D(1.0, 0.05, 0.0)) == (0.03, 0.0)  # in order: the first is still ahead
+    f.set_path([(1.0, 0.0), (2.0, 0.0)])
+    assert f.next_waypoint(Pose2D(1.0, 0.05, 0.0)) == (2.0, 0.0)
+    f.set_path([(2.0, 0.0)])
+    assert f.next_waypoint(Pose2D(2.0, 0.0, 0.0)) is None

@@ -230,3 +230,18 @@ def test_project_2d_equals_the_column_rule_over_states_box():
     assert (want == FREE).any() and (want == OCCUPIED).any() and (want == UNKNOWN).any()
     np.testing.assert_allclose(corner, corner3[:2])
     assert np.array_equal(grid, want)
+
+
+def test_forget_occupied_within_makes_only_nearby_occupied_band_voxels_unknown():
+    m = VoxelMap(0.05)
+    hits = np.array([[1.0, 0.0, 0.3], [1.0, 0.0, 1.2], [1.5, 0.0, 0.3]])
+    for _ in range(3):
+        m.insert_scan(np.array([0.0, 0.0, 0.3]), hits, np.empty((0, 3)))
+    free_pt = np.array([[0.5, 0.0, 0.3]])
+    assert (m.states_at(hits) == OCCUPIED).all() and m.states_at(free_pt)[0] == FREE
+    n = m.forget_occupied_within(np.array([[1.0, 0.0], [np.nan, 0.0]]), 0.2, 0.05, 0.55)
+    assert n == 1
+    assert m.states_at(hits).tolist() == [UNKNOWN, OCCUPIED, OCCUPIED]  # above the band, beyond the radius
+    assert m.states_at(free_pt)[0] == FREE
+    assert m.forget_occupied_within(np.empty((0, 2)), 0.2, 0.05, 0.55) == 0
+    assert VoxelMap(0.05).forget_occupied_within(np.array([[0.0, 0.0]]), 0.2, 0.0, 0.5) == 0

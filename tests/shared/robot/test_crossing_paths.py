@@ -56,8 +56,8 @@ def _closest_approach_m(crossing_deg: float, offset_m: float, settings: LookAhea
             tables[0].report("r1", Pose2D(), poses[1], t)
         cmds = []
         for f, p, table in zip(followers, poses, tables, strict=True):
-            d, wps = f.mode.direction, f.remaining_waypoints
-            blocked = d != 0 and look.check(p, d, wps[0] if wps else None, table.live(t)).robot is not None
+            d = f.mode.direction
+            blocked = d != 0 and look.check(p, d, f.next_waypoint(p), table.live(t)).robot is not None
             back = f.mode is Mode.BACKWARD
             cmds.append(f.update(p, CONTROL_DT_S, blocked_ahead=blocked and not back,
                                  blocked_behind=blocked and back))

@@ -56,3 +56,25 @@ def test_the_robot_forgets_its_memory_along_a_trail_moved_into_its_frame():
     assert cleared > 0 and r.peer_trail_cells_cleared == cleared
     assert not r.memory.obstacle_at(body[:, :2]).any()
     assert r.memory.obstacle_at(wall[:, :2])[0]
+
+
+def test_the_robot_forgets_the_body_in_its_map_too():
+    """The peer's body seen at its start is OCCUPIED in the 3D map as well; along the trail those voxels
+    become unknown again (a wall beside them stays), so the planner no longer keeps around a phantom."""
+    from shared.mapping import OCCUPIED, UNKNOWN
+
+    r = RobotSystem(RobotConfig("r1", Pose2D(), Aabb((-3.0, -3.0, 0.0), (3.0, 3.0, 0.5))), Oens())
+    a = np.linspace(-0.6, 0.6, 24)
+    near_side = [1.0 - 0.19 * np.cos(a), 2.0 + 0.19 * np.sin(a), np.full_like(a, 0.3)]
+    body = np.column_stack(near_side)
+    wall = np.array([[1.0, 2.6, 0.3]])
+    for _ in range(3):
+        r.map.insert_scan(np.array([0.0, 2.0, 0.3]), np.concatenate([body, wall]), np.empty((0, 3)))
+    assert (r.map.states_at(body) == OCCUPIED).all()
+    before = r.map.scan_count
+    r.forget_peer_trail(Pose2D(1.0, 2.0, math.pi), np.array([[0.0, 0.0]]))
+    assert (r.map.states_at(body) == UNKNOWN).all()
+    assert r.map.states_at(wall)[0] == OCCUPIED
+    assert r.peer_trail_voxels_forgotten >= len(np.unique(np.floor(body / 0.05), axis=0))
+    assert r.map.scan_count > before  # a change the incremental consumers see
+    assert len(r.map.changed_blocks_since(before)) > 0

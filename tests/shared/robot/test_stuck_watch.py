@@ -80,3 +80,93 @@ def test_held_up_backing_off_with_no_goal_selects_anew_instead_of_crashing():
         phases.append(r.phase)
     assert phases[0] is Phase.BACKOUT
     assert Phase.BACKOUT not in phases[-5:]  # it gave the blocked back-off up
+
+
+def test_turning_in_place_on_the_way_neither_starts_nor_restarts_the_timer():
+    """A replan's first tick turns toward the first waypoint, with no corridor to check: the robot is still
+    held up, so the goal is given up abandon_s after the hold began; a drive that is free does restart it."""
+    w = watch()
+    assert held(w, 0.0) is StuckAction.NONE
+    for t in (2.0, 4.0, 6.0):
+        assert w.update(t, False, False, True, NEVER, turning=True) is StuckAction.NONE
+        held(w, t + 0.05, last_plan_s=t)
+    assert held(w, ABANDON_S, last_plan_s=6.0) is StuckAction.ABANDON
+    w = watch()
+    held(w, 0.0)
+    w.update(5.0, False, False, True, NEVER)  # drove on, free
+    assert held(w, ABANDON_S) is StuckAction.NONE  # held only since 8.0 s
+    w = watch()
+    assert w.update(0.0, False, False, True, NEVER, turning=True) is StuckAction.NONE
+    assert held(w, 1.0) is StuckAction.NONE
+    assert held(w, 1.0 + ABANDON_S) is StuckAction.ABANDON  # the turn before did not count as held
+
+
+def test_the_robot_tells_the_watch_when_it_turns_in_place_on_its_way():
+    """RobotSystem passes ``turning`` exactly while following a route and turning in place."""
+    from shared.control.waypoint_follower import Mode
+    from shared.geometry import Aabb, Pose2D
+    from shared.robot.robot_system import Phase, RobotConfig, RobotSystem
+    from shared.strategies.oens import Oens
+
+    r = RobotSystem(RobotConfig("r1", Pose2D(), Aabb((-3.0, -3.0, 0.0), (3.0, 3.0, 0.5))), Oens())
+    r.on_odometry(Pose2D())
+    seen: list[bool] = []
+    real = r.stuck_watch.update
+
+    def record(*args, turning=False):
+        seen.append(turning)
+        return real(*args, turning=turning)
+
+    r.stuck_watch.update = record
+    r.phase = Phase.FOLLOW
+    r.follower.set_path([(0.0, 1.0)])  # 90 degrees to the left: the follower turns in place first
+    r.follower.update(r.pose, DT_S)
+    assert r.follower.mode is Mode.ROTATE
+    r._watch_stuck(0.0, False)
+    r.follower.set_path([(1.0, 0.0)])  # straight ahead: it drives
+    r.follower.update(r.pose, DT_S)
+    assert r.follower.mode is Mode.FORWARD
+    r._watch_stuck(DT_S, False)
+    r.phase = Phase.SCAN
+    r.follower.rotate_by(1.0)
+    r.follower.update(r.pose, DT_S)
+    r._watch_stuck(2 * DT_S, False)  # a scan turns too, but it is no route: no block to keep timing
+    assert seen == [True, False, False]
+
+
+def test_replans_that_start_at_the_robot_do_not_restart_the_watch():
+    """A robot faces a wall 0.3 m ahead on a known-free strip; its goal lies beyond. Every replan gives a
+    route that begins at the robot's own cell (within the follower's tolerance), then the waypoint beyond the
+    wall. The look-ahead judges the waypoint it drives toward, so the plan's first tick is no release and the
+    goal is given up abandon_s after the hold began (it used to stand until the 60 s progress watch)."""
+    import numpy as np
+
+    from shared.geometry import Aabb, Pose2D
+    from shared.robot.client_module import GoalSource
+    from shared.robot.goal_pursuit import ActiveGoal
+    from shared.robot.robot_system import Phase, RobotConfig, RobotSystem
+    from shared.strategies.oens import Oens
+    from tests.shared.robot.map_builders import free_box, wall_x
+
+    r = RobotSystem(RobotConfig("r1", Pose2D(), Aabb((-3.0, -3.0, 0.0), (3.0, 3.0, 0.5))), Oens())
+    free_box(r.map, -1.0, 2.0, -0.5, 0.5)
+    wall_x(r.map, 0.3, -0.5, 0.5, from_x=-1.0)
+    route = [(0.03, 0.0), (1.5, 0.0)]  # the plan's first point is the robot's own cell
+
+    def replan(now_s: float):
+        r.pursuit.last_plan_s = now_s
+        r.follower.set_path(route)
+        return None
+
+    r.pursuit.step = lambda now_s, following: replan(now_s)  # the periodic planning step
+    r.pursuit.replan_now = replan  # and the stuck watch's retry
+    r.pursuit.active = ActiveGoal(GoalSource.LOCAL, np.array([1.5, 0.0, 0.0]))
+    r.phase = Phase.FOLLOW
+    r.follower.set_path(route)
+    t = 0.0
+    while t < ABANDON_S + 2.0 and r.pursuit.active is not None:
+        r.on_odometry(Pose2D())
+        r.tick(t, DT_S)
+        t += DT_S
+    assert r.pursuit.active is None  # given up ...
+    assert t <= ABANDON_S + 0.5  # ... abandon_s after the hold began
