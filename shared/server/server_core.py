@@ -157,6 +157,7 @@ class ServerCore:
         unknown = cfg.initial_poses is InitialPoses.UNKNOWN
         self.registrar: Registrar | None = Registrar(cfg.registrar, stopwatch) if unknown else None
         self.rebuilds = 0
+        self.body_voxels_forgotten = 0  # merged-map voxels of robots seen before they were placed
         self.goal_source = cfg.goal_source or coordinator.goal_source
         wants_grid = (coordinator.uses_context or self.goal_source is GoalSource.VIEWPOINTS
                       or cfg.done_check_min_gain_voxels is not None)
@@ -406,6 +407,7 @@ class ServerCore:
             if rec is not None:
                 rec.T_root_robot, rec.placed = maps.T_root, True
                 self.pending.extend(maps.frames)
+                self.forget_body_along(maps.T_root, maps.path)
         for n in ev.withdrawn:
             rec = self.robots.get(n)
             if rec is not None:
@@ -413,6 +415,19 @@ class ServerCore:
                 self.manual_root.pop(n, None)
         if ev.withdrawn:
             self.rebuild_map()
+
+    def forget_body_along(self, T_root_robot: Pose2D, path_own: list[tuple[float, float, float]]) -> int:
+        """A robot just placed was no wall: the others' frames merged while it was unplaced hold its body.
+        Make the merged map's occupied voxels along its path (``(s, x, y)`` own frame) unknown, within the
+        body's trail radius and height; return how many (counted in ``body_voxels_forgotten``)."""
+        if not path_own:
+            return 0
+        xy = T_root_robot.transform_points(np.asarray(path_own, dtype=np.float64)[:, 1:3])
+        body = self.cfg.body
+        n = self.map.forget_occupied_within(xy, body.trail_clear_radius_m(), self.map.z_min_m,
+                                            body.filter_height_m())
+        self.body_voxels_forgotten += n
+        return n
 
     def rebuild_map(self) -> None:
         """Rebuild the merged map from the kept frames of the placed robots (after a withdrawal)."""

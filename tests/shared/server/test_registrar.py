@@ -82,6 +82,34 @@ def test_unknown_robot_gets_no_goal_until_placed_then_is_placed_accurately() -> 
     assert not any(o is not None and o.done for o in outs[:int(maps.accepted_at_s)])  # never done unplaced
 
 
+def test_the_joiners_body_seen_before_it_was_placed_leaves_the_merged_map() -> None:
+    """The root's first frames see the joiner's body at its start (nobody can cut it out: the joiner is not
+    placed). Once the joiner is placed, its body is forgotten along its path; the root's walls stay."""
+    from shared.mapping import OCCUPIED, UNKNOWN
+
+    core = _server()
+    a = np.linspace(-1.0, 1.0, 30)
+    jx, jy = TRUTH.x, TRUTH.y  # the joiner's start, root frame
+    toward = math.atan2(-jy, -jx)  # toward the root's start
+    side = [jx + 0.18 * np.cos(toward + a), jy + 0.18 * np.sin(toward + a), np.full_like(a, 0.2)]
+    body = np.column_stack(side)
+    eye = np.array([jx + 1.5 * math.cos(toward), jy + 1.5 * math.sin(toward), 0.3])  # 1.5 m off, facing it
+    seen = [CloudFrame("r1", 1000 + k, 0.05 * k, eye, body, np.zeros((0, 3)), Pose2D()) for k in range(3)]
+    core.on_state("r1", ROOT, Pose2D(), 0.0, "exploring", frame_known=True)
+    core.on_state("r2", Pose2D(), Pose2D(), 0.0, "exploring", frame_known=False)
+    for f in seen:
+        core.on_cloud(f)
+    core.cycle(0.0)
+    assert (core.map.states_at(body) == OCCUPIED).mean() > 0.9
+    frames = {"r1": _frames("r1", ROOT, 80, 1), "r2": _frames("r2", JOINER, 80, 2)}
+    _feed(core, frames, 1.0, 20)
+    assert core.registrar.robots["r2"].state is MergeState.MERGED
+    assert core.body_voxels_forgotten > 0
+    assert (core.map.states_at(body) == UNKNOWN).all()
+    walls = np.vstack([f.transformed(Pose2D()).hits for f in frames["r1"][:20]])
+    assert (core.map.states_at(walls) == OCCUPIED).mean() > 0.5  # the root's walls are still walls
+
+
 def test_wrong_transform_is_withdrawn_the_map_rebuilt_and_the_robot_registered_again() -> None:
     core = _server()
     frames = {"r1": _frames("r1", ROOT, 120, 3), "r2": _frames("r2", JOINER, 120, 4)}
