@@ -380,6 +380,19 @@ class Registrar:
         """Return the placed robots' transforms (own frame to root frame)."""
         return {n: r.T_root for n, r in sorted(self.robots.items()) if r.placed}
 
+    def placed_at(self, stamp_s: float, exclude: str) -> list[tuple[float, float]] | None:
+        """Return the root-frame positions of the placed robots but ``exclude`` at sim time ``stamp_s`` (from
+        the poses their frames carried), None when one has no frame within ``same_time_s`` of it."""
+        out = []
+        for n, T in self.placements().items():
+            if n == exclude:
+                continue
+            at, ok = self._positions_at(self.robots[n], np.array([stamp_s]))
+            if not ok[0]:
+                return None
+            out.append(T.transform_point(float(at[0, 0]), float(at[0, 1])))
+        return out
+
     def sighting_pairs(self, rec: RobotMaps, placed: Mapping[str, Pose2D] | None = None
                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Return the point pairs (``rec``'s own frame, root frame) of the sightings between ``rec`` and the

@@ -309,8 +309,12 @@ class ServerCore:
         if rec is None or not rec.placed:
             return
         f = frame.transformed(rec.T_root_robot)
-        others = [(r.pose_root.x, r.pose_root.y) for r in self.robots.values()
-                  if r.name != frame.robot and r.placed]
+        # Where the others stood when the frame was taken: a backlog merged at a late placement, or a
+        # rebuild, holds frames from long ago (their current poses only for known poses, merged at once).
+        others = None if self.registrar is None else self.registrar.placed_at(frame.stamp_s, frame.robot)
+        if others is None:
+            others = [(r.pose_root.x, r.pose_root.y) for r in self.robots.values()
+                      if r.name != frame.robot and r.placed]
         hits, free_ends = split_robot_hits(
             f.origin, f.hits, others, self.cfg.body.filter_radius_m(), self.cfg.body.filter_height_m()
         )

@@ -110,6 +110,35 @@ def test_the_joiners_body_seen_before_it_was_placed_leaves_the_merged_map() -> N
     assert (core.map.states_at(walls) == OCCUPIED).mean() > 0.5  # the root's walls are still walls
 
 
+def test_a_late_backlog_cuts_the_others_where_they_stood_when_it_was_taken() -> None:
+    """The joiner is placed late; its first frame saw the root's body where the root stood then (1.0, 0)
+    while the root now stands 2 m away: that body is cut out when the backlog is merged, a wall is not."""
+    from shared.mapping import OCCUPIED
+
+    core = _server()
+    empty = np.zeros((0, 3))
+    core.on_state("r1", ROOT, Pose2D(), 0.0, "exploring", frame_known=True)
+    core.on_state("r2", Pose2D(), Pose2D(), 0.0, "exploring", frame_known=False)
+    for k in range(31):  # the root drives from (1, 0) to (4, 0) along x, a frame every 0.1 s
+        x = 1.0 + 0.1 * k
+        origin = np.array([x, 0.0, 0.3])
+        core.on_cloud(CloudFrame("r1", k, 0.1 * k, origin, empty, empty, Pose2D(x, 0.0, 0.0)))
+    a = np.linspace(-1.0, 1.0, 20)
+    body = np.column_stack([1.0 - 0.18 * np.cos(a), 0.18 * np.sin(a), np.full_like(a, 0.2)])  # its west side
+    wall = np.array([[-0.5, 1.0, 0.2], [-0.5, 1.05, 0.2]])
+    hits = np.vstack([body, wall])
+    seen = CloudFrame("r2", 0, 0.0, np.array([0.0, 0.0, 0.3]), hits, empty, Pose2D())  # joiner frame = root
+    core.on_cloud(seen)
+    maps, rec = core.registrar.robots["r2"], core.robots["r2"]
+    maps.T_root, maps.state = Pose2D(), MergeState.MERGED  # placed as the registrar would, at the truth
+    rec.T_root_robot, rec.placed = Pose2D(), True
+    core.on_state("r1", ROOT, Pose2D(4.0, 0.0, 0.0), 3.0, "exploring", frame_known=True)
+    core.pending.clear()
+    core.merge_frame(seen)
+    assert not (core.map.states_at(body) == OCCUPIED).any()
+    assert (core.map.states_at(wall) == OCCUPIED).all()
+
+
 def test_wrong_transform_is_withdrawn_the_map_rebuilt_and_the_robot_registered_again() -> None:
     core = _server()
     frames = {"r1": _frames("r1", ROOT, 120, 3), "r2": _frames("r2", JOINER, 120, 4)}
