@@ -87,13 +87,19 @@ class ServiceShell:
         msg = decode_or_count(msg_cls, sample, self.rejects)
         if msg is None:
             return
-        keyed = robot_name_from_key(sample.key)
-        named = getattr(msg, "robot", None)
-        if keyed is not None and named is not None and keyed != named:
-            # A robot may speak only for itself: robot/r1/cloud must not carry r2's frame.
-            self.rejects.record(sample.key, "robot name does not match key", f"{named!r} on {sample.key}")
+        if refused_for_another(sample.key, msg, self.rejects):
             return
         self.inbox.append((kind, msg))
+
+
+def refused_for_another(key: str, msg: object, rejects) -> bool:
+    """A robot may speak only for itself (robot/r1/cloud must not carry r2's frame): count and return True
+    when ``msg`` names another robot than its ``key`` does."""
+    keyed, named = robot_name_from_key(key), getattr(msg, "robot", None)
+    if keyed is not None and named is not None and keyed != named:
+        rejects.record(key, "robot name does not match key", f"{named!r} on {key}")
+        return True
+    return False
 
 
 class FaultBarrier:

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import msgpack
 import numpy as np
 
+from services.common import refused_for_another
 from shared.bus.base import Bus, BusClosedError, Handle, Sample
 from shared.bus.keys import Keys
 from shared.geometry import Pose2D
@@ -116,7 +117,7 @@ class FleetView:
 
         def on_sample(sample: Sample) -> None:
             msg = decode_or_count(cls, sample, self.rejects)
-            if msg is not None:
+            if msg is not None and not refused_for_another(sample.key, msg, self.rejects):
                 with self._lock:
                     handler(sample.key, msg)
 

@@ -111,6 +111,15 @@ def test_bad_messages_are_counted_not_raised(net):
     assert view.robot_names() == [] and view.metrics() is None
 
 
+def test_a_state_naming_another_robot_than_its_key_is_refused_and_counted(net):
+    """robot/r2/state must not carry r1's state (found by the decoder fuzz: the dashboard took it)."""
+    view, bus = net
+    bus.put(f"{P}/robot/r2/state", state("r1", R1_START, (0.0, 0.0, 0.0)))
+    assert view.rejects.total == 1 and view.robot_names() == []
+    bus.put(f"{P}/robot/r1/state", state("r1", R1_START, (0.0, 0.0, 0.0)))
+    assert view.rejects.total == 1 and view.robot_names() == ["r1"]
+
+
 def test_boundary_corners_are_in_the_root_frame(net):
     view, bus = net
     bus.put(f"{P}/robot/r1/state", state("r1", R1_START, (0.0, 0.0, 0.0)))
