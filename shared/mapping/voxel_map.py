@@ -75,6 +75,42 @@ class OccupancyParams:
         return np.float32(logodds(self.occupancy_threshold))
 
 
+def _cut_at_range(origin: np.ndarray, points: np.ndarray, max_range_m: float | None) -> np.ndarray:
+    """Return the points pulled in to at most ``max_range_m`` from the origin (the part rays can touch)."""
+    if max_range_m is None or points.shape[0] == 0:
+        return points
+    offsets = points - origin
+    dist = np.linalg.norm(offsets, axis=1)
+    scale = np.minimum(1.0, max_range_m / np.maximum(dist, 1e-12))
+    return origin + offsets * scale[:, None]
+
+
+def _forget_occupied_in_discs(
+    logodds: np.ndarray, lo: np.ndarray, res: float, pts: np.ndarray, radius_m: float, z: tuple[int, int],
+    threshold: np.float32,
+) -> int:
+    """Set to NaN (unknown) the voxels at or above ``threshold`` in grid z range ``z`` of the columns whose
+    centre lies within ``radius_m`` of any (N, 2) point; ``lo`` is grid voxel [0, 0, 0]'s global index.
+    Return how many."""
+    nx, ny, _ = logodds.shape
+    r_vox = int(math.ceil(radius_m / res)) + 1
+    forgotten = 0
+    for px, py in pts:
+        cx, cy = int(math.floor(px / res)) - int(lo[0]), int(math.floor(py / res)) - int(lo[1])
+        x0, x1 = max(cx - r_vox, 0), min(cx + r_vox + 1, nx)
+        y0, y1 = max(cy - r_vox, 0), min(cy + r_vox + 1, ny)
+        if x0 >= x1 or y0 >= y1:
+            continue
+        gx = (np.arange(x0, x1) + lo[0] + 0.5) * res - px
+        gy = (np.arange(y0, y1) + lo[1] + 0.5) * res - py
+        near = (gx[:, None] ** 2 + gy[None, :] ** 2) <= radius_m**2
+        block = logodds[x0:x1, y0:y1, z[0]:z[1]]
+        hit = (block >= threshold) & near[:, :, None]
+        forgotten += int(np.count_nonzero(hit))
+        block[hit] = np.nan
+    return forgotten
+
+
 class VoxelMap:
     """Occupancy voxels (float32 log-odds, NaN = unknown) over a grid that grows in x and y."""
 
@@ -119,7 +155,8 @@ class VoxelMap:
         ends = _as_octomap_coords(max_range_ends).reshape(-1, 3)
         if hits.shape[0] + ends.shape[0] == 0:
             return
-        reach = [origin[None, :], self._cut_at_max_range(origin, hits), self._cut_at_max_range(origin, ends)]
+        reach = [origin[None, :], _cut_at_range(origin, hits, self.max_range_m),
+                 _cut_at_range(origin, ends, self.max_range_m)]
         reach = np.vstack(reach)
         self._grow_to_cover(reach)
         self._scan_id += 1
@@ -138,15 +175,6 @@ class VoxelMap:
             max_range,
             self._model,
         )
-
-    def _cut_at_max_range(self, origin: np.ndarray, points: np.ndarray) -> np.ndarray:
-        """Return the points pulled in to at most max_range_m from the origin (the part rays can touch)."""
-        if self.max_range_m is None or points.shape[0] == 0:
-            return points
-        offsets = points - origin
-        dist = np.linalg.norm(offsets, axis=1)
-        scale = np.minimum(1.0, self.max_range_m / np.maximum(dist, 1e-12))
-        return origin + offsets * scale[:, None]
 
     def _grow_to_cover(self, points: np.ndarray) -> None:
         """Enlarge the grid in x and y, in whole aligned chunks, so that it contains all the points."""
@@ -209,34 +237,18 @@ class VoxelMap:
         took for a wall was that body); count it as a change like a scan's. Return how many were forgotten."""
         pts = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
         pts = pts[np.isfinite(pts).all(axis=1)]
-        nx, ny, nz = self._logodds.shape
-        if pts.shape[0] == 0 or nx == 0 or radius_m <= 0.0:
+        if pts.shape[0] == 0 or self._logodds.shape[0] == 0 or radius_m <= 0.0:
             return 0
-        res = self.resolution_m
         iz = np.floor(np.array([z_lo_m, z_hi_m]) * self._inv_res + _INDEX_EPS).astype(np.int64) - self._lo[2]
-        z0, z1 = max(int(iz[0]), 0), min(int(iz[1]) + 1, nz)
-        r_vox = int(math.ceil(radius_m * self._inv_res)) + 1
-        forgotten = 0
-        for px, py in pts:
-            cx = int(math.floor(px * self._inv_res)) - int(self._lo[0])
-            cy = int(math.floor(py * self._inv_res)) - int(self._lo[1])
-            x0, x1 = max(cx - r_vox, 0), min(cx + r_vox + 1, nx)
-            y0, y1 = max(cy - r_vox, 0), min(cy + r_vox + 1, ny)
-            if x0 >= x1 or y0 >= y1 or z0 >= z1:
-                continue
-            gx = (np.arange(x0, x1) + self._lo[0] + 0.5) * res - px
-            gy = (np.arange(y0, y1) + self._lo[1] + 0.5) * res - py
-            near = (gx[:, None] ** 2 + gy[None, :] ** 2) <= radius_m**2
-            block = self._logodds[x0:x1, y0:y1, z0:z1]
-            hit = (block >= self._threshold) & near[:, :, None]
-            forgotten += int(np.count_nonzero(hit))
-            block[hit] = np.nan
-        if forgotten:
+        z = (max(int(iz[0]), 0), min(int(iz[1]) + 1, self._logodds.shape[2]))
+        n = _forget_occupied_in_discs(self._logodds, self._lo, self.resolution_m, pts, radius_m, z,
+                                      self._threshold)
+        if n:
             self._scan_id += 1
             reach = np.column_stack([pts, np.zeros(len(pts))])
             margin = np.array([[radius_m, radius_m, 0.0]])
             self._mark_changed(np.vstack([reach - margin, reach + margin]))
-        return forgotten
+        return n
 
     # -- queries -------------------------------------------------------------------------------------
 
