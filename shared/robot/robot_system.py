@@ -414,8 +414,8 @@ class RobotSystem:
         """Replan, then give the goal up, when the look-ahead keeps the robot stopped (a yielding robot
         just holds: its hold ends by itself)."""
         held, goal = blocked and self.phase is not Phase.YIELD, self.pursuit.active is not None
-        # A replan's route begins by turning toward its first waypoint; that turn is no release (it had reset
-        # the timer every 2-6 s, so a robot faced a blocked waypoint for 60 s: see the registration FINDINGS).
+        # Turning in place on the way tells nothing about the block (the look-ahead checks no corridor then),
+        # so it is no release of the hold either.
         turning = self.phase is Phase.FOLLOW and self.follower.mode is Mode.ROTATE
         action = self.stuck_watch.update(
             now_s, held, bool(self.waiting_on), goal, self.pursuit.last_plan_s, turning=turning
