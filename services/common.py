@@ -92,7 +92,7 @@ class ServiceShell:
         self.inbox.append((kind, msg))
 
 
-def refused_for_another(key: str, msg: object, rejects) -> bool:
+def refused_for_another(key: str, msg: object, rejects: RejectCounter) -> bool:
     """A robot may speak only for itself (robot/r1/cloud must not carry r2's frame): count and return True
     when ``msg`` names another robot than its ``key`` does."""
     keyed, named = robot_name_from_key(key), getattr(msg, "robot", None)

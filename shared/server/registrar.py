@@ -136,6 +136,29 @@ class RegistrarSettings:
     joint_min_frames: int = 10
 
 
+class PathLog:
+    """A robot's (sim s, x, y) own-frame positions, one per frame, append-only; read as an array without a
+    copy (the merge looks positions up for every frame, and a list converted each time grew with the run)."""
+
+    def __init__(self) -> None:
+        self._buf = np.zeros((64, 3))
+        self._n = 0
+
+    def append(self, stamp_s: float, x: float, y: float) -> None:
+        """Add one position, doubling the buffer when it is full."""
+        if self._n == len(self._buf):
+            self._buf = np.concatenate([self._buf, np.zeros_like(self._buf)])
+        self._buf[self._n] = (stamp_s, x, y)
+        self._n += 1
+
+    def array(self) -> np.ndarray:
+        """Return the (N, 3) positions so far (a view: read it, do not keep it past the next append)."""
+        return self._buf[: self._n]
+
+    def __len__(self) -> int:
+        return self._n
+
+
 @dataclass
 class RobotMaps:
     """What the registrar keeps of one robot: frames, band cells and viewpoints (own frame), its state."""
@@ -154,7 +177,7 @@ class RobotMaps:
     last_check_s: float = -math.inf
     last_verdict: str = ""
     candidate: Pose2D | None = None  # a verified registration waiting for a confirming one
-    path: list[tuple[float, float, float]] = field(default_factory=list)  # (sim s, x, y) own frame, per frame
+    path: PathLog = field(default_factory=PathLog)  # (sim s, x, y) own frame, per frame
     sightings: deque = field(default_factory=deque)  # (sim s, x, y) own frame: robot-sized bodies it saw
     frames_dropped: int = 0
     _cells: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
@@ -266,7 +289,7 @@ class Registrar:
             rec.frames_dropped += 1  # counted: a rebuild would miss it
         else:
             rec.frames.append(frame)
-        rec.path.append((float(frame.stamp_s), float(frame.pose.x), float(frame.pose.y)))
+        rec.path.append(float(frame.stamp_s), float(frame.pose.x), float(frame.pose.y))
         if rec.map is None:
             rec.map = VoxelMap(resolution_m=self.s.registration.cell_m)
         rec.map.insert_scan(np.asarray(frame.origin, dtype=float), frame.hits, frame.ends)
@@ -437,7 +460,7 @@ class Registrar:
         """Return ``rec``'s own positions nearest to ``stamps`` and which lie within ``same_time_s``."""
         if not rec.path or not len(stamps):
             return np.zeros((len(stamps), 2)), np.zeros(len(stamps), dtype=bool)
-        path = np.asarray(rec.path)
+        path = rec.path.array()
         j = np.clip(np.searchsorted(path[:, 0], stamps), 1, max(len(path) - 1, 1))
         if len(path) == 1:
             j = np.zeros(len(stamps), dtype=int)
@@ -569,7 +592,7 @@ class Registrar:
         if not rec.path:
             return ""
         placed = self.placements() if placed is None else placed
-        mine = np.asarray(rec.path)
+        mine = rec.path.array()
         mine_xy = transform_xy(T_root, mine[:, 1:])
         for n, T_other in sorted(placed.items()):
             other = self.robots.get(n)

@@ -411,7 +411,7 @@ class ServerCore:
             if rec is not None:
                 rec.T_root_robot, rec.placed = maps.T_root, True
                 self.pending.extend(maps.frames)
-                self.forget_body_along(maps.T_root, maps.path)
+                self.forget_body_along(maps.T_root, maps.path.array())
         for n in ev.withdrawn:
             rec = self.robots.get(n)
             if rec is not None:
@@ -420,13 +420,13 @@ class ServerCore:
         if ev.withdrawn:
             self.rebuild_map()
 
-    def forget_body_along(self, T_root_robot: Pose2D, path_own: list[tuple[float, float, float]]) -> int:
+    def forget_body_along(self, T_root_robot: Pose2D, path_own: np.ndarray) -> int:
         """A robot just placed was no wall: the others' frames merged while it was unplaced hold its body.
-        Make the merged map's occupied voxels along its path (``(s, x, y)`` own frame) unknown, within the
-        body's trail radius and height; return how many (counted in ``body_voxels_forgotten``)."""
-        if not path_own:
+        Make the merged map's occupied voxels along its path ((N, 3) ``(s, x, y)`` own frame) unknown, within
+        the body's trail radius and height; return how many (counted in ``body_voxels_forgotten``)."""
+        if not len(path_own):
             return 0
-        xy = T_root_robot.transform_points(np.asarray(path_own, dtype=np.float64)[:, 1:3])
+        xy = T_root_robot.transform_points(path_own[:, 1:3])
         body = self.cfg.body
         n = self.map.forget_occupied_within(xy, body.trail_clear_radius_m(), self.map.z_min_m,
                                             body.filter_height_m())

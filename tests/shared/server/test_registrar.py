@@ -13,7 +13,7 @@ from shared.geometry import Aabb, Pose2D
 from shared.merging import CloudFrame
 from shared.registration.planar import Registration, Verdict, fit_at, pose_distance
 from shared.registration.sighting import SightingSettings
-from shared.server.registrar import MergeState, Registrar, RegistrarSettings
+from shared.server.registrar import MergeState, PathLog, Registrar, RegistrarSettings
 from shared.server.server_core import InitialPoses, ServerConfig, ServerCore
 from tests.shared.registration.scenes import corridor_scene, office_scene, twin_rooms_scene
 
@@ -394,3 +394,14 @@ def test_robots_in_a_row_are_not_taken_for_each_other() -> None:
         reg.step(t)
         check_placements()
     assert reg.robots["r2"].placed and reg.robots["r3"].placed, reg.status()
+
+
+def test_a_path_log_keeps_every_position_in_order_as_it_grows() -> None:
+    log = PathLog()
+    assert len(log) == 0 and log.array().shape == (0, 3)
+    for k in range(200):  # past the first buffer's 64 rows, twice
+        log.append(0.1 * k, float(k), -float(k))
+    a = log.array()
+    assert len(log) == 200 and a.shape == (200, 3)
+    np.testing.assert_allclose(a[:, 0], 0.1 * np.arange(200))
+    np.testing.assert_allclose(a[:, 1:], np.column_stack([np.arange(200), -np.arange(200)]))
