@@ -22,7 +22,7 @@ from shared.planning.grid import (
     distance_to_mask_m,
     nearest_free_cell,
 )
-from shared.planning.path_simplify import cells_to_waypoints, shortcut_path, simplify_path
+from shared.planning.path_simplify import cells_to_waypoints, line_is_clear, shortcut_path, simplify_path
 from shared.planning.projection import project_band
 from shared.robot.obstacle_memory import ObstacleMemory
 from shared.robot.safety import SweptArea
@@ -50,6 +50,13 @@ class PlanningSettings:
     # seen bulges up to its radius beyond the cells that were hit (soak, cluttered-hall: 0.15 m). 0 = off,
     # the default until a soak has run with it (it changes every strategy's paths).
     unseen_side_m: float = 0.0
+    # Route hysteresis on a periodic replan to the same goal: the route being followed is kept while it is
+    # still clear, with the other robots' discs this much smaller, unless the new route is shorter by
+    # route_switch_gain_m. Without it a robot beside a neighbour whose disc just closed or opened a gap took
+    # the short way and the long way round by turns, turning in place at every replan and driving nowhere
+    # for 80 s (office, 3 robots, seed 3; registration FINDINGS, session 13).
+    route_keep_slack_m: float = 0.1
+    route_switch_gain_m: float = 0.5
 
     def __post_init__(self) -> None:
         if self.body.radius_m <= 0 or self.band_hi_m <= self.band_lo_m:
@@ -74,6 +81,7 @@ class PlanResult:
     failure: PlanFailure | None = None
     escape: tuple[float, float] | None = None  # where to back out to when the start cell is blocked
     blocked_by_robots: bool = False
+    kept: bool = False  # the route being followed, kept (see PlanningSettings.route_keep_slack_m)
 
     @property
     def reason(self) -> str:
@@ -122,11 +130,33 @@ class PlanningModule:
         neighbours: list[tuple[float, float]] = (),
         memory: ObstacleMemory | None = None,
         swept: SweptArea | None = None,
+        current: list[tuple[float, float]] | None = None,
     ) -> PlanResult:
-        """Plan from ``start_xy`` to the free cell nearest ``goal_xy`` (Algorithm 5, lines 5-15)."""
+        """Plan from ``start_xy`` to the free cell nearest ``goal_xy`` (Algorithm 5, lines 5-15); given the
+        ``current`` route's remaining waypoints to the same goal, keep it while it is still clear and the
+        new route is not shorter by ``route_switch_gain_m`` (the result is then ``kept``)."""
         grid = self.grid(vmap, boundary, [start_xy, goal_xy], memory, swept)
         static = self.blocked(grid, [])
-        return self._plan_on(grid, static, start_xy, goal_xy, list(neighbours))
+        result = self._plan_on(grid, static, start_xy, goal_xy, list(neighbours))
+        if current and result.waypoints is not None and self._keeps(grid, static, start_xy, current, result,
+                                                                    list(neighbours)):
+            return PlanResult(list(current), target=result.target, kept=True)
+        return result
+
+    def _keeps(self, grid, static, start_xy, current, new: PlanResult, neighbours) -> bool:
+        """Return True when the current route is clear of the static mask and of the other robots' discs
+        (made smaller by the slack), and the new route is not shorter by the switch gain."""
+        s = self.settings
+        radius_m = max(0.0, s.neighbour_radius_m - s.route_keep_slack_m) + s.body.radius_m
+        mask = mark_discs(static.copy(), grid, neighbours, radius_m)
+        cells = [grid.world_to_cell(*start_xy)] + [grid.world_to_cell(*w) for w in current]
+        if not all(grid.in_bounds(*c) for c in cells):
+            return False
+        mask[cells[0]] = False  # the robot stands where it stands
+        if not all(line_is_clear(mask, a, b) for a, b in zip(cells[:-1], cells[1:], strict=True)):
+            return False
+        old_m = polyline_length_m([start_xy, *current])
+        return polyline_length_m([start_xy, *new.waypoints]) > old_m - s.route_switch_gain_m
 
     def _plan_on(self, grid, static, start_xy, goal_xy, neighbours) -> PlanResult:
         """Plan on the projected grid: escape a blocked start, snap the goal, A*, prune the path."""
@@ -172,6 +202,12 @@ class PlanningModule:
             by_robots = cells is not None and bool(neighbours)
         clearance = d_static if mask is static else distance_to_mask_m(mask, grid.resolution_m)
         return cells, mask, clearance, by_robots
+
+
+def polyline_length_m(points: list[tuple[float, float]]) -> float:
+    """Return the length of the polyline through ``points``, in metres."""
+    xy = np.asarray(points, dtype=float).reshape(-1, 2)
+    return float(np.hypot(*np.diff(xy, axis=0).T).sum())
 
 
 def mark_discs(

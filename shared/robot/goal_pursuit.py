@@ -68,6 +68,7 @@ class GoalPursuit:
         self._last_reconsider_s = -math.inf
         self.unreachable_reports: list[np.ndarray] = []
         self.finished_goals = 0
+        self.routes_kept = 0  # periodic replans that kept the route being followed (route hysteresis)
 
     def context(self, now_s: float) -> ExplorationContext:
         """Return what the strategy may look at now."""
@@ -80,21 +81,26 @@ class GoalPursuit:
 
         return ExplorationContext(m.vmap, pose, m.boundary, self.unreachable, now_s, self.rng, plan_grid)
 
-    def step(self, now_s: float, following: bool) -> Outcome:
+    def step(
+        self, now_s: float, following: bool, current: list[tuple[float, float]] | None = None
+    ) -> Outcome:
         """Run one planning step (the multiplexer's goal, else the strategy's); ``following``: the robot
-        is in its FOLLOW phase. Raises RobotBoxedInError when the robot's own cell is boxed in."""
+        is in its FOLLOW phase, with the ``current`` route's remaining waypoints (kept on a replan to the same
+        goal while still good). Raises RobotBoxedInError when the robot's own cell is boxed in."""
         self.last_plan_s = now_s
+        current = current if following else None
         source, goal = self.client.multiplex(now_s)
         if source is not GoalSource.LOCAL:
-            return self._pursue_external(now_s, source, goal, following)
+            return self._pursue_external(now_s, source, goal, following, current)
         if self.client.server_alive(now_s):
             self._drop_local_if_any()
             return (Phase.DONE if self.client.server_done else Phase.WAIT), None
-        return self._pursue_local(now_s)
+        return self._pursue_local(now_s, current)
 
-    def replan(self, now_s: float) -> Outcome:
-        """Plan to the active goal again; give it up (and select anew) when there is no path."""
-        route = self._route_to_active(now_s)
+    def replan(self, now_s: float, current: list[tuple[float, float]] | None = None) -> Outcome:
+        """Plan to the active goal again, keeping the ``current`` route while it is still good; give the
+        goal up (and select anew) when there is no path."""
+        route = self._route_to_active(now_s, current)
         if route is not None:
             return route
         a, self.active = self.active, None
@@ -152,13 +158,13 @@ class GoalPursuit:
             self.active = None
 
     def _pursue_external(
-        self, now_s: float, source: GoalSource, goal: np.ndarray, following: bool
+        self, now_s: float, source: GoalSource, goal: np.ndarray, following: bool, current=None
     ) -> Outcome:
         """Keep following the same manual or server goal, else plan to the new one (reporting it if there
         is no path)."""
         a = self.active
         if a is not None and a.source is source and np.allclose(a.goal, goal) and following:
-            return self.replan(now_s)
+            return self.replan(now_s, current)
         yaw = self.client.server_goal_yaw_rad if source is GoalSource.SERVER else None
         self.active = ActiveGoal(source, np.asarray(goal, dtype=float), yaw_rad=yaw)
         route = self._route_to_active(now_s)
@@ -168,7 +174,7 @@ class GoalPursuit:
         self.active = None
         return Phase.WAIT, None
 
-    def _pursue_local(self, now_s: float) -> Outcome:
+    def _pursue_local(self, now_s: float, current: list[tuple[float, float]] | None = None) -> Outcome:
         """Keep the strategy's goal while it is still useful, else try its candidates, best first."""
         ctx = self.context(now_s)
         if self.active is not None and self.active.source is GoalSource.LOCAL:
@@ -177,7 +183,7 @@ class GoalPursuit:
                 if not self.strategy.still_useful(self.active.goal, ctx):
                     self.active = None
             if self.active is not None:
-                return self.replan(now_s)
+                return self.replan(now_s, current)
         self.active = None
         for goal in self.strategy.candidates(ctx)[: self.max_goal_tries]:
             goal = np.asarray(goal, dtype=float)
@@ -190,14 +196,18 @@ class GoalPursuit:
             self.active = None
         return (Phase.DONE if len(self.strategy.candidates(ctx)) == 0 else Phase.SELECT), None
 
-    def _route_to_active(self, now_s: float) -> Outcome:
-        """Return the route to the active goal (or the back-out from a blocked start), None with no path.
+    def _route_to_active(self, now_s: float, current: list[tuple[float, float]] | None = None) -> Outcome:
+        """Return the route to the active goal (or the back-out from a blocked start), None with no path;
+        (FOLLOW, None) when the ``current`` route is kept.
 
         Raises RobotBoxedInError when the robot's own cell is blocked with no free cell nearby: that is no
         fault of the goal, which must not be marked unreachable."""
         p = self.fusion.fused()
         goal = (self.active.goal[0], self.active.goal[1])
-        result = self.maps.plan((p.x, p.y), goal, self.neighbours.xy(now_s))
+        result = self.maps.plan((p.x, p.y), goal, self.neighbours.xy(now_s), current)
+        if result.kept:
+            self.routes_kept += 1
+            return Phase.FOLLOW, None  # the follower keeps its task
         if result.escape is not None:
             target, behind = back_out_move(p, result.escape, self.min_escape_m)
             return Phase.BACKOUT, Route([target], reverse=behind)

@@ -311,7 +311,8 @@ class RobotSystem:
     def _plan_step_safely(self, now_s: float) -> None:
         """Run a planning step; when the robot is boxed in, turn a full scan to refresh its map instead."""
         try:
-            outcome = self.pursuit.step(now_s, following=self.phase is Phase.FOLLOW)
+            following = self.phase is Phase.FOLLOW
+            outcome = self.pursuit.step(now_s, following, self.follower.remaining_waypoints)
         except RobotBoxedInError:
             self.boxed_in += 1
             self._enter(Phase.SCAN)

@@ -238,3 +238,60 @@ def test_settings_are_validated():
         PlanningSettings(body=RobotBody(radius_m=0.0))
     with pytest.raises(ValueError):
         PlanningSettings(band_lo_m=0.5, band_hi_m=0.4)
+
+
+# --- route hysteresis: a periodic replan keeps the route being followed while it is still good -----------
+
+AT_THE_WALLS_END = (2.2, 0.8)  # a robot standing by the wall's upper end, beside the upper way round
+
+
+def side_of(waypoints) -> float:
+    """Return +1 for a route past the wall's upper end, -1 for one past its lower end."""
+    return float(np.sign(np.mean([w[1] for w in waypoints])))
+
+
+def test_a_route_a_neighbour_only_grazes_is_kept():
+    vmap = room_with_wall()
+    pm = PlanningModule(PlanningSettings(route_keep_slack_m=0.25))  # clear of the cells' rounding either way
+    start, goal = (1.0, 0.0), (3.0, 0.0)
+    current = pm.plan(vmap, ROOM, start, goal).waypoints
+    fresh = pm.plan(vmap, ROOM, start, goal, [AT_THE_WALLS_END])
+    assert side_of(fresh.waypoints) == -side_of(current)  # the full disc closes the upper way
+    kept = pm.plan(vmap, ROOM, start, goal, [AT_THE_WALLS_END], current=current)
+    assert kept.kept
+    assert kept.waypoints == current
+    assert kept.target == pytest.approx(fresh.target)
+    assert not PlanningModule(PlanningSettings(route_keep_slack_m=0.0)).plan(
+        vmap, ROOM, start, goal, [AT_THE_WALLS_END], current=current
+    ).kept  # no slack: the full disc decides
+
+
+def test_a_route_through_a_neighbour_is_replaced():
+    vmap, pm = room_with_wall(), PlanningModule()
+    start, goal = (1.0, 0.0), (3.0, 0.0)
+    current = pm.plan(vmap, ROOM, start, goal).waypoints
+    r = pm.plan(vmap, ROOM, start, goal, [current[1]], current=current)  # a robot on the route's first bend
+    assert not r.kept
+    assert side_of(r.waypoints) == -side_of(current)
+
+
+def test_a_route_into_a_new_obstacle_is_replaced():
+    vmap, pm = room_with_wall(), PlanningModule()
+    start, goal = (1.0, 0.0), (3.0, 0.0)
+    current = pm.plan(vmap, ROOM, start, goal).waypoints
+    wall_x(vmap, 2.02, 0.8, 1.5, from_x=0.0)  # the upper gap is seen closed
+    r = pm.plan(vmap, ROOM, start, goal, current=current)
+    assert not r.kept
+    assert side_of(r.waypoints) == -side_of(current)
+
+
+def test_only_a_route_shorter_by_the_switch_gain_replaces_a_clear_one():
+    vmap, pm = room_with_wall(), PlanningModule()
+    start, goal = (1.0, 0.0), (3.0, 0.0)
+    other_side = [(x, -y) for x, y in pm.plan(vmap, ROOM, start, goal).waypoints]  # as long, and clear
+    assert pm.plan(vmap, ROOM, start, goal, current=other_side).kept
+    detour = [(0.2, -1.2), *other_side]  # clear, but ~1.6 m longer
+    r = pm.plan(vmap, ROOM, start, goal, current=detour)
+    assert not r.kept
+    no_gain = PlanningModule(PlanningSettings(route_switch_gain_m=10.0))
+    assert no_gain.plan(vmap, ROOM, start, goal, current=detour).kept

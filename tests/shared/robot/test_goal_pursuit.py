@@ -143,3 +143,20 @@ def test_abandon_gives_the_goal_up():
     assert p.active is None and len(s.unreachable_told) == 1
     p.abandon(2.0)  # nothing left to give up
     assert len(s.unreachable_told) == 1
+
+
+def test_a_periodic_replan_keeps_the_route_being_followed_and_the_stuck_watchs_does_not():
+    p = pursuit(room(wall=False), Listed([]))
+    p.client.on_goals(0.0, {"r1": (3.0, 1.0, 0.3)}, [], False)
+    _, route = p.step(0.0, following=False)
+    detour = [(0.5, -1.0), (3.0, -1.0), *route.waypoints]  # clear, and 3 m longer than a new plan
+    p.client.on_goals(1.0, {"r1": (3.0, 1.0, 0.3)}, [], False)
+    with_detour = PlanningModule(PlanningSettings(route_switch_gain_m=10.0))
+    p.maps.planner = with_detour
+    assert p.step(1.0, following=True, current=detour) == (Phase.FOLLOW, None)
+    assert p.routes_kept == 1
+    phase, fresh = p.replan_now(2.0)  # held up: the stuck watch wants a fresh route, not the kept one
+    assert phase is Phase.FOLLOW and fresh.waypoints[0] != detour[0]
+    p.maps.planner = PlanningModule()
+    _, shorter = p.step(3.0, following=True, current=detour)  # the default gain: the shorter route wins
+    assert shorter.waypoints != detour and p.routes_kept == 1

@@ -47,7 +47,7 @@ def test_a_wedged_robot_with_a_goal_backs_out_the_way_it_came_and_says_so():
     stall watch backs it off and drops the goal, again and again; after a minute the progress watch
     gives up on the place: it backs out along its trail, counted once."""
     r = RobotSystem(RobotConfig("r1", Pose2D(), Aabb((-5.0, -5.0, 0.0), (5.0, 5.0, 0.5))), Oens())
-    r.pursuit.step = lambda now_s, following: None  # the goal stays (a planning step that changes nothing)
+    r.pursuit.step = lambda now_s, following, current=None: None  # the goal stays: the step changes nothing
     t = 0.0
     for k in range(21):  # the way in
         r.on_odometry(Pose2D(0.1 * k, 0.0, 0.0))

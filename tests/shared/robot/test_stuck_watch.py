@@ -158,7 +158,7 @@ def test_replans_that_start_at_the_robot_do_not_restart_the_watch():
         r.follower.set_path(route)
         return None
 
-    r.pursuit.step = lambda now_s, following: replan(now_s)  # the periodic planning step
+    r.pursuit.step = lambda now_s, following, current=None: replan(now_s)  # the periodic planning step
     r.pursuit.replan_now = replan  # and the stuck watch's retry
     r.pursuit.active = ActiveGoal(GoalSource.LOCAL, np.array([1.5, 0.0, 0.0]))
     r.phase = Phase.FOLLOW
