@@ -93,7 +93,10 @@ class GoalPursuit:
         if source is not GoalSource.LOCAL:
             return self._pursue_external(now_s, source, goal, following, current)
         if self.client.server_alive(now_s):
-            self._drop_local_if_any()
+            # No goal for this robot from a live server: whatever it pursued was given to another robot or
+            # is done, so it keeps none (a stale server goal was reported as this robot's, and its neighbours
+            # predicted its way there, while it stood still: office, 3 robots, seed 3, session 12).
+            self.active = None
             return (Phase.DONE if self.client.server_done else Phase.WAIT), None
         return self._pursue_local(now_s, current)
 
@@ -152,10 +155,6 @@ class GoalPursuit:
     def _give_up_external(self, goal: np.ndarray) -> None:
         self.unreachable_reports.append(goal)
         self.client.reject(goal)
-
-    def _drop_local_if_any(self) -> None:
-        if self.active is not None and self.active.source is GoalSource.LOCAL:
-            self.active = None
 
     def _pursue_external(
         self, now_s: float, source: GoalSource, goal: np.ndarray, following: bool, current=None

@@ -160,3 +160,14 @@ def test_a_periodic_replan_keeps_the_route_being_followed_and_the_stuck_watchs_d
     p.maps.planner = PlanningModule()
     _, shorter = p.step(3.0, following=True, current=detour)  # the default gain: the shorter route wins
     assert shorter.waypoints != detour and p.routes_kept == 1
+
+
+def test_a_server_goal_given_to_another_robot_is_kept_no_longer():
+    p = pursuit(room(), Listed([(1.5, 1.0, 0.3)]))
+    p.client.on_goals(0.0, {"r1": (1.5, -1.0, 0.3)}, [], False)
+    phase, _ = p.step(0.0, following=False)
+    assert phase is Phase.FOLLOW and p.active.source is GoalSource.SERVER
+    p.client.on_goals(1.0, {"r2": (1.5, -1.0, 0.3)}, [], False)  # the server gave it to r2
+    assert p.step(1.0, following=True) == (Phase.WAIT, None)
+    assert p.active is None  # it reports no goal while it waits
+    assert p.take_unreachable_reports() == []  # and none is reported unreachable
