@@ -2,9 +2,11 @@
 
 A robot whose look-ahead is stopped by another robot says so in its state message (``waiting_on``). The
 robot it waits on yields: it drives to the nearest spot clear of the waiting robot's predicted path, holds
-there until that robot has passed, and then takes up its own goal again. When two robots wait on each other,
-the one whose name sorts first has the right of way, so exactly one of them yields. Neither marks its goal
-unreachable: a robot in the way is no fault of the goal.
+there until that robot has passed, and then takes up its own goal again. With no such spot on its own side
+(a dead end), it makes way past the waiting robot. When two robots wait on each other, a robot without a goal
+(one making way, or idle) has the right of way over one with a goal, which can back off; otherwise the one
+whose name sorts first has it; so exactly one of them yields. Neither marks its goal unreachable: a robot in
+the way is no fault of the goal.
 """
 
 from __future__ import annotations
@@ -31,12 +33,20 @@ class RightOfWaySettings:
     hold_max_s: float = 12.0
 
 
-def must_yield(me: str, my_waiting_on: str, other: str, other_waiting_on: str) -> bool:
-    """Return True when ``me`` must make way for ``other``: ``other`` waits on ``me``, and unless the wait is
-    mutual with ``me`` first in name order."""
+def must_yield(
+    me: str, my_waiting_on: str, other: str, other_waiting_on: str, me_has_goal: bool = True,
+    other_has_goal: bool = True,
+) -> bool:
+    """Return True when ``me`` must make way for ``other``: ``other`` waits on ``me``, unless the wait is
+    mutual and ``me`` has the right of way: the one of the two without a goal has it (it is making way
+    itself, e.g. out of a dead end that the other wants to enter), else the first in name order."""
     if other_waiting_on != me:
         return False
-    return not (my_waiting_on == other and me < other)
+    if my_waiting_on != other:
+        return True
+    if me_has_goal != other_has_goal:
+        return me_has_goal
+    return not me < other
 
 
 def polyline_points(points: list[tuple[float, float]], step_m: float, horizon_m: float) -> np.ndarray:

@@ -336,7 +336,7 @@ class RobotSystem:
             return True
         if self.phase in (Phase.START, Phase.SCAN, Phase.BACKOUT, Phase.TURN):
             return False
-        asked = self.yielder.asked_by(now_s, self.waiting_on)
+        asked = self.yielder.asked_by(now_s, self.waiting_on, self.pursuit.active is not None)
         if asked is None:
             return False
         self.yields += 1

@@ -1,6 +1,7 @@
 """Making way for another robot (the right of way of right_of_way.py, carried out): when a robot has waited
-on this one long enough, this one drives to the nearest spot clear of that robot's predicted path, holds it
-until the robot has passed, and looks for a better spot if it still waits."""
+on this one long enough, this one drives to the nearest spot clear of that robot's predicted path (past that
+robot when there is none on this side), holds it until the robot has passed, and looks for a better spot if
+it still waits."""
 
 from __future__ import annotations
 
@@ -51,14 +52,17 @@ class Yielder:
         self.maps = maps
         self.neighbours = neighbours
         self.current: Yielding | None = None
+        self.spots_past = 0  # yields that made way past the other robot (no spot on this side)
 
-    def asked_by(self, now_s: float, my_waiting_on: str) -> tuple[str, Neighbour] | None:
+    def asked_by(
+        self, now_s: float, my_waiting_on: str, have_goal: bool = True
+    ) -> tuple[str, Neighbour] | None:
         """Return the first live robot (by name) that has waited on this one for ``yield_after_s`` and
-        has the right of way, None if there is none."""
+        has the right of way (``have_goal``: this robot pursues a goal), None if there is none."""
         for name, n in self.neighbours.live(now_s):
             if n.waiting_since_s is None or now_s - n.waiting_since_s < self.settings.yield_after_s:
                 continue
-            if must_yield(self.me, my_waiting_on, name, n.waiting_on):
+            if must_yield(self.me, my_waiting_on, name, n.waiting_on, have_goal, n.goal_xy is not None):
                 return name, n
         return None
 
@@ -71,7 +75,16 @@ class Yielder:
         others = self.neighbours.xy(now_s)
         grid = self.maps.grid([(p.x, p.y), n.xy])
         blocked = self.maps.blocked(grid, others)
-        spot = yield_spot(grid, blocked, (p.x, p.y), n.xy, self.predicted_path(n), self.settings)
+        path = self.predicted_path(n)
+        spot = yield_spot(grid, blocked, (p.x, p.y), n.xy, path, self.settings)
+        if spot is None:
+            # No room on this side (a dead end that the other robot wants to enter): make way past it.
+            # Meeting it, this robot waits on it too, and that robot, which has a goal, backs off
+            # (must_yield). Office, 3 robots, seed 3: an idle robot in a pocket stayed put for 50 s, and the
+            # robot that wanted in waited on it until it gave its goal up, three times.
+            past = self.maps.blocked(grid, [xy for xy in others if xy != n.xy])
+            spot = yield_spot(grid, past, (p.x, p.y), n.xy, path, self.settings)
+            self.spots_past += spot is not None
         self.current = Yielding(name, now_s if since_s is None else since_s, now_s)
         if spot is None:
             return None

@@ -25,6 +25,12 @@ def test_in_a_mutual_wait_the_first_name_keeps_the_right_of_way():
     assert not must_yield("r1", "r2", "r2", "r1")
 
 
+def test_in_a_mutual_wait_a_robot_without_a_goal_keeps_the_right_of_way():
+    assert must_yield("r1", "r2", "r2", "r1", me_has_goal=True, other_has_goal=False)
+    assert not must_yield("r2", "r1", "r1", "r2", me_has_goal=False, other_has_goal=True)
+    assert not must_yield("r1", "r2", "r2", "r1", me_has_goal=False, other_has_goal=False)  # names decide
+
+
 def test_a_robot_with_the_right_of_way_still_yields_when_it_waits_on_someone_else():
     assert must_yield("r1", "r3", "r2", "r1")
 

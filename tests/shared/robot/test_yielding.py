@@ -66,9 +66,19 @@ def test_in_a_mutual_wait_the_robot_with_the_right_of_way_is_not_asked():
     waits_on_me(table, 0.0, 2.0)
     assert y.asked_by(2.0, OTHER)[0] == OTHER  # r2 waits on r1 too, but r1 sorts first: r2 yields
     me_first = Yielder("r0", ROW, RES, y.maps, NeighbourTable("r0", Pose2D(), TIMEOUT_S))
-    me_first.neighbours.report(OTHER, Pose2D(), Pose2D(*OTHER_XY, 0.0), 0.0, None, "r0")
-    me_first.neighbours.report(OTHER, Pose2D(), Pose2D(*OTHER_XY, 0.0), 2.0, None, "r0")
+    me_first.neighbours.report(OTHER, Pose2D(), Pose2D(*OTHER_XY, 0.0), 0.0, (7.5, 0.5), "r0")
+    me_first.neighbours.report(OTHER, Pose2D(), Pose2D(*OTHER_XY, 0.0), 2.0, (7.5, 0.5), "r0")
     assert me_first.asked_by(2.0, OTHER) is None  # r0 waits on r1 too, and r0 sorts first
+
+
+def test_in_a_mutual_wait_a_robot_without_a_goal_has_the_right_of_way():
+    """An idle robot making way out of a dead end meets the robot that wants in: that one backs off."""
+    maps = yielder(corridor(alcove=True))[0].maps
+    y = Yielder("r0", ROW, RES, maps, NeighbourTable("r0", Pose2D(), TIMEOUT_S))
+    for t in (0.0, 2.0):
+        y.neighbours.report(OTHER, Pose2D(), Pose2D(*OTHER_XY, 0.0), t, None, "r0")  # r1: no goal
+    assert y.asked_by(2.0, OTHER, have_goal=True)[0] == OTHER  # r0 sorts first but has a goal: r0 yields
+    assert y.asked_by(2.0, OTHER, have_goal=False) is None  # neither has one: name order, r0 first
 
 
 # ---- where to ----------------------------------------------------------------------------------------
@@ -91,12 +101,21 @@ def test_it_drives_backwards_to_a_spot_behind_it():
     assert route.reverse  # the alcove lies behind
 
 
-def test_with_no_room_it_stays_put_but_yields():
-    """The corridor ends within the other robot's 4 m path horizon: no spot is clear of its way."""
+def test_in_a_dead_end_it_makes_way_past_the_other_robot():
+    """The corridor ends within the other robot's 4 m path horizon: no spot on this side is clear of its way,
+    so the spot lies past that robot (which backs off when they meet: see must_yield)."""
     y, table = yielder(corridor(alcove=False, length_m=6.0))
     waits_on_me(table, 0.0, 2.0)
+    route = y.begin(2.0, OTHER, table.get(OTHER), Pose2D(*ME_XY, np.pi))
+    assert route is not None and y.spots_past == 1
+    assert route.waypoints[-1][0] <= OTHER_XY[0] - ROW.clear_of_robot_m + RES
+
+
+def test_with_no_room_either_side_it_stays_put_but_yields():
+    y, table = yielder(corridor(alcove=False, length_m=5.0))
+    waits_on_me(table, 0.0, 2.0, xy=(0.6, 0.5))  # its way runs the corridor's whole length
     assert y.begin(2.0, OTHER, table.get(OTHER), Pose2D(*ME_XY, np.pi)) is None
-    assert y.current is not None
+    assert y.current is not None and y.spots_past == 0
 
 
 def test_the_predicted_path_runs_ahead_of_the_robot_and_along_its_plan():
