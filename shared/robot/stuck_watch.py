@@ -84,18 +84,27 @@ class ProgressWatch:
     def __init__(self, settings: ProgressSettings = ProgressSettings()) -> None:
         self.settings = settings
         self._anchor: tuple[float, float, float] | None = None  # (time, x, y) where the window began
+        self._paused_since_s: float | None = None  # when the robot last stopped working, standing still
         self.trail: deque[tuple[float, float]] = deque(maxlen=settings.trail_points)
 
     def update(self, now_s: float, x: float, y: float, working: bool) -> bool:
         """Take this step's position; ``working``: the robot has goals left (not done, not told to wait).
-        Return True once it has stayed within ``min_move_m`` for ``window_s`` while working."""
+        Return True once it has stayed within ``min_move_m`` for ``window_s`` of working time. Time not
+        working is left out of the window, but does not restart it: a robot wedged in a gap that the server
+        sent no goal for a few seconds now and then stayed there for 110 s (office, 3 robots, seed 3)."""
         s = self.settings
         if not self.trail or math.hypot(x - self.trail[-1][0], y - self.trail[-1][1]) >= s.trail_step_m:
             self.trail.append((x, y))
         a = self._anchor
-        if not working or a is None or math.hypot(x - a[1], y - a[2]) > s.min_move_m:
-            self._anchor = (now_s, x, y)
+        if a is None or math.hypot(x - a[1], y - a[2]) > s.min_move_m:
+            self._anchor, self._paused_since_s = (now_s, x, y), None
             return False
+        if not working:
+            self._paused_since_s = now_s if self._paused_since_s is None else self._paused_since_s
+            return False
+        if self._paused_since_s is not None:  # the pause is not counted
+            a = self._anchor = (a[0] + now_s - self._paused_since_s, a[1], a[2])
+            self._paused_since_s = None
         if now_s - a[0] >= s.window_s:
             self._anchor = (now_s, x, y)
             return True

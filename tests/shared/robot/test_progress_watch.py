@@ -33,6 +33,13 @@ def test_moving_or_having_nothing_to_do_is_fine():
     assert not any(idle.update(k * DT, 0.0, 0.0, False) for k in range(int(70 / DT)))
 
 
+def test_waiting_now_and_then_neither_counts_nor_restarts_the_window():
+    watch = ProgressWatch()
+    working = [t < 40.0 or t >= 60.0 for t in (k * DT for k in range(int(100 / DT)))]  # waits 20 s at 40 s
+    hits = [k * DT for k, w in enumerate(working) if watch.update(k * DT, 0.0, 0.0, w)]
+    assert len(hits) == 1 and abs(hits[0] - (WINDOW_S + 20.0)) < 2 * DT  # 60 s of working time
+
+
 def test_the_way_back_retraces_the_trail_for_a_metre():
     watch = ProgressWatch()
     for k in range(31):  # drove 3 m along +x
