@@ -364,14 +364,22 @@ class RobotSystem:
                 if self.strategy.drops_unseen_way_at_once and self.pursuit.active is not None:
                     self._drop_unseen_way(now_s)
                 return True  # looked from here just now: wait; the stuck watch replans or gives up
-            # Step back to look; with no known-free way back (e.g. at the start) there is nothing to wait for.
+            # Step back to look. With no known-free way to step to, it goes on only in the sensor's dead zone
+            # round its start, where nothing could have been seen yet; elsewhere it waits (the stuck watch
+            # replans, then gives the goal up): office, 3 robots, seed 1, a robot in the pocket behind a
+            # cabinet drove on into an unknown corridor and hit the cabinet's corner.
             route = self.peek.move(now_s, p)
             if route is None:
-                return False
+                return not self._in_start_dead_zone(p)
             self.peeks += 1
             self._enter(Phase.YIELD if self.phase is Phase.YIELD else Phase.BACKOUT, route)
             return True
         return verdict.state is Corridor.BLOCKED
+
+    def _in_start_dead_zone(self, p: Pose2D) -> bool:
+        """Return True within the depth sensor's minimum range (plus the body) of the start, the own frame's
+        origin: the floor there was never in view."""
+        return math.hypot(p.x, p.y) <= self.cfg.sensor.min_range_m + self.cfg.body.radius_m
 
     def _drop_unseen_way(self, now_s: float) -> None:
         """The way ahead stayed unknown after a peek from here: give the goal up and select another now

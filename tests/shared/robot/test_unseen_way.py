@@ -66,3 +66,26 @@ def test_other_robots_hold_the_goal_and_wait_for_the_stuck_watch():
     v, _w = s.tick(NOW_S, DT_S)
     assert v == pytest.approx(0.0)
     assert s.unseen_drops == 0 and s.pursuit.active is not None and s.phase is Phase.FOLLOW
+
+
+def _setting_off_with_nothing_known(at: Pose2D) -> RobotSystem:
+    """Return a robot at ``at`` (its own frame: the start is the origin) that sets off toward GOAL on a map
+    with nothing known, so that no peek is possible."""
+    s = RobotSystem(RobotConfig("r1", Pose2D(), ROOM, scan_at_start=False), OneGoal())
+    s.fusion.on_odometry(at)
+    s.pursuit.active = ActiveGoal(GoalSource.LOCAL, np.array(GOAL), target=GOAL[:2])
+    s.follower.follow(Route([GOAL[:2]]))
+    s.phase = Phase.FOLLOW
+    s.pursuit.last_plan_s = NOW_S
+    s.tick(NOW_S - DT_S, DT_S)
+    assert s.peek.move(NOW_S, at) is None  # no known-free way to look from
+    return s
+
+
+def test_with_no_way_to_look_from_it_goes_on_only_in_the_dead_zone_round_its_start():
+    at_start = _setting_off_with_nothing_known(Pose2D(0.2, 0.0, 0.0))
+    assert at_start.tick(NOW_S, DT_S)[0] > 0.0  # nothing near the start could have been seen yet
+    away = _setting_off_with_nothing_known(Pose2D(1.5, 0.0, 0.0))
+    for k in range(3):
+        assert away.tick(NOW_S + k * DT_S, DT_S)[0] == pytest.approx(0.0)  # it waits: the stuck watch acts
+    assert away.phase is Phase.FOLLOW and away.pursuit.active is not None
