@@ -50,13 +50,14 @@ class PlanningSettings:
     # seen bulges up to its radius beyond the cells that were hit (soak, cluttered-hall: 0.15 m). 0 = off,
     # the default until a soak has run with it (it changes every strategy's paths).
     unseen_side_m: float = 0.0
-    # Route hysteresis on a periodic replan to the same goal: the route being followed is kept while it is
-    # still clear, with the other robots' discs this much smaller, unless the new route is shorter by
-    # route_switch_gain_m. Without it a robot beside a neighbour whose disc just closed or opened a gap took
-    # the short way and the long way round by turns, turning in place at every replan and driving nowhere
-    # for 80 s (office, 3 robots, seed 3; registration FINDINGS, session 13).
+    # Route hysteresis on a periodic replan to the same goal, for the other robots' discs only: a route that
+    # a disc has just closed is kept while it is clear of discs this much smaller (and of the map), unless
+    # the new route is shorter. Without it a robot beside a neighbour whose disc closed and opened a gap by
+    # turns took the short way and the long way round by turns, turning in place at every replan and driving
+    # nowhere for 80 s (office, 3 robots, seed 3; registration FINDINGS, session 13). A route no disc closes
+    # is replaced by the new plan as before: a hysteresis on length too (0.5 m, tried first) made the
+    # 1-robot runs slower (explore-lite 80.8 -> 92.8 s, oens 187.4 -> 192.8 s, thesis-single, 5 seeds).
     route_keep_slack_m: float = 0.1
-    route_switch_gain_m: float = 0.5
 
     def __post_init__(self) -> None:
         if self.body.radius_m <= 0 or self.band_hi_m <= self.band_lo_m:
@@ -133,8 +134,8 @@ class PlanningModule:
         current: list[tuple[float, float]] | None = None,
     ) -> PlanResult:
         """Plan from ``start_xy`` to the free cell nearest ``goal_xy`` (Algorithm 5, lines 5-15); given the
-        ``current`` route's remaining waypoints to the same goal, keep it while it is still clear and the
-        new route is not shorter by ``route_switch_gain_m`` (the result is then ``kept``)."""
+        ``current`` route's remaining waypoints to the same goal, keep it when only another robot's disc
+        closes it, by less than ``route_keep_slack_m``, and the new route is not shorter (``kept``)."""
         grid = self.grid(vmap, boundary, [start_xy, goal_xy], memory, swept)
         static = self.blocked(grid, [])
         result = self._plan_on(grid, static, start_xy, goal_xy, list(neighbours))
@@ -144,19 +145,23 @@ class PlanningModule:
         return result
 
     def _keeps(self, grid, static, start_xy, current, new: PlanResult, neighbours) -> bool:
-        """Return True when the current route is clear of the static mask and of the other robots' discs
-        (made smaller by the slack), and the new route is not shorter by the switch gain."""
+        """Return True when the other robots' full discs close the current route but discs smaller by the
+        slack do not (nor does the map), and the new route is not shorter."""
         s = self.settings
-        radius_m = max(0.0, s.neighbour_radius_m - s.route_keep_slack_m) + s.body.radius_m
-        mask = mark_discs(static.copy(), grid, neighbours, radius_m)
         cells = [grid.world_to_cell(*start_xy)] + [grid.world_to_cell(*w) for w in current]
-        if not all(grid.in_bounds(*c) for c in cells):
+        if not neighbours or not all(grid.in_bounds(*c) for c in cells):
             return False
-        mask[cells[0]] = False  # the robot stands where it stands
-        if not all(line_is_clear(mask, a, b) for a, b in zip(cells[:-1], cells[1:], strict=True)):
+
+        def clear(radius_m: float) -> bool:
+            mask = mark_discs(static.copy(), grid, neighbours, radius_m)
+            mask[cells[0]] = False  # the robot stands where it stands
+            return all(line_is_clear(mask, a, b) for a, b in zip(cells[:-1], cells[1:], strict=True))
+
+        full_m = s.neighbour_radius_m + s.body.radius_m  # as the search marks them
+        smaller_m = max(0.0, s.neighbour_radius_m - s.route_keep_slack_m) + s.body.radius_m
+        if clear(full_m) or not clear(smaller_m):
             return False
-        old_m = polyline_length_m([start_xy, *current])
-        return polyline_length_m([start_xy, *new.waypoints]) > old_m - s.route_switch_gain_m
+        return polyline_length_m([start_xy, *new.waypoints]) >= polyline_length_m([start_xy, *current])
 
     def _plan_on(self, grid, static, start_xy, goal_xy, neighbours) -> PlanResult:
         """Plan on the projected grid: escape a blocked start, snap the goal, A*, prune the path."""

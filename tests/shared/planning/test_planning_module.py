@@ -285,13 +285,23 @@ def test_a_route_into_a_new_obstacle_is_replaced():
     assert side_of(r.waypoints) == -side_of(current)
 
 
-def test_only_a_route_shorter_by_the_switch_gain_replaces_a_clear_one():
+def test_a_route_no_disc_closes_is_replaced_by_the_new_plan():
+    """Without robots in the way the replan behaves as without the hysteresis: the new plan is taken."""
     vmap, pm = room_with_wall(), PlanningModule()
     start, goal = (1.0, 0.0), (3.0, 0.0)
-    other_side = [(x, -y) for x, y in pm.plan(vmap, ROOM, start, goal).waypoints]  # as long, and clear
-    assert pm.plan(vmap, ROOM, start, goal, current=other_side).kept
-    detour = [(0.2, -1.2), *other_side]  # clear, but ~1.6 m longer
-    r = pm.plan(vmap, ROOM, start, goal, current=detour)
-    assert not r.kept
-    no_gain = PlanningModule(PlanningSettings(route_switch_gain_m=10.0))
-    assert no_gain.plan(vmap, ROOM, start, goal, current=detour).kept
+    fresh = pm.plan(vmap, ROOM, start, goal)
+    other_side = [(x, -y) for x, y in fresh.waypoints]  # as long, and clear
+    r = pm.plan(vmap, ROOM, start, goal, current=other_side)
+    assert not r.kept and r.waypoints == fresh.waypoints
+    far = [(3.5, 3.5)]  # a robot nowhere near either way
+    assert not pm.plan(vmap, ROOM, start, goal, far, current=other_side).kept
+
+
+def test_a_grazed_route_is_replaced_when_the_new_one_is_shorter():
+    vmap = room_with_wall()
+    pm = PlanningModule(PlanningSettings(route_keep_slack_m=0.25))
+    start, goal = (1.0, 0.0), (3.0, 0.0)
+    grazed = pm.plan(vmap, ROOM, start, goal).waypoints
+    longer = [(0.2, 1.2), *grazed]  # the same way past the robot, after a detour
+    assert pm.plan(vmap, ROOM, start, goal, [AT_THE_WALLS_END], current=grazed).kept
+    assert not pm.plan(vmap, ROOM, start, goal, [AT_THE_WALLS_END], current=longer).kept

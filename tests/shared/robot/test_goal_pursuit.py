@@ -11,7 +11,7 @@ from shared.control.pose_fusion import PoseFusion
 from shared.exploration.goal_set import GoalSet
 from shared.geometry import Aabb, Pose2D
 from shared.mapping.voxel_map import VoxelMap
-from shared.planning.planning_module import PlanningModule, PlanningSettings
+from shared.planning.planning_module import PlanningModule, PlanningSettings, PlanResult
 from shared.robot.client_module import ClientModule, GoalSource
 from shared.robot.goal_pursuit import GoalPursuit, RobotBoxedInError
 from shared.robot.map_planner import MapPlanner
@@ -145,21 +145,25 @@ def test_abandon_gives_the_goal_up():
     assert len(s.unreachable_told) == 1
 
 
-def test_a_periodic_replan_keeps_the_route_being_followed_and_the_stuck_watchs_does_not():
+def test_a_periodic_replan_offers_the_route_being_followed_and_the_stuck_watchs_does_not():
     p = pursuit(room(wall=False), Listed([]))
     p.client.on_goals(0.0, {"r1": (3.0, 1.0, 0.3)}, [], False)
     _, route = p.step(0.0, following=False)
-    detour = [(0.5, -1.0), (3.0, -1.0), *route.waypoints]  # clear, and 3 m longer than a new plan
-    p.client.on_goals(1.0, {"r1": (3.0, 1.0, 0.3)}, [], False)
-    with_detour = PlanningModule(PlanningSettings(route_switch_gain_m=10.0))
-    p.maps.planner = with_detour
-    assert p.step(1.0, following=True, current=detour) == (Phase.FOLLOW, None)
-    assert p.routes_kept == 1
-    phase, fresh = p.replan_now(2.0)  # held up: the stuck watch wants a fresh route, not the kept one
-    assert phase is Phase.FOLLOW and fresh.waypoints[0] != detour[0]
-    p.maps.planner = PlanningModule()
-    _, shorter = p.step(3.0, following=True, current=detour)  # the default gain: the shorter route wins
-    assert shorter.waypoints != detour and p.routes_kept == 1
+    offered = []
+    real_plan = p.maps.plan
+
+    def plan(start, goal, others, current=None):  # the planner keeps whatever it is offered
+        offered.append(current)
+        r = real_plan(start, goal, others)
+        return PlanResult(current, target=r.target, kept=True) if current else r
+
+    p.maps.plan = plan
+    assert p.step(1.0, following=True, current=route.waypoints) == (Phase.FOLLOW, None)  # it goes on
+    assert offered == [route.waypoints] and p.routes_kept == 1
+    phase, fresh = p.replan_now(2.0)  # held up: the stuck watch wants a fresh route
+    assert offered[-1] is None and phase is Phase.FOLLOW and fresh is not None and p.routes_kept == 1
+    p.step(3.0, following=False, current=route.waypoints)  # not following: nothing to keep
+    assert offered[-1] is None
 
 
 def test_a_server_goal_given_to_another_robot_is_kept_no_longer():
