@@ -137,10 +137,10 @@ class PlanningModule:
         ``current`` route's remaining waypoints to the same goal, keep it when only another robot's disc
         closes it, by less than ``route_keep_slack_m``, and the new route is not shorter (``kept``)."""
         grid = self.grid(vmap, boundary, [start_xy, goal_xy], memory, swept)
-        static = self.blocked(grid, [])
-        result = self._plan_on(grid, static, start_xy, goal_xy, list(neighbours))
-        if current and result.waypoints is not None and self._keeps(grid, static, start_xy, current, result,
-                                                                    list(neighbours)):
+        static, others = self.blocked(grid, []), list(neighbours)
+        result = self._plan_on(grid, static, start_xy, goal_xy, others)
+        keep = current and result.waypoints is not None
+        if keep and self._keeps(grid, static, start_xy, current, result, others):
             return PlanResult(list(current), target=result.target, kept=True)
         return result
 
