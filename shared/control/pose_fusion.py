@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import enum
 import math
 
 from shared.geometry import Pose2D, wrap_angle
@@ -11,17 +12,33 @@ from shared.geometry import Pose2D, wrap_angle
 MAX_POSE_PROPAGATION_S = 0.25
 
 
+class FusionMode(enum.Enum):
+    """How the correction from the latest SLAM pose is applied to the odometry after it."""
+
+    # fused = C ∘ odometry, C = SLAM ∘ odometry⁻¹ (a rigid transform): the odometry's motion since the fix is
+    # turned by the yaw correction. The default: the yaw correction grows with the distance driven (wheel
+    # odometry drifts 0.005 rad/m in the sim), and the componentwise sum then moves the robot the wrong way
+    # between fixes, 12.5 cm off at 2 Hz SLAM after ~100 m (office, 3 robots, seed 2; registration FINDINGS,
+    # session 14), which carved obstacles free and put a robot into a cylinder.
+    RIGID = "rigid"
+    # fused = odometry + Δ, Δ = SLAM − odometry, componentwise: the thesis's arithmetic as written. It equals
+    # RIGID while the yaw correction is 0.
+    COMPONENTWISE = "componentwise"
+
+
 class PoseFusion:
-    """Fused pose = odometry + Δ, with Δ = SLAM − odometry taken whenever a SLAM pose arrives.
+    """Fused pose = odometry corrected by the latest SLAM pose (see FusionMode).
 
     This is the planar form of the thesis's 6-DoF algorithm: for a ground robot z, roll and pitch are
-    constant, so their Δ stays 0 and only x, y and yaw are tracked. The arithmetic is componentwise, as in
-    the thesis (Δ is not rotated); yaw differences and sums are wrapped to [-pi, pi).
+    constant, so only x, y and yaw are tracked; yaw differences and sums are wrapped to [-pi, pi). At the
+    instant of a SLAM fix both modes give the SLAM pose.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, mode: FusionMode = FusionMode.RIGID) -> None:
+        self.mode = mode
         self._odom = Pose2D()
         self._delta = Pose2D()
+        self._correction = Pose2D()  # C = SLAM ∘ odometry⁻¹ at the last fix (RIGID)
         self._odom_stamp_s: float | None = None  # None: unstamped odometry, frames use the latest pose
         self._twist = (0.0, 0.0)  # the odometry's measured (v m/s, ω rad/s)
         self.propagation_capped = 0  # frames whose stamp lay further than MAX_POSE_PROPAGATION_S away
@@ -33,7 +50,7 @@ class PoseFusion:
 
     @property
     def delta(self) -> Pose2D:
-        """Return the current correction Δ (x, y, yaw)."""
+        """Return the componentwise difference Δ = SLAM − odometry at the last fix (x, y, yaw)."""
         return self._delta
 
     def on_odometry(
@@ -45,13 +62,14 @@ class PoseFusion:
         self._twist = (v_mps, w_radps)
 
     def on_slam(self, pose: Pose2D) -> None:
-        """Take a SLAM pose: Δ ← SLAM − latest odometry (Algorithm 6, lines 4-9)."""
+        """Take a SLAM pose: Δ ← SLAM − latest odometry (Algorithm 6, lines 4-9), C ← SLAM ∘ odometry⁻¹."""
         self._delta = Pose2D(
             pose.x - self._odom.x, pose.y - self._odom.y, wrap_angle(pose.yaw - self._odom.yaw)
         )
+        self._correction = pose.compose(self._odom.inverse())
 
     def fused(self) -> Pose2D:
-        """Return odometry + Δ (Algorithm 6, lines 10-15)."""
+        """Return the corrected odometry (Algorithm 6, lines 10-15)."""
         return self._plus_delta(self._odom)
 
     def fused_at(self, stamp_s: float) -> Pose2D:
@@ -69,6 +87,9 @@ class PoseFusion:
         return self._plus_delta(_propagate(self._odom, *self._twist, dt))
 
     def _plus_delta(self, o: Pose2D) -> Pose2D:
+        """Return odometry pose ``o`` corrected by the last fix."""
+        if self.mode is FusionMode.RIGID:
+            return self._correction.compose(o)
         d = self._delta
         return Pose2D(o.x + d.x, o.y + d.y, wrap_angle(o.yaw + d.yaw))
 

@@ -23,7 +23,7 @@ import numpy as np
 
 from shared.body import RobotBody
 from shared.boundary import Boundary
-from shared.control.pose_fusion import PoseFusion
+from shared.control.pose_fusion import FusionMode, PoseFusion
 from shared.control.waypoint_follower import ControlLimits, Mode, Route, WaypointFollower
 from shared.exploration.goal_set import GoalSet
 from shared.geometry import Aabb, Pose2D, wrap_angle
@@ -84,6 +84,7 @@ class RobotConfig:
     look_ahead: LookAheadSettings = LookAheadSettings()
     peek: PeekSettings = PeekSettings()
     stall: StallSettings = StallSettings()
+    fusion: FusionMode = FusionMode.RIGID  # Algorithm 6's correction (COMPONENTWISE: the thesis's sum)
 
     def __post_init__(self) -> None:
         if self.planning.body != self.body:
@@ -111,7 +112,7 @@ class RobotSystem:
         self.cfg = cfg
         self.strategy = strategy
         self.rng = np.random.default_rng(seed)
-        self.fusion = PoseFusion()
+        self.fusion = PoseFusion(cfg.fusion)
         self.map = VoxelMap(resolution_m=cfg.map_resolution_m)
         self.planner = PlanningModule(cfg.planning)
         tolerance = strategy.heading_tolerance_rad
