@@ -4,10 +4,12 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
+from shared.control.pose_fusion import FusionMode
 from shared.geometry import Aabb, Pose2D
 from shared.robot.robot_system import RobotConfig, RobotSystem
 from shared.strategies.oens import Oens
@@ -48,3 +50,24 @@ def test_the_frame_origin_follows_the_stamped_pose():
     yaw = TURN_RADPS * ODOM_PERIOD_S
     fwd = r.cfg.sensor.mount_forward_m
     assert frame.origin[:2] == pytest.approx([fwd * math.cos(yaw), fwd * math.sin(yaw)])
+
+
+
+def drifted_frame_pose(fusion: FusionMode) -> Pose2D:
+    """Return the pose of a frame taken 0.45 s after a SLAM fix while driving along +x at 0.4 m/s, with the
+    odometry heading 0.5 rad off the truth (100 m at the sim's 0.005 rad/m)."""
+    drift_rad, v_mps, dt_s = 0.5, 0.4, 0.45  # dt_s: a 2 Hz SLAM period, less a step
+    r = RobotSystem(replace(robot().cfg, fusion=fusion), Oens())
+    r.on_odometry(Pose2D(3.0, 2.0, drift_rad), stamp_s=10.0, v_mps=v_mps)
+    r.on_slam(Pose2D(1.0, 0.0, 0.0))  # the truth at the fix
+    step_m = v_mps * dt_s
+    r.on_odometry(Pose2D(3.0 + step_m * math.cos(drift_rad), 2.0 + step_m * math.sin(drift_rad), drift_rad),
+                  stamp_s=10.0 + dt_s, v_mps=v_mps)
+    return r.on_depth(10.0 + dt_s, no_returns(r)).pose
+
+
+def test_a_frame_after_a_slam_fix_is_placed_on_the_true_path_when_the_odometry_yaw_has_drifted():
+    truth = (1.0 + 0.4 * 0.45, 0.0, 0.0)
+    assert drifted_frame_pose(FusionMode.RIGID).as_tuple() == pytest.approx(truth, abs=1e-9)
+    summed = drifted_frame_pose(FusionMode.COMPONENTWISE)  # the thesis's sum: 8.9 cm off after 18 cm
+    assert math.hypot(summed.x - truth[0], summed.y - truth[1]) > 0.08
