@@ -140,6 +140,7 @@ def robot_events(robot_service) -> dict:
         "peer_trail_voxels_forgotten": getattr(s, "peer_trail_voxels_forgotten", 0),
         "routes_kept": s.pursuit.routes_kept,
         "yields_past": s.yielder.spots_past,
+        "yield_spots_given_up": s.yielder.spots_given_up,
         "goals_finished": s.pursuit.finished_goals,
         "held_s": round(getattr(watch, "held_s", 0.0), 2),
         "held_by_robot_s": round(getattr(watch, "held_by_robot_s", 0.0), 2),

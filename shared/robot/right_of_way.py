@@ -31,6 +31,15 @@ class RightOfWaySettings:
     path_horizon_m: float = 4.0
     pass_distance_m: float = 1.2  # the waiting robot has passed once it is this far away
     hold_max_s: float = 12.0
+    # A spot the robot gets no nearer to (by spot_progress_m) for spot_stall_s is given up: its look-ahead
+    # holds it on the way (a wall's end in the corridor it must sweep). The spots given up are kept out of
+    # the choice for failed_spot_memory_s, within failed_spot_radius_m. Office, 3 robots, seed 4: a robot
+    # in a doorway chose a spot 0.4 m away beside the wall's end four times over 50 s, never moved, and the
+    # robot that wanted through waited on it all that time.
+    spot_progress_m: float = 0.05
+    spot_stall_s: float = 5.0
+    failed_spot_radius_m: float = 0.3
+    failed_spot_memory_s: float = 60.0
 
 
 def must_yield(

@@ -1,7 +1,7 @@
 """Making way for another robot (the right of way of right_of_way.py, carried out): when a robot has waited
 on this one long enough, this one drives to the nearest spot clear of that robot's predicted path (past that
 robot when there is none on this side), holds it until the robot has passed, and looks for a better spot if
-it still waits."""
+it still waits, or if it gets no nearer to the spot (that spot is then left out for a while)."""
 
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ import numpy as np
 
 from shared.control.waypoint_follower import Route
 from shared.geometry import Pose2D
+from shared.planning.planning_module import mark_discs
 from shared.robot.map_planner import MapPlanner
 from shared.robot.neighbours import Neighbour, NeighbourTable
 from shared.robot.right_of_way import RightOfWaySettings, must_yield, polyline_points, yield_spot
@@ -25,6 +26,9 @@ class Yielding:
     other: str
     since_s: float
     moved_s: float
+    spot: tuple[float, float] | None = None  # where it makes way (None: it stays put)
+    nearest_m: float = math.inf  # the nearest it has come to the spot (m), at nearest_s
+    nearest_s: float = 0.0
 
 
 class HoldVerdict(enum.Enum):
@@ -53,6 +57,8 @@ class Yielder:
         self.neighbours = neighbours
         self.current: Yielding | None = None
         self.spots_past = 0  # yields that made way past the other robot (no spot on this side)
+        self.spots_given_up = 0  # spots it got no nearer to (see RightOfWaySettings.spot_stall_s)
+        self._failed: list[tuple[tuple[float, float], float]] = []  # (spot, when it was given up)
 
     def asked_by(
         self, now_s: float, my_waiting_on: str, have_goal: bool = True
@@ -74,7 +80,8 @@ class Yielder:
         p = pose
         others = self.neighbours.xy(now_s)
         grid = self.maps.grid([(p.x, p.y), n.xy])
-        blocked = self.maps.blocked(grid, others)
+        failed, failed_r = self._recent_failures(now_s), self.settings.failed_spot_radius_m
+        blocked = mark_discs(self.maps.blocked(grid, others), grid, failed, failed_r)
         path = self.predicted_path(n)
         spot = yield_spot(grid, blocked, (p.x, p.y), n.xy, path, self.settings)
         if spot is None:
@@ -83,11 +90,13 @@ class Yielder:
             # (must_yield). Office, 3 robots, seed 3: an idle robot in a pocket stayed put for 50 s, and the
             # robot that wanted in waited on it until it gave its goal up, three times.
             past = self.maps.blocked(grid, [xy for xy in others if xy != n.xy])
+            past = mark_discs(past, grid, failed, failed_r)
             spot = yield_spot(grid, past, (p.x, p.y), n.xy, path, self.settings)
             self.spots_past += spot is not None
-        self.current = Yielding(name, now_s if since_s is None else since_s, now_s)
+        self.current = Yielding(name, now_s if since_s is None else since_s, now_s, spot)
         if spot is None:
             return None
+        self.current.nearest_m, self.current.nearest_s = math.hypot(spot[0] - p.x, spot[1] - p.y), now_s
         plan = self.maps.plan((p.x, p.y), spot, others)
         if not plan.waypoints:
             return None
@@ -118,12 +127,31 @@ class Yielder:
         gone = self.neighbours.is_gone(n, now_s)
         if y is None or now_s - y.since_s >= row.hold_max_s or (arrived and gone):
             return HoldVerdict.END
+        if not arrived and self._stalled(now_s, pose, y):
+            self._failed.append((y.spot, now_s))
+            self.spots_given_up += 1
+            return HoldVerdict.RETRY
         if arrived and n.waiting_on == self.me:
             late = now_s - max(y.moved_s, n.waiting_since_s or 0.0) >= row.yield_after_s
             return HoldVerdict.RETRY if late else HoldVerdict.HOLD
         if arrived and pose.distance_to(*n.xy) >= row.pass_distance_m:
             return HoldVerdict.END
         return HoldVerdict.HOLD
+
+    def _stalled(self, now_s: float, pose: Pose2D, y: Yielding) -> bool:
+        """Return True when the robot has come no nearer to its spot for ``spot_stall_s``."""
+        if y.spot is None:
+            return False
+        d = math.hypot(y.spot[0] - pose.x, y.spot[1] - pose.y)
+        if d <= y.nearest_m - self.settings.spot_progress_m:
+            y.nearest_m, y.nearest_s = d, now_s
+        return now_s - y.nearest_s >= self.settings.spot_stall_s
+
+    def _recent_failures(self, now_s: float) -> list[tuple[float, float]]:
+        """Return the spots given up within ``failed_spot_memory_s`` (and forget the older ones)."""
+        keep = self.settings.failed_spot_memory_s
+        self._failed = [(xy, t) for xy, t in self._failed if now_s - t < keep]
+        return [xy for xy, _ in self._failed]
 
     def retry(self, now_s: float, pose: Pose2D) -> Route | None:
         """Choose a spot again for the robot being yielded to, keeping when the yield began."""

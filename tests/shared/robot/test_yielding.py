@@ -168,3 +168,32 @@ def test_it_gives_up_holding_after_hold_max_s_and_on_end():
     y.end()
     assert y.current is None
     assert y.hold(20.0, Pose2D(5.7, 1.5), arrived=True) is HoldVerdict.END
+
+
+def test_a_spot_it_gets_no_nearer_to_is_given_up_and_left_out_of_the_next_choice():
+    y, table = begun()
+    first = y.current.spot
+    stuck = Pose2D(*ME_XY, np.pi)  # its look-ahead holds it where it began
+    assert y.hold(2.0 + ROW.spot_stall_s - 0.1, stuck, arrived=False) is HoldVerdict.HOLD
+    assert y.hold(2.0 + ROW.spot_stall_s, stuck, arrived=False) is HoldVerdict.RETRY
+    assert y.spots_given_up == 1
+    waits_on_me(table, 0.0, 2.0 + ROW.spot_stall_s)
+    route = y.retry(2.0 + ROW.spot_stall_s, stuck)
+    assert route is not None and y.current.since_s == 2.0  # the yield keeps its start
+    again = y.current.spot
+    assert np.hypot(again[0] - first[0], again[1] - first[1]) > ROW.failed_spot_radius_m
+    # Once the memory has passed, the first spot may be chosen again.
+    later_s = 2.0 + ROW.spot_stall_s + ROW.failed_spot_memory_s
+    waits_on_me(table, later_s - 2.0, later_s)
+    y.begin(later_s, OTHER, table.get(OTHER), stuck)
+    assert y.current.spot == first
+
+
+def test_a_robot_on_its_way_to_the_spot_keeps_it():
+    y, _ = begun()
+    x0, y0 = ME_XY
+    sx, sy = y.current.spot
+    for k in range(1, 4):  # a tenth of the way every spot_stall_s / 2
+        f = 0.1 * k
+        pose = Pose2D(x0 + f * (sx - x0), y0 + f * (sy - y0), np.pi)
+        assert y.hold(2.0 + k * ROW.spot_stall_s / 2, pose, arrived=False) is HoldVerdict.HOLD
