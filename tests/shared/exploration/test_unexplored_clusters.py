@@ -354,3 +354,41 @@ def test_known_inside_obstacles_threshold_is_inclusive():
     assert known_inside_obstacles(states, np.zeros(3), 0.2)[0, 0].tolist() == [OCCUPIED, FREE]
     just_below = np.array([0.0, 0.0, -1e-6])
     assert known_inside_obstacles(states, just_below, 0.2)[0, 0].tolist() == [OCCUPIED, UNKNOWN]
+
+
+# -- the sealed frontier ------------------------------------------------------------------------------
+
+
+def _face_with_a_gap(vmap: VoxelMap, gap: tuple[int, int] | None) -> None:
+    """Rows along +x over y 0..0.5, z 0..0.25 hit a face at x 1.0..1.05 (twice); the row (y, z voxel index)
+    ``gap`` instead clears that face voxel without a hit (an oblique ray's hole). Behind the face: unknown."""
+    for _ in range(2):
+        for j, y in enumerate(centres(0.0, 0.5)):
+            for k, z in enumerate(centres(0.0, 0.25)):
+                origin = np.array([0.5 * RES, y, z])
+                if (j, k) == gap:
+                    vmap.insert_scan(origin, np.zeros((0, 3)), np.array([[1.075, y, z]]))
+                else:
+                    vmap.insert_scan(origin, np.array([[1.025, y, z]]), np.zeros((0, 3)))
+
+
+def test_a_hole_in_a_seen_face_makes_no_frontier_of_the_inside_behind_it():
+    vmap = VoxelMap()
+    _face_with_a_gap(vmap, gap=(2, 2))
+    states, _ = vmap.states_box((0.0, 0.0, 0.0), (2.0, 0.5, 0.25))
+    assert states[20, 2, 2] == FREE and states[20, 1, 2] == OCCUPIED and np.all(states[21:] == UNKNOWN)
+    boundary = _box(0.0, 2.0, 0.0, 0.5)
+    raw = unexplored_clusters(vmap, boundary, _none_unreachable(), ClusterGoalSettings(sealed_frontier=False))
+    assert (1.125, 0.125, 0.125) in _as_set(raw)  # the hole's unknown neighbour passed for a frontier
+    assert len(unexplored_clusters(vmap, boundary, _none_unreachable(), ClusterGoalSettings())) == 0
+
+
+def test_free_space_through_an_opening_still_makes_a_frontier():
+    vmap = VoxelMap()
+    _face_with_a_gap(vmap, gap=None)
+    for y in centres(0.15, 0.35):  # an opening 0.2 m wide, seen through up to x = 1.5
+        for z in centres(0.0, 0.25):
+            vmap.insert_scan(np.array([0.5 * RES, y, z]), np.zeros((0, 3)), np.array([[1.525, y, z]]))
+    goals = unexplored_clusters(vmap, _box(0.0, 2.0, 0.0, 0.5), _none_unreachable(), ClusterGoalSettings())
+    # The unknown round the seen-through space is a frontier (the clusters past the face's, x >= 1.25).
+    assert len(goals) == 4 and np.all(goals[:, 0] > 1.25)
