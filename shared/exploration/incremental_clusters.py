@@ -17,14 +17,11 @@ import numpy as np
 
 from shared.boundary import Boundary
 from shared.exploration.cluster_goals import cluster_centres, cluster_hits, cluster_voxels
-from shared.exploration.frontier_clusters import SEAL_RADIUS_VOXELS
 from shared.exploration.goal_set import GoalSet
 from shared.exploration.unexplored_clusters import ClusterGoalSettings, goal_states
 from shared.mapping.voxel_map import BLOCK_VOXELS, VoxelMap
 
-# The frontier test reads a voxel's 6 neighbours, and whether each lies beside a surface (SEAL_RADIUS_VOXELS
-# further): that many voxels around a region.
-HALO_VOXELS = 1 + SEAL_RADIUS_VOXELS
+HALO_VOXELS = 1  # the frontier test reads a voxel's 6 neighbours: one voxel around a region
 TILE_CLUSTERS = 8  # changed clusters are evaluated again per tile of this many clusters square (2 m at 25 cm)
 
 

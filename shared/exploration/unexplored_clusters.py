@@ -7,9 +7,7 @@ clusters no pose can explore, then removes the unreachable set (Algorithm 1, lin
 * with ``skip_obstacle_columns``, unknown voxels in a column holding an obstacle surface count as known
   (an obstacle's inside);
 * with ``frontier_only``, a cluster must hold an unknown voxel next to a known-free one (unknown space
-  walled off by obstacles, or not yet reached, waits until the known free space reaches it); with
-  ``sealed_frontier``, free voxels beside an obstacle's seen surface do not count for that (see
-  ``SEAL_RADIUS_VOXELS`` in frontier_clusters.py).
+  walled off by obstacles, or not yet reached, waits until the known free space reaches it).
 """
 
 from __future__ import annotations
@@ -17,11 +15,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from shared.boundary import Boundary
 from shared.exploration.cluster_goals import cluster_goals
-from shared.exploration.frontier_clusters import SEAL_MIN_Z_M, SEAL_RADIUS_VOXELS
 from shared.exploration.goal_set import GoalSet
 from shared.mapping import FREE, OCCUPIED, UNKNOWN
 from shared.mapping.voxel_map import VoxelMap
@@ -38,12 +34,6 @@ class ClusterGoalSettings:
     unknown_fraction: float = 0.5
     skip_obstacle_columns: bool = True
     frontier_only: bool = True
-    # A free voxel within SEAL_RADIUS_VOXELS (x/y) of an OCCUPIED one above the floor makes no frontier: a
-    # seen face is rarely solid at 5 cm (oblique rays clear some of its voxels), and the inside of every
-    # box, cabinet and table then passed for a frontier. Office, 3 robots: after 99 % explored the last
-    # 100-135 s went on goals inside the furniture, one trip and one scan each (registration FINDINGS,
-    # session 14). The gain's rays are sealed the same way (tour's FINDINGS).
-    sealed_frontier: bool = True
 
     def __post_init__(self) -> None:
         if not 0.0 < self.unknown_fraction <= 1.0:
@@ -83,11 +73,7 @@ def goal_states(
     # axis-aligned area, where the block ends): set free, they would make every unknown voxel along a rotated
     # edge look like a frontier voxel.
     if settings.frontier_only:
-        sealed = None
-        if settings.sealed_frontier:
-            seen = np.where(inside[:, :, None], states, np.int8(UNKNOWN))  # only the area's surfaces seal
-            sealed = beside_surface(seen, origin, resolution_m)
-        frontier = frontier_voxels(np.where(inside[:, :, None], states, np.int8(OCCUPIED)), sealed)
+        frontier = frontier_voxels(np.where(inside[:, :, None], states, np.int8(OCCUPIED)))
     else:
         frontier = None
     # Voxels outside the real area count as known, so they never make a cluster look unexplored.
@@ -97,12 +83,9 @@ def goal_states(
     return states, frontier
 
 
-def frontier_voxels(states: np.ndarray, sealed: np.ndarray | None = None) -> np.ndarray:
-    """Return the bool mask of UNKNOWN voxels with a FREE 6-neighbour (3D frontier voxels); free voxels that
-    ``sealed`` marks do not count."""
+def frontier_voxels(states: np.ndarray) -> np.ndarray:
+    """Return the bool mask of UNKNOWN voxels with a FREE 6-neighbour (3D frontier voxels)."""
     free = states == FREE
-    if sealed is not None:
-        free &= ~sealed
     near_free = np.zeros_like(free)
     for axis in range(3):
         n = free.shape[axis]
@@ -114,15 +97,6 @@ def frontier_voxels(states: np.ndarray, sealed: np.ndarray | None = None) -> np.
         near_free[tuple(lo)] |= free[tuple(hi)]
         near_free[tuple(hi)] |= free[tuple(lo)]
     return near_free & (states == UNKNOWN)
-
-
-def beside_surface(states: np.ndarray, origin: np.ndarray, resolution_m: float) -> np.ndarray:
-    """Return the bool mask of voxels within SEAL_RADIUS_VOXELS in x/y (a square, same layer) of an OCCUPIED
-    voxel whose centre lies above SEAL_MIN_Z_M (the floor's own layer is no surface)."""
-    z = origin[2] + (np.arange(states.shape[2]) + 0.5) * resolution_m
-    src = (states == OCCUPIED) & (z > SEAL_MIN_Z_M)[None, None, :]
-    h = SEAL_RADIUS_VOXELS
-    return ndimage.maximum_filter(src, size=(2 * h + 1, 2 * h + 1, 1), mode="constant", cval=False)
 
 
 def known_inside_obstacles(states: np.ndarray, origin: np.ndarray, resolution_m: float) -> np.ndarray:

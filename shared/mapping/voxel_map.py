@@ -22,11 +22,10 @@ CHUNK_VOXELS = 64
 # Side of the column blocks whose last changing scan the map records (a dirty-region tracker for consumers
 # that update incrementally, e.g. shared/exploration/frontier_clusters.py), in voxels; divides CHUNK_VOXELS.
 BLOCK_VOXELS = 16
-# Voxels of margin around a scan's reach when marking blocks changed: one for the DDA's rounding, three for a
-# consumer's neighbourhood (a voxel next to a changed one may change its frontier status, and whether that
-# neighbour lies beside a surface reaches two voxels further: the seal of shared/exploration/
-# frontier_clusters.py, which Algorithm 1's frontier test uses too).
-_CHANGE_MARGIN_VOXELS = 4
+# Voxels of margin around a scan's reach when marking blocks changed: one for the DDA's rounding, two for a
+# consumer's neighbourhood (a voxel next to a changed one may change its frontier status; the gain's seal
+# reaches two voxels, shared/exploration/frontier_clusters.py).
+_CHANGE_MARGIN_VOXELS = 3
 # Tolerance (in voxels) when turning metre bounds into voxel index bounds, against rounding like 1.8/0.05.
 _INDEX_EPS = 1e-9
 
