@@ -406,12 +406,10 @@ class ServerCore:
         if self.registrar is None:
             return
         ev = self.registrar.step(now_s)
-        for n in ev.accepted:
-            rec, maps = self.robots.get(n), self.registrar.robots[n]
-            if rec is not None:
-                rec.T_root_robot, rec.placed = maps.T_root, True
-                self.pending.extend(maps.frames)
-                self.forget_body_along(maps.T_root, maps.path.array())
+        # Withdrawals first: one step may withdraw a robot's transform and place it again at once, and the
+        # placing must win. Taken the other way round, the robot stayed unplaced in the server while the
+        # registrar held it placed and never tried it again; it got no goals and the fleet was never done
+        # (ward-unseen, 3 robots, seed 1: withdrawn and placed again at 56 s, a timeout at 900 s).
         for n in ev.withdrawn:
             rec = self.robots.get(n)
             if rec is not None:
@@ -419,6 +417,12 @@ class ServerCore:
                 self.manual_root.pop(n, None)
         if ev.withdrawn:
             self.rebuild_map()
+        for n in ev.accepted:
+            rec, maps = self.robots.get(n), self.registrar.robots[n]
+            if rec is not None:
+                rec.T_root_robot, rec.placed = maps.T_root, True
+                self.pending.extend(maps.frames)
+                self.forget_body_along(maps.T_root, maps.path.array())
 
     def forget_body_along(self, T_root_robot: Pose2D, path_own: np.ndarray) -> int:
         """A robot just placed was no wall: the others' frames merged while it was unplaced hold its body.

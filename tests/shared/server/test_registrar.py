@@ -13,7 +13,7 @@ from shared.geometry import Aabb, Pose2D
 from shared.merging import CloudFrame
 from shared.registration.planar import Registration, Verdict, fit_at, pose_distance
 from shared.registration.sighting import SightingSettings
-from shared.server.registrar import MergeState, PathLog, Registrar, RegistrarSettings
+from shared.server.registrar import MergeState, PathLog, Registrar, RegistrarEvents, RegistrarSettings
 from shared.server.server_core import InitialPoses, ServerConfig, ServerCore
 from tests.shared.registration.scenes import corridor_scene, office_scene, twin_rooms_scene
 
@@ -166,6 +166,24 @@ def test_wrong_transform_is_withdrawn_the_map_rebuilt_and_the_robot_registered_a
     d_m, d_deg = pose_distance(maps.T_root, TRUTH)
     assert d_m <= 0.05 and d_deg <= 1.0
 
+
+
+def test_a_robot_withdrawn_and_placed_again_in_one_step_ends_placed(monkeypatch) -> None:
+    """The registrar may withdraw a transform and place the robot again in the same step (ward-unseen,
+    3 robots, seed 1, 56 s): the server must end with the new placement, the robot's frames to merge."""
+    core = _server()
+    frames = {"r1": _frames("r1", ROOT, 40, 3), "r2": _frames("r2", JOINER, 40, 4)}
+    _feed(core, frames, 0.0, 10)
+    maps, rec = core.registrar.robots["r2"], core.robots["r2"]
+    assert maps.state is MergeState.MERGED and rec.placed
+    again = Pose2D(TRUTH.x + 0.01, TRUTH.y, TRUTH.yaw)  # the new transform the same step found
+    maps.T_root = again
+    monkeypatch.setattr(core.registrar, "step", lambda now_s: RegistrarEvents(["r2"], ["r2"]))
+    core.register(50.0)
+    assert rec.placed and rec.T_root_robot == again
+    assert core.rebuilds == 1
+    assert {f.robot for f in core.pending} == {"r1", "r2"}
+    assert sum(f.robot == "r2" for f in core.pending) == len(maps.frames)
 
 def test_a_map_laid_on_the_far_side_of_a_wall_is_refused_and_withdrawn() -> None:
     """The joiner's room laid 8 m west, its east wall on the root's west wall: the walls agree, and the rest
