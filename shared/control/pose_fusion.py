@@ -70,7 +70,7 @@ class PoseFusion:
 
     def fused(self) -> Pose2D:
         """Return the corrected odometry (Algorithm 6, lines 10-15)."""
-        return self._plus_delta(self._odom)
+        return self._corrected(self._odom)
 
     def fused_at(self, stamp_s: float) -> Pose2D:
         """Return the fused pose at ``stamp_s``: the latest odometry moved by its twist to that stamp.
@@ -84,9 +84,9 @@ class PoseFusion:
         if abs(dt) > MAX_POSE_PROPAGATION_S:
             self.propagation_capped += 1
             dt = math.copysign(MAX_POSE_PROPAGATION_S, dt)
-        return self._plus_delta(_propagate(self._odom, *self._twist, dt))
+        return self._corrected(_propagate(self._odom, *self._twist, dt))
 
-    def _plus_delta(self, o: Pose2D) -> Pose2D:
+    def _corrected(self, o: Pose2D) -> Pose2D:
         """Return odometry pose ``o`` corrected by the last fix."""
         if self.mode is FusionMode.RIGID:
             return self._correction.compose(o)

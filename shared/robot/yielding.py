@@ -93,10 +93,10 @@ class Yielder:
             past = mark_discs(past, grid, failed, failed_r)
             spot = yield_spot(grid, past, (p.x, p.y), n.xy, path, self.settings)
             self.spots_past += spot is not None
-        self.current = Yielding(name, now_s if since_s is None else since_s, now_s, spot)
+        nearest_m = math.inf if spot is None else math.hypot(spot[0] - p.x, spot[1] - p.y)
+        self.current = Yielding(name, now_s if since_s is None else since_s, now_s, spot, nearest_m, now_s)
         if spot is None:
             return None
-        self.current.nearest_m, self.current.nearest_s = math.hypot(spot[0] - p.x, spot[1] - p.y), now_s
         plan = self.maps.plan((p.x, p.y), spot, others)
         if not plan.waypoints:
             return None
