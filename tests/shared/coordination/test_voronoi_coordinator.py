@@ -111,3 +111,29 @@ def test_goals_closer_than_min_goal_distance_rank_last():
     # And among near goals the nearest wins.
     near = _g((0.6, 0.0), (0.2, 0.0))
     np.testing.assert_allclose(_vc(0.8).assign(near, {"a": (0.0, 0.0)})["a"], near[1])
+
+
+def test_a_kept_goal_another_robot_now_stands_on_is_given_up():
+    """Office, 2 robots, seed 3, unknown poses: r1 chose the goal under r2 before r2 was placed and kept
+    it."""
+    c = _vc(min_goal_distance_m=0.8, others_clear_m=0.5)
+    goals = _g((0.875, 0.125), (0.375, 1.125), (3.0, -1.0))
+    first = c.assign(goals, {"r1": (0.0, 0.0)})  # r2 not placed yet: the floor under it is a goal
+    np.testing.assert_allclose(first["r1"], goals[0])
+    out = c.assign(goals, {"r1": (0.0, 0.0), "r2": (0.8, 0.0)})
+    np.testing.assert_allclose(out["r1"], goals[1])
+    assert out["r2"] is not None and not np.allclose(out["r2"], goals[0])
+    # Off (the default), r1 keeps the goal under r2.
+    off = _vc(min_goal_distance_m=0.8)
+    off.assign(goals, {"r1": (0.0, 0.0)})
+    np.testing.assert_allclose(off.assign(goals, {"r1": (0.0, 0.0), "r2": (0.8, 0.0)})["r1"], goals[0])
+
+
+def test_no_robot_fills_in_with_a_goal_under_another_robot():
+    goals = _g((5.2, 0.0), (5.0, 3.0))  # both in b's cell; the first is under b
+    robots = {"a": (0.0, 0.0), "b": (5.0, 0.0)}
+    out = _vc(min_goal_distance_m=0.0, exclusive_m=0.0, others_clear_m=0.5).assign(goals, robots)
+    np.testing.assert_allclose(out["a"], goals[1])
+    alone = _vc(min_goal_distance_m=0.0, others_clear_m=0.5).assign(goals[:1], robots)
+    assert alone["a"] is None  # the only goal is under b: a is given none rather than that one
+    np.testing.assert_allclose(alone["b"], goals[0])  # b itself may still take it
