@@ -362,6 +362,11 @@ class RobotSystem:
             return True
         if verdict.state is Corridor.UNKNOWN and direction == 1:
             if not self.peek.may_peek(now_s, p):
+                # Round its start no look from here can see that floor, and a robot that had peeked there
+                # could not move far enough to peek again: it stood 190 s beside its start
+                # (library-unseen, 2 robots, seed 3, unknown poses: registration FINDINGS, session 15).
+                if self._in_start_dead_zone(p):
+                    return False
                 if self.strategy.drops_unseen_way_at_once and self.pursuit.active is not None:
                     self._drop_unseen_way(now_s)
                 return True  # looked from here just now: wait; the stuck watch replans or gives up

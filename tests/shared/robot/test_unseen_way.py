@@ -89,3 +89,14 @@ def test_with_no_way_to_look_from_it_goes_on_only_in_the_dead_zone_round_its_sta
     for k in range(3):
         assert away.tick(NOW_S + k * DT_S, DT_S)[0] == pytest.approx(0.0)  # it waits: the stuck watch acts
     assert away.phase is Phase.FOLLOW and away.pursuit.active is not None
+
+
+def test_after_a_peek_it_goes_on_in_the_dead_zone_round_its_start():
+    """library-unseen, 2 robots, seed 3: a robot that had peeked beside its start could not move the 0.15 m
+    that a second peek needs, and stood there for 190 s."""
+    s = _setting_off_with_nothing_known(Pose2D(0.25, 0.1, 0.0))
+    s.peek._last = (NOW_S - 1.0, 0.25, 0.1)  # it peeked from here a second ago
+    assert not s.peek.may_peek(NOW_S, s.pose)
+    assert s.tick(NOW_S, DT_S)[0] > 0.0
+    away = _following_into_the_unknown(OneGoal())  # the same outside the dead zone: it waits
+    assert away.tick(NOW_S, DT_S)[0] == pytest.approx(0.0)
