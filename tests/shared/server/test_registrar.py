@@ -167,7 +167,6 @@ def test_wrong_transform_is_withdrawn_the_map_rebuilt_and_the_robot_registered_a
     assert d_m <= 0.05 and d_deg <= 1.0
 
 
-
 def test_a_robot_withdrawn_and_placed_again_in_one_step_ends_placed(monkeypatch) -> None:
     """The registrar may withdraw a transform and place the robot again in the same step (ward-unseen,
     3 robots, seed 1, 56 s): the server must end with the new placement, the robot's frames to merge."""
@@ -184,6 +183,7 @@ def test_a_robot_withdrawn_and_placed_again_in_one_step_ends_placed(monkeypatch)
     assert core.rebuilds == 1
     assert {f.robot for f in core.pending} == {"r1", "r2"}
     assert sum(f.robot == "r2" for f in core.pending) == len(maps.frames)
+
 
 def test_a_map_laid_on_the_far_side_of_a_wall_is_refused_and_withdrawn() -> None:
     """The joiner's room laid 8 m west, its east wall on the root's west wall: the walls agree, and the rest
