@@ -5,6 +5,8 @@ prune the path to sparse waypoints (path_simplify.py); a blocked start gives the
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -58,10 +60,25 @@ class PlanningSettings:
     # is replaced by the new plan as before: a hysteresis on length too (0.5 m, tried first) made the
     # 1-robot runs slower (explore-lite 80.8 -> 92.8 s, oens 187.4 -> 192.8 s, thesis-single, 5 seeds).
     route_keep_slack_m: float = 0.1
+    # A narrow passage: when no path keeps ``inflation_margin_m`` to the map, plan again keeping only this
+    # much beyond the body (None = off). The truth counts a floor reachable through any gap wider than the
+    # body (sim/truth.py), but the full margin closes gaps narrower than about 0.65 m once the walls' faces
+    # are quantised to cells: the west half of a treatment room behind a couch 0.65 m from the wall was
+    # never entered, and the fleet was done at 91 % (clinic-unseen, 2 robots, seed 2, known poses). A*'s
+    # clearance cost keeps the path in the middle of the gap.
+    narrow_margin_m: float | None = 0.05
 
     def __post_init__(self) -> None:
         if self.body.radius_m <= 0 or self.band_hi_m <= self.band_lo_m:
             raise ValueError("planning needs a positive robot radius and band_hi_m > band_lo_m")
+        m = self.narrow_margin_m
+        if m is not None and not (math.isfinite(m) and m >= 0.0):
+            raise ValueError("narrow_margin_m must be None or a finite margin >= 0")
+
+    @property
+    def narrows(self) -> bool:
+        """Return True when a failed plan is tried again with a margin narrower than the full one."""
+        return self.narrow_margin_m is not None and self.narrow_margin_m < self.inflation_margin_m
 
 
 class PlanFailure(StrEnum):
@@ -83,6 +100,7 @@ class PlanResult:
     escape: tuple[float, float] | None = None  # where to back out to when the start cell is blocked
     blocked_by_robots: bool = False
     kept: bool = False  # the route being followed, kept (see PlanningSettings.route_keep_slack_m)
+    narrow: bool = False  # planned with the narrow margin: no path keeps the full one
 
     @property
     def reason(self) -> str:
@@ -93,6 +111,10 @@ class PlanResult:
     def start_blocked(self) -> bool:
         """Return True when the robot's own cell is blocked (with or without an escape)."""
         return self.failure in (PlanFailure.START_BLOCKED, PlanFailure.START_BOXED_IN)
+
+
+# The full margin's failures after which the narrow margin is tried (a goal inside an obstacle is not).
+NARROW_RETRY = frozenset({PlanFailure.NO_PATH, PlanFailure.START_BLOCKED, PlanFailure.START_BOXED_IN})
 
 
 class PlanningModule:
@@ -115,12 +137,16 @@ class PlanningModule:
         band = (s.band_lo_m, s.band_hi_m)
         return project_band(vmap, boundary, extra_xy, band, s.planning_margin_m, memory, swept)
 
-    def blocked(self, grid: OccupancyGrid2D, neighbours: list[tuple[float, float]]) -> np.ndarray:
-        """Return the inflated blocked mask, with other robots' discs added."""
+    def blocked(
+        self, grid: OccupancyGrid2D, neighbours: list[tuple[float, float]], margin_m: float | None = None
+    ) -> np.ndarray:
+        """Return the mask inflated by the body and ``margin_m`` (default: the full inflation margin), with
+        other robots' discs added."""
         s = self.settings
         r = s.body.radius_m
-        mask = blocked_mask(grid, r + s.inflation_margin_m, s.unknown_is_free, s.unseen_side_m)
-        return mark_discs(mask, grid, neighbours, s.neighbour_radius_m + r + s.inflation_margin_m)
+        m = s.inflation_margin_m if margin_m is None else margin_m
+        mask = blocked_mask(grid, r + m, s.unknown_is_free, s.unseen_side_m)
+        return mark_discs(mask, grid, neighbours, s.neighbour_radius_m + r + m)
 
     def plan(
         self,
@@ -142,7 +168,35 @@ class PlanningModule:
         keep = current and result.waypoints is not None
         if keep and self._keeps(grid, static, start_xy, current, result, others):
             return PlanResult(list(current), target=result.target, kept=True)
+        if result.failure in NARROW_RETRY and self.settings.narrows:
+            return self._plan_narrow(grid, start_xy, goal_xy, others, current, result)
         return result
+
+    def _plan_narrow(self, grid, start_xy, goal_xy, neighbours, current, full: PlanResult) -> PlanResult:
+        """Plan again with the narrow margin after the full one found no path, or found the start inside
+        it; return the full margin's ``full`` result when the narrow one does no better.
+
+        Inside a gap the full margin blocks the robot's own cell. The route being followed through the gap
+        is kept while it is clear with the narrow margin, rather than backing out of it. A robot stopped in
+        the gap with no free cell near (boxed in) plans out of it with the narrow margin. One that merely
+        stands near an obstacle, with a free cell near, backs out to it as before."""
+        narrow = self.blocked(grid, [], self.settings.narrow_margin_m)
+        if full.start_blocked and current and self._clear_route(grid, narrow, start_xy, current):
+            return PlanResult(list(current), target=current[-1], kept=True, narrow=True)
+        if full.failure is PlanFailure.START_BLOCKED:
+            return full
+        result = self._plan_on(grid, narrow, start_xy, goal_xy, neighbours)
+        if result.waypoints is None:
+            return full
+        return dataclasses.replace(result, narrow=True)
+
+    @staticmethod
+    def _clear_route(grid, mask, start_xy, route) -> bool:
+        """Return True when the polyline from ``start_xy`` through ``route`` crosses no cell of ``mask``."""
+        cells = [grid.world_to_cell(*start_xy)] + [grid.world_to_cell(*w) for w in route]
+        if not all(grid.in_bounds(*c) for c in cells):
+            return False
+        return all(line_is_clear(mask, a, b) for a, b in zip(cells[:-1], cells[1:], strict=True))
 
     def _keeps(self, grid, static, start_xy, current, new: PlanResult, neighbours) -> bool:
         """Return True when the other robots' full discs close the current route but discs smaller by the
