@@ -69,6 +69,7 @@ class GoalPursuit:
         self.unreachable_reports: list[np.ndarray] = []
         self.finished_goals = 0
         self.routes_kept = 0  # periodic replans that kept the route being followed (route hysteresis)
+        self.narrow_routes = 0  # new routes planned with the narrow margin (PlanningSettings.narrow_margin_m)
 
     def context(self, now_s: float) -> ExplorationContext:
         """Return what the strategy may look at now."""
@@ -214,5 +215,6 @@ class GoalPursuit:
             raise RobotBoxedInError(result.reason)
         if result.waypoints is None:
             return None
+        self.narrow_routes += result.narrow
         self.active.target = result.target
         return Phase.FOLLOW, Route(result.waypoints)
