@@ -1,4 +1,4 @@
-"""The narrow-passage retry: a gap the full inflation margin closes is planned through with the narrow margin."""
+"""The narrow-passage retry: a gap that the full inflation margin closes is planned with the narrow one."""
 
 from __future__ import annotations
 
@@ -51,10 +51,12 @@ def occupied_xy(vmap: VoxelMap) -> np.ndarray:
 def min_clearance_m(start, waypoints, obstacles: np.ndarray, step_m: float = 0.01) -> float:
     """Return the least distance from the polyline start -> waypoints to an occupied column's centre."""
     pts = [np.asarray(start, dtype=float)] + [np.asarray(w, dtype=float) for w in waypoints]
-    samples = np.concatenate([
-        a + np.linspace(0.0, 1.0, max(2, int(np.linalg.norm(b - a) / step_m) + 1))[:, None] * (b - a)
-        for a, b in zip(pts[:-1], pts[1:], strict=True)
-    ])
+    samples = np.concatenate(
+        [
+            a + np.linspace(0.0, 1.0, max(2, int(np.linalg.norm(b - a) / step_m) + 1))[:, None] * (b - a)
+            for a, b in zip(pts[:-1], pts[1:], strict=True)
+        ]
+    )
     d = np.hypot(samples[:, None, 0] - obstacles[None, :, 0], samples[:, None, 1] - obstacles[None, :, 1])
     return float(d.min())
 
@@ -120,7 +122,9 @@ def test_a_goal_inside_an_obstacle_is_not_retried():
     wall_y(vmap, -1.02, 2.5, 4.5, from_y=0.0)  # a block in the east half: goal (3.5, -1.3) is under it
     for y in (-1.07, -1.12, -1.17, -1.22, -1.27, -1.32, -1.37, -1.42, -1.47):
         wall_y(vmap, y, 2.5, 4.5, from_y=0.0)
-    r = PlanningModule(dataclasses.replace(SETTINGS, goal_snap_radius_m=0.1)).plan(vmap, ROOM, EAST, (3.5, -1.3))
+    r = PlanningModule(dataclasses.replace(SETTINGS, goal_snap_radius_m=0.1)).plan(
+        vmap, ROOM, EAST, (3.5, -1.3)
+    )
     assert r.failure is PlanFailure.GOAL_IN_OBSTACLE
     assert not r.narrow
 
