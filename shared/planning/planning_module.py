@@ -65,8 +65,12 @@ class PlanningSettings:
     # body (sim/truth.py), but the full margin closes gaps narrower than about 0.65 m once the walls' faces
     # are quantised to cells: the west half of a treatment room behind a couch 0.65 m from the wall was
     # never entered, and the fleet was done at 91 % (clinic-unseen, 2 robots, seed 2, known poses). A*'s
-    # clearance cost keeps the path in the middle of the gap.
-    narrow_margin_m: float | None = 0.05
+    # clearance cost keeps the path in the middle of the gap, and its shortcuts keep all of A*'s clearance.
+    # 0.06 m: the look-ahead's corridor reaches 0.02 m beyond the body (LookAheadSettings via
+    # CorridorSettings.side_margin_m), a cell's face lies half a cell (0.025 m) nearer than its centre, and
+    # the follower leaves some 0.015 m of cross-track error; less, and the look-ahead holds the robot in
+    # the gap that the planner sent it through.
+    narrow_margin_m: float | None = 0.06
 
     def __post_init__(self) -> None:
         if self.body.radius_m <= 0 or self.band_hi_m <= self.band_lo_m:
@@ -185,7 +189,7 @@ class PlanningModule:
             return PlanResult(list(current), target=current[-1], kept=True, narrow=True)
         if full.failure is PlanFailure.START_BLOCKED:
             return full
-        result = self._plan_on(grid, narrow, start_xy, goal_xy, neighbours)
+        result = self._plan_on(grid, narrow, start_xy, goal_xy, neighbours, slack_m=0.0)
         if result.waypoints is None:
             return full
         return dataclasses.replace(result, narrow=True)
@@ -217,8 +221,9 @@ class PlanningModule:
             return False
         return polyline_length_m([start_xy, *new.waypoints]) >= polyline_length_m([start_xy, *current])
 
-    def _plan_on(self, grid, static, start_xy, goal_xy, neighbours) -> PlanResult:
-        """Plan on the projected grid: escape a blocked start, snap the goal, A*, prune the path."""
+    def _plan_on(self, grid, static, start_xy, goal_xy, neighbours, slack_m=None) -> PlanResult:
+        """Plan on the projected grid: escape a blocked start, snap the goal, A*, prune the path (shortcuts
+        may pass ``slack_m`` nearer the blocked zone; default: the settings' shortcut slack)."""
         s = self.settings
         res = grid.resolution_m
         start = grid.world_to_cell(*start_xy)
@@ -234,7 +239,8 @@ class PlanningModule:
         if cells is None:
             return PlanResult(None, failure=PlanFailure.NO_PATH)
         # Shortcuts must respect what A* avoided: the blocked cells and the clearance it kept.
-        cells = shortcut_path(mask, simplify_path(cells), clearance, s.shortcut_slack_m)
+        slack = s.shortcut_slack_m if slack_m is None else slack_m
+        cells = shortcut_path(mask, simplify_path(cells), clearance, slack)
         waypoints = cells_to_waypoints(grid, cells)
         return PlanResult(
             waypoints[1:] or [grid.cell_to_world(*goal)],

@@ -41,6 +41,7 @@ class ActiveGoal:
     goal: np.ndarray
     target: tuple[float, float] | None = None
     yaw_rad: float | None = None  # the yaw to turn to at the end of the path (None: none)
+    narrow: bool = False  # a route to it needed the narrow margin (PlanningSettings.narrow_margin_m)
 
 
 class GoalPursuit:
@@ -207,8 +208,15 @@ class GoalPursuit:
         result = self.maps.plan((p.x, p.y), goal, self.neighbours.xy(now_s), current)
         if result.kept:
             self.routes_kept += 1
+            self.active.narrow |= result.narrow
             return Phase.FOLLOW, None  # the follower keeps its task
         if result.escape is not None:
+            if self.active.narrow:
+                # Held in the gap that only the narrow margin opened (its route no longer clear): give the
+                # goal up rather than back out and plan the same gap again. The look-ahead held a robot in
+                # such a slot beside a bench for 60 s, backing out and driving back by turns
+                # (clinic-unseen, 2 robots, seed 3, unknown poses).
+                return None
             target, behind = back_out_move(p, result.escape, self.min_escape_m)
             return Phase.BACKOUT, Route([target], reverse=behind)
         if result.start_blocked:
@@ -216,5 +224,6 @@ class GoalPursuit:
         if result.waypoints is None:
             return None
         self.narrow_routes += result.narrow
+        self.active.narrow |= result.narrow
         self.active.target = result.target
         return Phase.FOLLOW, Route(result.waypoints)
