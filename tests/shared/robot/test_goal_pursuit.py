@@ -135,6 +135,36 @@ def test_a_boxed_in_start_raises_and_keeps_the_goal():
     assert p.active is not None  # no fault of the goal: it is neither given up nor dropped
 
 
+def room_with_gap(gap_m: float = 0.5) -> VoxelMap:
+    """The room, its wall at x = 2 open in one gap of ``gap_m`` round y = 0 (the full margin closes 0.5 m)."""
+    vmap = room(wall=False)
+    wall_x(vmap, 2.02, -1.5, -gap_m / 2, from_x=0.0)
+    wall_x(vmap, 2.02, gap_m / 2, 1.5, from_x=0.0)
+    return vmap
+
+
+def test_a_goal_behind_a_narrow_gap_is_followed_with_the_narrow_margin():
+    s = Listed([(3.0, 0.0, 0.3)])
+    p = pursuit(room_with_gap(), s)
+    phase, route = p.step(0.0, following=False)
+    assert phase is Phase.FOLLOW, s.unreachable_told
+    assert p.active.narrow and p.narrow_routes == 1
+    assert route.waypoints[-1] == pytest.approx((3.0, 0.0), abs=RES)
+    off = PlanningModule(PlanningSettings(narrow_margin_m=None))
+    assert pursuit(room_with_gap(), Listed([(3.0, 0.0, 0.3)]), planner=off).step(0.0, False)[0] is Phase.DONE
+
+
+def test_a_robot_held_in_the_narrow_gap_gives_the_goal_up_instead_of_backing_out():
+    s = Listed([(3.0, 0.0, 0.3)])
+    p = pursuit(room_with_gap(), s)
+    p.step(0.0, following=False)
+    p.fusion.on_odometry(Pose2D(2.0, 0.0, 0.0))  # in the gap, where the full margin blocks its cell
+    assert p.replan_now(1.0) == (Phase.SELECT, None)  # the stuck watch's retry: no route kept
+    assert p.active is None and len(s.unreachable_told) == 1
+    wide = pursuit(room_with_gap(), Listed([(1.0, 1.0, 0.3)]), at=Pose2D(2.0, 0.0, 0.0))
+    assert wide.step(2.0, following=False)[0] is Phase.BACKOUT  # a goal that needed no narrow route
+
+
 def test_abandon_gives_the_goal_up():
     s = Listed([(1.5, 1.0, 0.3)])
     p = pursuit(room(), s)
