@@ -181,7 +181,8 @@ class PlanningModule:
         it; return the full margin's ``full`` result when the narrow one does no better.
 
         Inside a gap the full margin blocks the robot's own cell. The route being followed through the gap
-        is kept while it is clear with the narrow margin, rather than backing out of it. A robot stopped in
+        is kept while it is clear with the narrow margin, rather than backing out of it (any route being
+        followed: the planner cannot tell a narrow one). A robot stopped in
         the gap with no free cell near (boxed in) plans out of it with the narrow margin. One that merely
         stands near an obstacle, with a free cell near, backs out to it as before."""
         narrow = self.blocked(grid, [], self.settings.narrow_margin_m)
