@@ -182,39 +182,36 @@ class PlanningModule:
 
         Inside a gap the full margin blocks the robot's own cell. The route being followed through the gap
         is kept while it is clear with the narrow margin, rather than backing out of it (any route being
-        followed: the planner cannot tell a narrow one). A robot stopped in
-        the gap with no free cell near (boxed in) plans out of it with the narrow margin. One that merely
-        stands near an obstacle, with a free cell near, backs out to it as before."""
+        followed: the planner cannot tell a narrow one). A robot stopped in the gap with no free cell near
+        (boxed in) plans out of it with the narrow margin. One that merely stands near an obstacle, with a
+        free cell near, backs out to it as before."""
+        backs_out = full.failure is PlanFailure.START_BLOCKED
+        if backs_out and not current:
+            return full  # nothing to keep: no narrow mask needed
         narrow = self.blocked(grid, [], self.settings.narrow_margin_m)
-        if full.start_blocked and current and self._clear_route(grid, narrow, start_xy, current):
-            return PlanResult(list(current), target=current[-1], kept=True, narrow=True)
-        if full.failure is PlanFailure.START_BLOCKED:
+        if full.start_blocked and current:
+            cells = route_cells(grid, start_xy, current)
+            if cells is not None and cells_clear(narrow, cells):
+                return PlanResult(list(current), target=current[-1], kept=True, narrow=True)
+        if backs_out:
             return full
         result = self._plan_on(grid, narrow, start_xy, goal_xy, neighbours, slack_m=0.0)
         if result.waypoints is None:
             return full
         return dataclasses.replace(result, narrow=True)
 
-    @staticmethod
-    def _clear_route(grid, mask, start_xy, route) -> bool:
-        """Return True when the polyline from ``start_xy`` through ``route`` crosses no cell of ``mask``."""
-        cells = [grid.world_to_cell(*start_xy)] + [grid.world_to_cell(*w) for w in route]
-        if not all(grid.in_bounds(*c) for c in cells):
-            return False
-        return all(line_is_clear(mask, a, b) for a, b in zip(cells[:-1], cells[1:], strict=True))
-
     def _keeps(self, grid, static, start_xy, current, new: PlanResult, neighbours) -> bool:
         """Return True when the other robots' full discs close the current route but discs smaller by the
         slack do not (nor does the map), and the new route is not shorter."""
         s = self.settings
-        cells = [grid.world_to_cell(*start_xy)] + [grid.world_to_cell(*w) for w in current]
-        if not neighbours or not all(grid.in_bounds(*c) for c in cells):
+        cells = route_cells(grid, start_xy, current)
+        if not neighbours or cells is None:
             return False
 
         def clear(radius_m: float) -> bool:
             mask = mark_discs(static.copy(), grid, neighbours, radius_m)
             mask[cells[0]] = False  # the robot stands where it stands
-            return all(line_is_clear(mask, a, b) for a, b in zip(cells[:-1], cells[1:], strict=True))
+            return cells_clear(mask, cells)
 
         full_m = s.neighbour_radius_m + s.body.radius_m  # as the search marks them
         smaller_m = max(0.0, s.neighbour_radius_m - s.route_keep_slack_m) + s.body.radius_m
@@ -268,6 +265,17 @@ class PlanningModule:
             by_robots = cells is not None and bool(neighbours)
         clearance = d_static if mask is static else distance_to_mask_m(mask, grid.resolution_m)
         return cells, mask, clearance, by_robots
+
+
+def route_cells(grid: OccupancyGrid2D, start_xy, route) -> list[tuple[int, int]] | None:
+    """Return the cells of ``start_xy`` and each waypoint of ``route``, or None if one is off the grid."""
+    cells = [grid.world_to_cell(*start_xy)] + [grid.world_to_cell(*w) for w in route]
+    return cells if all(grid.in_bounds(*c) for c in cells) else None
+
+
+def cells_clear(mask: np.ndarray, cells: list[tuple[int, int]]) -> bool:
+    """Return True when the polyline through ``cells`` crosses no True cell of ``mask``."""
+    return all(line_is_clear(mask, a, b) for a, b in zip(cells[:-1], cells[1:], strict=True))
 
 
 def polyline_length_m(points: list[tuple[float, float]]) -> float:

@@ -10,9 +10,9 @@ import pytest
 
 from shared.boundary import Boundary
 from shared.geometry import Aabb
-from shared.mapping import OCCUPIED
 from shared.mapping.voxel_map import VoxelMap
 from shared.planning.planning_module import PlanFailure, PlanningModule, PlanningSettings
+from tests.shared.planning.test_planning_module import min_clearance, occupied_xy, path_samples
 from tests.shared.robot.map_builders import RES, free_box, wall_x, wall_y
 
 SETTINGS = PlanningSettings()
@@ -41,24 +41,9 @@ def narrow_corridor(width_m: float, x0: float, x1: float) -> VoxelMap:
     return vmap
 
 
-def occupied_xy(vmap: VoxelMap) -> np.ndarray:
-    """Return the centres of occupied columns in the planning band."""
-    cells, origin = vmap.project_2d(SETTINGS.band_lo_m, SETTINGS.band_hi_m, (-1.0, -2.0), (5.0, 2.0))
-    ii, jj = np.nonzero(cells == OCCUPIED)
-    return origin + (np.stack([ii, jj], axis=1) + 0.5) * RES
-
-
-def min_clearance_m(start, waypoints, obstacles: np.ndarray, step_m: float = 0.01) -> float:
+def min_clearance_m(start, waypoints, obstacles: np.ndarray) -> float:
     """Return the least distance from the polyline start -> waypoints to an occupied column's centre."""
-    pts = [np.asarray(start, dtype=float)] + [np.asarray(w, dtype=float) for w in waypoints]
-    samples = np.concatenate(
-        [
-            a + np.linspace(0.0, 1.0, max(2, int(np.linalg.norm(b - a) / step_m) + 1))[:, None] * (b - a)
-            for a, b in zip(pts[:-1], pts[1:], strict=True)
-        ]
-    )
-    d = np.hypot(samples[:, None, 0] - obstacles[None, :, 0], samples[:, None, 1] - obstacles[None, :, 1])
-    return float(d.min())
+    return min_clearance(path_samples(start, waypoints), obstacles)
 
 
 def test_a_gap_the_full_margin_closes_is_planned_through_with_the_narrow_one():
@@ -119,12 +104,9 @@ def test_a_robot_boxed_in_a_long_narrow_corridor_plans_out_with_the_narrow_margi
 
 def test_a_goal_inside_an_obstacle_is_not_retried():
     vmap = wall_with_gap(0.5)
-    wall_y(vmap, -1.02, 2.5, 4.5, from_y=0.0)  # a block in the east half: goal (3.5, -1.3) is under it
-    for y in (-1.07, -1.12, -1.17, -1.22, -1.27, -1.32, -1.37, -1.42, -1.47):
-        wall_y(vmap, y, 2.5, 4.5, from_y=0.0)
-    r = PlanningModule(dataclasses.replace(SETTINGS, goal_snap_radius_m=0.1)).plan(
-        vmap, ROOM, EAST, (3.5, -1.3)
-    )
+    beside_the_wall = (2.275, -0.8)  # 0.25 m from the wall's cells: in the full margin, not the narrow
+    no_snap = dataclasses.replace(SETTINGS, goal_snap_radius_m=0.0)
+    r = PlanningModule(no_snap).plan(vmap, ROOM, EAST, beside_the_wall)
     assert r.failure is PlanFailure.GOAL_IN_OBSTACLE
     assert not r.narrow
 
