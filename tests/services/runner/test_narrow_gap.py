@@ -16,6 +16,7 @@ WORLD = Path(__file__).parents[2] / "worlds" / "narrow-gap.yaml"
 FLOOR_PERCENT = 97.0  # issue 13: no fleet is done below this
 MAX_SIM_S = 600.0
 
+
 @pytest.mark.slow
 def test_a_robot_goes_through_a_gap_only_the_narrow_margin_opens_and_maps_the_room_beyond():
     summary = run_episode(EpisodeConfig(load_world(str(WORLD)), 1, "oens", seed=1, max_sim_s=MAX_SIM_S))
