@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from shared.exploration.goal_set import GoalSet
 from shared.mapping import UNKNOWN
 
-# Pad value for the voxels a partial edge cluster lacks: neither UNKNOWN nor counted as existing.
-_SENTINEL = np.int8(-128)
+_UNKNOWN = np.int8(UNKNOWN)  # as the kernel compares it with int8 states
 
 
 def cluster_voxels(cluster_size_m: tuple[float, float, float], resolution_m: float) -> tuple[int, int, int]:
@@ -47,26 +47,42 @@ def cluster_hits(
     """Return the bool grid (ceil(shape / c)) of the clusters of ``c`` voxels per axis that make a goal.
 
     The per-cluster core of ``cluster_goals``: partial clusters at the far edges count only their voxels.
-    Counts are summed one axis at a time (contiguous axes first), which is several times faster than one
-    reduction over the three strided cluster axes and gives the same integers.
     """
     n_clusters = -(-np.array(states.shape) // c)
-    padded = np.full(tuple(n_clusters * c), _SENTINEL, dtype=np.int8)
-    padded[: states.shape[0], : states.shape[1], : states.shape[2]] = states
-    blocks = (padded == UNKNOWN).view(np.uint8).reshape(
-        n_clusters[0], c[0], n_clusters[1], c[1], n_clusters[2], c[2]
-    )
-    unknown = blocks.sum(axis=5, dtype=np.int64).sum(axis=3).sum(axis=1)
+    use_require = require is not None
+    req_in = np.asarray(require, dtype=np.bool_) if use_require else np.zeros((1, 1, 1), dtype=np.bool_)
+    cx, cy, cz = (int(v) for v in c)
+    states8 = np.asarray(states, dtype=np.int8)
+    unknown, has_required = _cluster_counts(states8, cx, cy, cz, req_in, use_require)
     # Voxels each cluster holds: the product of its extents, c or less at the far edges.
     ext = [np.minimum(c[a], np.array(states.shape[a]) - np.arange(n_clusters[a]) * c[a]) for a in range(3)]
     valid = ext[0][:, None, None] * ext[1][None, :, None] * ext[2][None, None, :]
     hit = unknown >= unknown_fraction * valid - 1e-9
-    if require is not None:
-        req = np.zeros(padded.shape, dtype=bool)
-        req[: states.shape[0], : states.shape[1], : states.shape[2]] = require
-        blocks_req = req.view(np.uint8).reshape(blocks.shape)
-        hit &= blocks_req.max(axis=5).max(axis=3).max(axis=1) > 0
+    if use_require:
+        hit &= has_required
     return hit
+
+
+@numba.njit(cache=True)
+def _cluster_counts(states, cx, cy, cz, require, use_require):
+    """Return per cluster of (cx, cy, cz) voxels: its UNKNOWN voxels (int64) and whether it holds a required
+    voxel (``require`` is read only when ``use_require``)."""
+    nx, ny, nz = states.shape
+    kx, ky, kz = -(-nx // cx), -(-ny // cy), -(-nz // cz)
+    unknown = np.zeros((kx, ky, kz), dtype=np.int64)
+    has_required = np.zeros((kx, ky, kz), dtype=np.bool_)
+    z_cluster = np.arange(nz) // cz
+    for x in range(nx):
+        i = x // cx
+        for y in range(ny):
+            j = y // cy
+            for z in range(nz):
+                unknown[i, j, z_cluster[z]] += states[x, y, z] == _UNKNOWN  # branch-free: maps are mixed
+            if use_require:
+                for z in range(nz):
+                    if require[x, y, z]:
+                        has_required[i, j, z_cluster[z]] = True
+    return unknown, has_required
 
 
 def cluster_centres(

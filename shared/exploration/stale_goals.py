@@ -80,21 +80,31 @@ def goals_in_view(
         elevation = np.abs(np.arctan2(v[:, 2], np.hypot(v[:, 0], v[:, 1])))
         cand = ~seen & (dist >= sensor.min_range_m) & (dist <= far_m)
         cand &= (bearing <= half_h) & (elevation <= half_v)
-        for k in np.flatnonzero(cand):
-            seen[k] = _clear_line(origin, goals[k], dist[k], half_box, step_m, vmap)
+        ks = np.flatnonzero(cand)
+        if len(ks):
+            seen[ks] = _clear_lines(origin, goals[ks], dist[ks], half_box, step_m, vmap)
     return seen
 
 
-def _clear_line(
-    origin: np.ndarray, goal: np.ndarray, dist_m: float, half_box: np.ndarray, step_m: float, vmap: VoxelMap
-) -> bool:
-    """Return True when the line from ``origin`` to ``goal`` crosses only FREE voxels until it enters the
-    goal's cluster box (half extents ``half_box``)."""
-    t = np.arange(step_m, dist_m, step_m) / dist_m
-    pts = origin[None, :] + t[:, None] * (goal - origin)[None, :]
-    outside = np.any(np.abs(pts - goal[None, :]) > half_box[None, :], axis=1)
-    pts = pts[outside]
-    return bool(len(pts) == 0 or np.all(vmap.states_at(pts) == FREE))
+def _clear_lines(
+    origin: np.ndarray, goals: np.ndarray, dist_m: np.ndarray, half_box: np.ndarray, step_m: float,
+    vmap: VoxelMap,
+) -> np.ndarray:
+    """Return a bool (K,) per goal (K, 3): does the line from ``origin`` cross only FREE voxels until it
+    enters the goal's cluster box (half extents ``half_box``)? Samples every ``step_m`` from ``step_m`` on,
+    as ``np.arange(step_m, dist, step_m)`` would, all lines in one map lookup."""
+    counts = np.maximum(np.ceil((dist_m - step_m) / step_m), 0).astype(np.int64)
+    line = np.repeat(np.arange(len(goals)), counts)
+    first = np.cumsum(counts) - counts
+    i = np.arange(counts.sum()) - np.repeat(first, counts)
+    t = (step_m + i * step_m) / dist_m[line]
+    pts = origin[None, :] + t[:, None] * (goals[line] - origin[None, :])
+    outside = np.any(np.abs(pts - goals[line]) > half_box[None, :], axis=1)
+    blocked = np.zeros(len(goals), dtype=np.int64)
+    if outside.any():
+        not_free = vmap.states_at(pts[outside]) != FREE
+        blocked = np.bincount(line[outside][not_free], minlength=len(goals))
+    return blocked == 0
 
 
 class StaleGoalFilter:

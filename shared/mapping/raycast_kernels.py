@@ -39,6 +39,42 @@ def _voxel_index(point, res):
     return math.floor(point[0] * inv_res), math.floor(point[1] * inv_res), math.floor(point[2] * inv_res)
 
 
+# Offset that makes voxel indices non-negative before packing three into one int64 (21 bits an axis:
+# +-10^6 voxels, 50 km at 5 cm).
+_KEY_OFFSET = 1 << 20
+
+
+@numba.njit(cache=True)
+def beyond_range_mask(origin, points, max_range):
+    """Return a bool (N,) per point: further than ``max_range`` m from ``origin``, as the walks judge it."""
+    start = (origin[0], origin[1], origin[2])
+    out = np.empty(points.shape[0], dtype=np.bool_)
+    for i in range(points.shape[0]):
+        out[i] = _beyond_range(start, (points[i, 0], points[i, 1], points[i, 2]), max_range)
+    return out
+
+
+@numba.njit(cache=True)
+def first_point_per_voxel(points, res):
+    """Return, of the (N, 3) points (metres), the first (lowest index) in each distinct voxel, key order."""
+    n = points.shape[0]
+    code = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        kx, ky, kz = _voxel_index((points[i, 0], points[i, 1], points[i, 2]), res)
+        code[i] = ((kx + _KEY_OFFSET) << 42) | ((ky + _KEY_OFFSET) << 21) | (kz + _KEY_OFFSET)
+    order = np.argsort(code, kind="mergesort")  # stable: the first point of a voxel leads its run
+    keep = np.empty(n, dtype=np.int64)
+    n_keep = 0
+    for j in range(n):
+        if j == 0 or code[order[j]] != code[order[j - 1]]:
+            keep[n_keep] = order[j]
+            n_keep += 1
+    out = np.empty((n_keep, 3), dtype=np.float64)
+    for j in range(n_keep):
+        out[j] = points[keep[j]]
+    return out
+
+
 @numba.njit(cache=True)
 def _axis_setup(o, d, k, res):
     """Return (step, t_max, t_delta) of the 3D DDA along one axis, as OctoMap's computeRayKeys sets them."""
@@ -133,9 +169,9 @@ def _cut_at_max_range(start, end, max_range):
 
 
 @numba.njit(cache=True)
-def _mark_box(origin, res, hits, max_range_ends, max_range):
-    """Return the lowest global voxel index and the shape of the box holding every ray of the scan (cut at
-    ``max_range``) with MARK_MARGIN_VOXELS of margin."""
+def scan_index_box(origin, res, hits, max_range_ends, max_range):
+    """Return the lowest and highest global voxel index (each an (x, y, z) tuple) that the scan's rays reach,
+    cut at ``max_range``, the origin included."""
     start = (origin[0], origin[1], origin[2])
     ox, oy, oz = _voxel_index(start, res)
     lo_x, lo_y, lo_z, hi_x, hi_y, hi_z = ox, oy, oz, ox, oy, oz
@@ -145,6 +181,14 @@ def _mark_box(origin, res, hits, max_range_ends, max_range):
             ex, ey, ez = _voxel_index(end, res)
             lo_x, lo_y, lo_z = min(lo_x, ex), min(lo_y, ey), min(lo_z, ez)
             hi_x, hi_y, hi_z = max(hi_x, ex), max(hi_y, ey), max(hi_z, ez)
+    return (lo_x, lo_y, lo_z), (hi_x, hi_y, hi_z)
+
+
+@numba.njit(cache=True)
+def _mark_box(origin, res, hits, max_range_ends, max_range):
+    """Return the lowest global voxel index and the shape of the box holding every ray of the scan (cut at
+    ``max_range``) with MARK_MARGIN_VOXELS of margin."""
+    (lo_x, lo_y, lo_z), (hi_x, hi_y, hi_z) = scan_index_box(origin, res, hits, max_range_ends, max_range)
     m = MARK_MARGIN_VOXELS
     lo = (lo_x - m, lo_y - m, lo_z - m)
     shape = (hi_x - lo_x + 1 + 2 * m, hi_y - lo_y + 1 + 2 * m, hi_z - lo_z + 1 + 2 * m)

@@ -15,7 +15,14 @@ import numpy as np
 
 from shared.mapping import FREE, OCCUPIED, UNKNOWN
 from shared.mapping.octomap_io import states_to_bt_bytes
-from shared.mapping.raycast_kernels import classify_into, integrate_scan, project_columns_into
+from shared.mapping.raycast_kernels import (
+    beyond_range_mask,
+    classify_into,
+    first_point_per_voxel,
+        integrate_scan,
+    project_columns_into,
+    scan_index_box,
+)
 
 # Grid growth step in x and y, in voxels; extents stay multiples of it so that growth is rare.
 CHUNK_VOXELS = 64
@@ -73,16 +80,6 @@ class OccupancyParams:
     def threshold_logodds(self) -> np.float32:
         """Return the occupancy threshold as float32 log-odds."""
         return np.float32(logodds(self.occupancy_threshold))
-
-
-def _cut_at_range(origin: np.ndarray, points: np.ndarray, max_range_m: float | None) -> np.ndarray:
-    """Return the points pulled in to at most ``max_range_m`` from the origin (the part rays can touch)."""
-    if max_range_m is None or points.shape[0] == 0:
-        return points
-    offsets = points - origin
-    dist = np.linalg.norm(offsets, axis=1)
-    scale = np.minimum(1.0, max_range_m / np.maximum(dist, 1e-12))
-    return origin + offsets * scale[:, None]
 
 
 def _forget_occupied_in_discs(
@@ -148,20 +145,41 @@ class VoxelMap:
 
     # -- integration ---------------------------------------------------------------------------------
 
-    def insert_scan(self, origin: np.ndarray, hits: np.ndarray, max_range_ends: np.ndarray) -> None:
-        """Integrate one scan as OctoMap's insertPointCloud does: hits end occupied, all rays clear free."""
+    def insert_scan(
+        self,
+        origin: np.ndarray,
+        hits: np.ndarray,
+        max_range_ends: np.ndarray,
+        dedupe_end_voxels: bool = False,
+    ) -> None:
+        """Integrate one scan as OctoMap's insertPointCloud does: hits end occupied, all rays clear free.
+
+        ``dedupe_end_voxels``: one ray per distinct end voxel, to the first point in it (about half the rays
+        of a 5 cm map's depth frame). Every end voxel still gets its hit, so the occupied voxels are a
+        superset of the full scan's and the free ones a subset (the dropped rays' near-twins carve the
+        rest): 0.6 % fewer known voxels on a wandering fleet's merged map. Not OctoMap's ``discretize``,
+        whose rays to voxel centres run on into the surface at grazing angles and clear 11 % of its
+        occupied voxels.
+        """
         origin = _as_octomap_coords(origin).reshape(3)
         hits = _as_octomap_coords(hits).reshape(-1, 3)
         ends = _as_octomap_coords(max_range_ends).reshape(-1, 3)
         if hits.shape[0] + ends.shape[0] == 0:
             return
-        reach = [origin[None, :], _cut_at_range(origin, hits, self.max_range_m),
-                 _cut_at_range(origin, ends, self.max_range_m)]
-        reach = np.vstack(reach)
-        self._grow_to_cover(reach)
-        self._scan_id += 1
-        self._mark_changed(reach)
         max_range = -1.0 if self.max_range_m is None else float(self.max_range_m)
+        if dedupe_end_voxels:
+            # Hits out of range only clear: deduplicated with the ends, so that no in-range hit is dropped.
+            far = beyond_range_mask(origin, hits, max_range)
+            if far.any():
+                hits, ends = hits[~far], np.vstack([ends, hits[far]])
+            hits = first_point_per_voxel(hits, self.resolution_m)
+            ends = first_point_per_voxel(ends, self.resolution_m)
+        # The voxel box the rays reach, from the kernel's own cut at max range (where its walks end).
+        lo, hi = scan_index_box(origin, self.resolution_m, hits, ends, max_range)
+        lo_xy, hi_xy = np.array(lo[:2], dtype=np.int64), np.array(hi[:2], dtype=np.int64)
+        self._grow_to_cover_index(lo_xy, hi_xy)
+        self._scan_id += 1
+        self._mark_changed_index(lo_xy, hi_xy)
         grid_lo = tuple(int(v) for v in self._lo)
         integrate_scan(
             self._logodds,
@@ -176,11 +194,11 @@ class VoxelMap:
             self._model,
         )
 
-    def _grow_to_cover(self, points: np.ndarray) -> None:
-        """Enlarge the grid in x and y, in whole aligned chunks, so that it contains all the points."""
-        idx = np.floor(points[:, :2] * self._inv_res).astype(np.int64)
+    def _grow_to_cover_index(self, lo_xy: np.ndarray, hi_xy: np.ndarray) -> None:
+        """Enlarge the grid in x and y, in whole aligned chunks, so that it contains the global voxel index
+        box ``lo_xy``..``hi_xy`` (inclusive)."""
         # One voxel of margin: the DDA may step one voxel off a segment's bounding box by rounding.
-        need_lo, need_hi = idx.min(axis=0) - 1, idx.max(axis=0) + 2
+        need_lo, need_hi = lo_xy - 1, hi_xy + 2
         nx, ny, nz = self._logodds.shape
         if nx > 0:
             cur_lo, cur_hi = self._lo[:2], self._lo[:2] + (nx, ny)
@@ -199,7 +217,12 @@ class VoxelMap:
         self._lo = np.array([new_lo[0], new_lo[1], self._lo[2]], dtype=np.int64)
 
     def _mark_changed(self, reach: np.ndarray) -> None:
-        """Record the current scan id on every column block within the margin of the scan's reach."""
+        """Record the current scan id on every column block within the margin of the (N, 3) points."""
+        idx = np.floor(reach[:, :2] * self._inv_res).astype(np.int64)
+        self._mark_changed_index(idx.min(axis=0), idx.max(axis=0))
+
+    def _mark_changed_index(self, lo_xy: np.ndarray, hi_xy: np.ndarray) -> None:
+        """Record the current scan id on every column block within the margin of a global voxel index box."""
         blocks = self._block_scan
         nbx, nby = self._logodds.shape[0] // BLOCK_VOXELS, self._logodds.shape[1] // BLOCK_VOXELS
         if blocks.shape != (nbx, nby):  # the grid grew (or was replaced): blocks unseen so far count changed
@@ -211,9 +234,8 @@ class VoxelMap:
                     grown[o[0] : o[0] + bx, o[1] : o[1] + by] = blocks
             self._block_scan = blocks = grown
         self._block_lo = self._lo[:2] // BLOCK_VOXELS
-        idx = np.floor(reach[:, :2] * self._inv_res).astype(np.int64) - self._lo[:2]
-        lo = np.maximum((idx.min(axis=0) - _CHANGE_MARGIN_VOXELS) // BLOCK_VOXELS, 0)
-        hi = np.minimum((idx.max(axis=0) + _CHANGE_MARGIN_VOXELS) // BLOCK_VOXELS + 1, (nbx, nby))
+        lo = np.maximum((lo_xy - self._lo[:2] - _CHANGE_MARGIN_VOXELS) // BLOCK_VOXELS, 0)
+        hi = np.minimum((hi_xy - self._lo[:2] + _CHANGE_MARGIN_VOXELS) // BLOCK_VOXELS + 1, (nbx, nby))
         blocks[lo[0] : hi[0], lo[1] : hi[1]] = self._scan_id
 
     @property

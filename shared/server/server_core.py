@@ -48,6 +48,9 @@ class ServerConfig:
     unreachable_tolerance_m: float = 0.15
     body: RobotBody = RobotBody()  # the robots' bodies, cut out of each other's frames
     max_frames_per_cycle: int = 400
+    # Merge one ray per distinct end voxel of a frame (VoxelMap.insert_scan): half the ray casting, 0.6 %
+    # fewer known voxels, no occupied one lost. The robots' own maps and the ground truth cast every ray.
+    dedupe_end_voxels: bool = True
     # How far (sim s) a robot's waiting live frames may lag its newest: a server that fell far behind (more
     # frames arrive than it can merge, e.g. 3 robots on 2 cores at rtf 4: cycles of 7-10 s, a map minutes old)
     # merges each robot's newest 2 s and sheds the older, which the robot's later scans mostly see again;
@@ -319,7 +322,7 @@ class ServerCore:
             f.origin, f.hits, others, self.cfg.body.filter_radius_m(), self.cfg.body.filter_height_m()
         )
         ends = np.concatenate([f.ends, free_ends]) if len(free_ends) else f.ends
-        self.map.insert_scan(f.origin, hits, ends)
+        self.map.insert_scan(f.origin, hits, ends, dedupe_end_voxels=self.cfg.dedupe_end_voxels)
         rec.frames_merged += 1
         rec.merged_seq = max(rec.merged_seq, frame.seq)
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from shared.geometry import Pose2D
-from shared.merging import CloudFrame, relative_transform, split_robot_hits
+from shared.merging import CloudFrame, near_robots, relative_transform, split_robot_hits
 
 ROOT0 = Pose2D(1.0, 2.0, math.radians(30))  # initial poses in the fleet (world) frame
 R2_0 = Pose2D(-3.0, 0.5, math.radians(-120))
@@ -78,3 +78,12 @@ def test_split_robot_hits_without_robots_keeps_everything():
     static, free_ends = split_robot_hits(np.zeros(3), hits, [(5.0, 5.0)], 0.3, 0.55)
     np.testing.assert_array_equal(static, hits)
     assert free_ends.shape == (0, 3)
+
+
+def test_near_robots_finds_a_robot_just_outside_the_points_box():
+    points = np.array([[1.0, 0.0, 0.2], [1.2, 0.1, 0.3], [5.0, 0.0, 0.2]])
+    # The robot at (1.2, 0.35) is outside the box of the points (y <= 0.1) but within 0.3 m of one.
+    near = near_robots(points, [(1.2, 0.35), (9.0, 9.0)], 0.3, 0.55)
+    assert near.tolist() == [False, True, False]
+    assert not near_robots(np.zeros((0, 3)), [(0.0, 0.0)], 0.3, 0.55).any()
+    assert not near_robots(points, [], 0.3, 0.55).any()

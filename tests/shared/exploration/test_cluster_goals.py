@@ -6,7 +6,7 @@ from shared.exploration.goal_set import GoalSet
 from shared.mapping import FREE, OCCUPIED, UNKNOWN
 
 
-def brute_force(states, origin, res, csize, frac):
+def brute_force(states, origin, res, csize, frac, require=None):
     """Algorithm 1 as the thesis writes it: loop over clusters, count unknown voxels."""
     c = cluster_voxels(csize, res)
     out = []
@@ -14,6 +14,8 @@ def brute_force(states, origin, res, csize, frac):
         for j in range(0, states.shape[1], c[1]):
             for k in range(0, states.shape[2], c[2]):
                 block = states[i : i + c[0], j : j + c[1], k : k + c[2]]
+                if require is not None and not require[i : i + c[0], j : j + c[1], k : k + c[2]].any():
+                    continue
                 if np.count_nonzero(block == UNKNOWN) >= frac * block.size:
                     hi = np.array([i, j, k]) + np.array(block.shape)
                     out.append(origin + 0.5 * (np.array([i, j, k]) + hi) * res)
@@ -75,6 +77,22 @@ def test_matches_brute_force_on_random_maps(seed):
     frac = float(rng.choice([0.25, 0.5, 0.6, 1.0]))
     np.testing.assert_allclose(
         cluster_goals(states, origin, 0.1, csize, frac), brute_force(states, origin, 0.1, csize, frac)
+    )
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_matches_brute_force_with_a_required_mask_on_strided_maps(seed):
+    rng = np.random.default_rng(100 + seed)
+    shape = tuple(rng.integers(2, 16, size=3))
+    states = rng.choice(np.array([UNKNOWN, FREE, OCCUPIED], np.int8), size=shape, p=[0.5, 0.3, 0.2])
+    states = states[::-1, :, ::2]  # a strided view, as the incremental evaluator's regions are
+    require = rng.random(states.shape) < 0.1
+    origin = rng.normal(size=3)
+    csize = tuple(rng.integers(1, 5, size=3) * 0.1)
+    frac = float(rng.choice([0.25, 0.5, 1.0]))
+    np.testing.assert_allclose(
+        cluster_goals(states, origin, 0.1, csize, frac, require),
+        brute_force(states, origin, 0.1, csize, frac, require),
     )
 
 

@@ -15,9 +15,11 @@ from shared.exploration.stale_goals import (
     KEY_PER_M,
     StaleGoalFilter,
     StaleGoalSettings,
+    _clear_lines,
     goals_in_view,
 )
 from shared.geometry import Pose2D
+from shared.mapping import FREE
 from shared.mapping.voxel_map import VoxelMap
 from shared.sensor import SensorSpec
 
@@ -174,3 +176,28 @@ def test_dropping_as_restores_the_default_after_an_error():
         raise RuntimeError("boom")
     s.add((0.0, 0.0))
     assert s.dropped_counts()["unreachable"] == 1
+
+
+def _clear_line_one_by_one(origin, goal, half_box, step_m, vmap) -> bool:
+    """The line test for one goal as first written: np.arange samples, one map lookup."""
+    dist = float(np.linalg.norm(goal - origin))
+    t = np.arange(step_m, dist, step_m) / dist
+    pts = origin[None, :] + t[:, None] * (goal - origin)[None, :]
+    pts = pts[np.any(np.abs(pts - goal[None, :]) > half_box[None, :], axis=1)]
+    return bool(len(pts) == 0 or np.all(vmap.states_at(pts) == FREE))
+
+
+def test_all_lines_at_once_equal_the_one_by_one_line_test():
+    rng = np.random.default_rng(4)
+    vmap = _free_map(2.0)
+    walls = np.array([[1.5, 0.05, 0.3], [1.0, -0.1, 0.2]])
+    vmap.insert_scan(np.array([0.0, 0.0, 0.3]), walls, np.zeros((0, 3)))
+    origin = np.array([0.05, 0.0, 0.35])
+    goals = rng.uniform([0.1, -0.4, 0.0], [2.5, 0.4, 0.6], size=(300, 3))
+    goals[0] = origin + [0.01, 0.0, 0.0]  # shorter than one sample step: no sample, clear
+    half_box, step_m = 0.5 * np.array(CLUSTER), RES / 2
+    dist = np.linalg.norm(goals - origin, axis=1)
+    got = _clear_lines(origin, goals, dist, half_box, step_m, vmap)
+    want = [_clear_line_one_by_one(origin, g, half_box, step_m, vmap) for g in goals]
+    assert got.tolist() == want
+    assert 0 < sum(want) < len(want)

@@ -6,6 +6,7 @@ import pytest
 
 from services.bench.mapping_bench import room_ranges
 from shared.mapping import FREE, OCCUPIED, UNKNOWN
+from shared.mapping.raycast_kernels import first_point_per_voxel
 from shared.mapping.voxel_map import CHUNK_VOXELS, OccupancyParams, VoxelMap, logodds
 from shared.sensor import SensorSpec, ranges_to_points
 
@@ -245,3 +246,63 @@ def test_forget_occupied_within_makes_only_nearby_occupied_band_voxels_unknown()
     assert m.states_at(free_pt)[0] == FREE
     assert m.forget_occupied_within(np.empty((0, 2)), 0.2, 0.05, 0.55) == 0
     assert VoxelMap(0.05).forget_occupied_within(np.array([[0.0, 0.0]]), 0.2, 0.0, 0.5) == 0
+
+
+# -- one ray per end voxel (the server's merge) -----------------------------------------------------------
+
+
+def test_first_point_per_voxel_keeps_the_first_point_of_each_voxel():
+    rng = np.random.default_rng(3)
+    points = rng.uniform(-0.3, 0.3, size=(400, 3))
+    first: dict[tuple, np.ndarray] = {}
+    for p in points:
+        first.setdefault(tuple(np.floor(p / RES).astype(int)), p)
+    kept = first_point_per_voxel(points, RES)
+    assert len(kept) == len(first) < len(points)
+    assert sorted(map(tuple, kept)) == sorted(map(tuple, first.values()))
+    assert first_point_per_voxel(NO_POINTS, RES).shape == (0, 3)
+
+
+def _maps_from_room_scans(max_range_m: float | None) -> tuple[VoxelMap, VoxelMap]:
+    spec = SensorSpec()
+    rng = np.random.default_rng(2)
+    full, deduped = VoxelMap(RES, max_range_m=max_range_m), VoxelMap(RES, max_range_m=max_range_m)
+    for x, y, yaw in POSES:
+        origin, hits, ends = ranges_to_points(spec, room_ranges(spec, x, y, yaw, rng), x, y, yaw)
+        full.insert_scan(origin, hits, ends)
+        deduped.insert_scan(origin, hits, ends, dedupe_end_voxels=True)
+    return full, deduped
+
+
+@pytest.mark.parametrize("max_range_m", [None, 2.0])
+def test_one_ray_per_end_voxel_keeps_every_occupied_voxel_and_loses_little_free_space(max_range_m):
+    full, deduped = _maps_from_room_scans(max_range_m)
+    lo, hi = full.extent()
+    assert deduped.extent() == (lo, hi)
+    box = (tuple((np.array(lo) + 0.5) * RES), tuple((np.array(hi) - 0.5) * RES))
+    a, _ = full.states_box(*box)
+    b, _ = deduped.states_box(*box)
+    assert np.all(b[a == OCCUPIED] == OCCUPIED)  # each end voxel still gets its hit
+    assert np.all(a[b != UNKNOWN] != UNKNOWN)  # the kept rays are some of the full scan's
+    lost = np.count_nonzero((a != UNKNOWN) & (b == UNKNOWN)) / np.count_nonzero(a != UNKNOWN)
+    print(f"one ray per end voxel (max range {max_range_m}): {lost:.3%} of the known voxels unknown")
+    # Five scans: 3.7 % unlimited, 0.7 % at 2 m; a wandering fleet's overlapping frames leave 0.6 % (3 m).
+    assert 0.0 < lost < 0.05
+
+
+def test_one_ray_per_end_voxel_is_the_full_scan_when_every_point_has_its_own_voxel():
+    hits = row([5, 9, 14]) + [0.01, 0.0, 0.0]
+    full, deduped = VoxelMap(RES), VoxelMap(RES)
+    full.insert_scan(ORIGIN, hits, row([20], j=3))
+    deduped.insert_scan(ORIGIN, hits, row([20], j=3), dedupe_end_voxels=True)
+    assert np.array_equal(full._logodds, deduped._logodds, equal_nan=True)
+
+
+def test_an_out_of_range_point_in_a_voxel_never_takes_an_in_range_hit_away():
+    vmap = VoxelMap(RES, max_range_m=1.0)
+    end = centre(20, 0, 10)  # 1 m from ORIGIN: the voxel straddles its 1 m range
+    beyond = end + [0.02, 0.0, 0.0]
+    inside = end - [0.02, 0.0, 0.0]
+    assert np.linalg.norm(beyond - ORIGIN) > 1.0 > np.linalg.norm(inside - ORIGIN)
+    vmap.insert_scan(ORIGIN, np.array([beyond, inside]), NO_POINTS, dedupe_end_voxels=True)
+    assert vmap.states_at(end[None])[0] == OCCUPIED
