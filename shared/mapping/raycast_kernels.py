@@ -117,24 +117,26 @@ def _clear_ray(logodds, stamp, scan_id, grid_lo, res, start, end, model, mark, m
     step_z, t_z, dt_z = _axis_setup(start[2], dz / norm, kz, res)
     mx, my, mz = mark_lo
     mnx, mny, mnz = mark.shape
+    # The walk in mask-local indices (the end voxel too): three subtractions fewer per voxel.
+    lx, ly, lz = kx - mx, ky - my, kz - mz
+    lex, ley, lez = end_x - mx, end_y - my, end_z - mz
     while True:
         # The per-voxel work stays inline: a call taking the arrays costs refcounting on every voxel.
-        lx, ly, lz = kx - mx, ky - my, kz - mz
         if 0 <= lx < mnx and 0 <= ly < mny and 0 <= lz < mnz:
             mark[lx, ly, lz] |= MARK_MISS
         else:
-            _miss_update_now(logodds, stamp, scan_id, grid_lo, kx, ky, kz, model)
+            _miss_update_now(logodds, stamp, scan_id, grid_lo, lx + mx, ly + my, lz + mz, model)
         dim = _nearest_border_axis(t_x, t_y, t_z)
         if dim == 0:
-            kx += step_x
+            lx += step_x
             t_x += dt_x
         elif dim == 1:
-            ky += step_y
+            ly += step_y
             t_y += dt_y
         else:
-            kz += step_z
+            lz += step_z
             t_z += dt_z
-        if kx == end_x and ky == end_y and kz == end_z:
+        if lx == lex and ly == ley and lz == lez:
             return
         # Rounding can make the walk miss the end voxel; stop once past the segment's length.
         if min(t_x, t_y, t_z) > length:
