@@ -17,9 +17,12 @@ import math
 import numba
 import numpy as np
 
-# Bits of the per-scan byte mask: a voxel some ray ends in (occupied), a voxel some ray passes (free).
+# Bits of the per-scan byte mask: a voxel some ray ends in (occupied), a voxel some ray passes (free), and
+# (one ray per end voxel) the end voxel of a ray already walked.
 MARK_HIT = np.uint8(2)
 MARK_MISS = np.uint8(1)
+MARK_WALKED = np.uint8(4)
+MARK_UPDATE = MARK_HIT | MARK_MISS
 # Voxels of margin around the scan's reach in the mask: a walk may step past its end voxel by rounding.
 MARK_MARGIN_VOXELS = 2
 
@@ -37,42 +40,6 @@ def _voxel_index(point, res):
     """Return the global voxel index of a point, as OctoMap's coordToKey: floor(x * (1/res))."""
     inv_res = 1.0 / res
     return math.floor(point[0] * inv_res), math.floor(point[1] * inv_res), math.floor(point[2] * inv_res)
-
-
-# Offset that makes voxel indices non-negative before packing three into one int64 (21 bits an axis:
-# +-10^6 voxels, 50 km at 5 cm).
-_KEY_OFFSET = 1 << 20
-
-
-@numba.njit(cache=True)
-def beyond_range_mask(origin, points, max_range):
-    """Return a bool (N,) per point: further than ``max_range`` m from ``origin``, as the walks judge it."""
-    start = (origin[0], origin[1], origin[2])
-    out = np.empty(points.shape[0], dtype=np.bool_)
-    for i in range(points.shape[0]):
-        out[i] = _beyond_range(start, (points[i, 0], points[i, 1], points[i, 2]), max_range)
-    return out
-
-
-@numba.njit(cache=True)
-def first_point_per_voxel(points, res):
-    """Return, of the (N, 3) points (metres), the first (lowest index) in each distinct voxel, key order."""
-    n = points.shape[0]
-    code = np.empty(n, dtype=np.int64)
-    for i in range(n):
-        kx, ky, kz = _voxel_index((points[i, 0], points[i, 1], points[i, 2]), res)
-        code[i] = ((kx + _KEY_OFFSET) << 42) | ((ky + _KEY_OFFSET) << 21) | (kz + _KEY_OFFSET)
-    order = np.argsort(code, kind="mergesort")  # stable: the first point of a voxel leads its run
-    keep = np.empty(n, dtype=np.int64)
-    n_keep = 0
-    for j in range(n):
-        if j == 0 or code[order[j]] != code[order[j - 1]]:
-            keep[n_keep] = order[j]
-            n_keep += 1
-    out = np.empty((n_keep, 3), dtype=np.float64)
-    for j in range(n_keep):
-        out[j] = points[keep[j]]
-    return out
 
 
 @numba.njit(cache=True)
@@ -198,7 +165,9 @@ def _mark_box(origin, res, hits, max_range_ends, max_range):
 
 
 @numba.njit(cache=True)
-def integrate_scan(logodds, stamp, scan_id, grid_lo, res, origin, hits, max_range_ends, max_range, model):
+def integrate_scan(
+    logodds, stamp, scan_id, grid_lo, res, origin, hits, max_range_ends, max_range, model, one_ray_per_voxel
+):
     """Integrate one scan like OctoMap's insertPointCloud(cloud, origin, max_range, False, False).
 
     Hits within ``max_range`` (metres, < 0 for unlimited) mark their end voxel occupied and the voxels before
@@ -209,6 +178,9 @@ def integrate_scan(logodds, stamp, scan_id, grid_lo, res, origin, hits, max_rang
     on the grid is updated once (HIT wins). The result does not depend on the order of the updates, so it is
     the one-pass walk's (update as visited, deduplicated by ``stamp``), with the walks touching a small mask
     instead of the whole grid.
+
+    ``one_ray_per_voxel``: walk only the first ray (hits first, then the ends, in order) that ends in each
+    voxel (its end cut at ``max_range``); every in-range hit still marks its voxel.
     """
     start = (origin[0], origin[1], origin[2])
     mark_lo, mark_shape = _mark_box(origin, res, hits, max_range_ends, max_range)
@@ -223,6 +195,11 @@ def integrate_scan(logodds, stamp, scan_id, grid_lo, res, origin, hits, max_rang
     for rays in (hits, max_range_ends):
         for i in range(rays.shape[0]):
             end = _cut_at_max_range(start, (rays[i, 0], rays[i, 1], rays[i, 2]), max_range)
+            if one_ray_per_voxel:
+                kx, ky, kz = _voxel_index(end, res)
+                if mark[kx - mx, ky - my, kz - mz] & MARK_WALKED:
+                    continue
+                mark[kx - mx, ky - my, kz - mz] |= MARK_WALKED
             _clear_ray(logodds, stamp, scan_id, grid_lo, res, start, end, model, mark, mark_lo)
     _apply_marks(logodds, grid_lo, mark, mark_lo, model)
 
@@ -240,7 +217,7 @@ def _apply_marks(logodds, grid_lo, mark, mark_lo, model):
         for y in range(y0, y1):
             for z in range(z0, z1):
                 m = mark[x + gx - mx, y + gy - my, z + gz - mz]
-                if m != 0:
+                if m & MARK_UPDATE:
                     delta = model[0] if m & MARK_HIT else model[1]
                     logodds[x, y, z] = _updated_logodds(logodds[x, y, z], delta, model)
 

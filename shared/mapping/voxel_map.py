@@ -16,9 +16,7 @@ import numpy as np
 from shared.mapping import FREE, OCCUPIED, UNKNOWN
 from shared.mapping.octomap_io import states_to_bt_bytes
 from shared.mapping.raycast_kernels import (
-    beyond_range_mask,
     classify_into,
-    first_point_per_voxel,
         integrate_scan,
     project_columns_into,
     scan_index_box,
@@ -154,12 +152,12 @@ class VoxelMap:
     ) -> None:
         """Integrate one scan as OctoMap's insertPointCloud does: hits end occupied, all rays clear free.
 
-        ``dedupe_end_voxels``: one ray per distinct end voxel, to the first point in it (about half the rays
-        of a 5 cm map's depth frame). Every end voxel still gets its hit, so the occupied voxels are a
-        superset of the full scan's and the free ones a subset (the dropped rays' near-twins carve the
-        rest): 0.6 % fewer known voxels on a wandering fleet's merged map. Not OctoMap's ``discretize``,
-        whose rays to voxel centres run on into the surface at grazing angles and clear 11 % of its
-        occupied voxels.
+        ``dedupe_end_voxels``: walk one ray per distinct end voxel (its end cut at the max range): the first
+        that ends in it, hits before ends; about half the rays of a 5 cm map's depth frame. Every in-range
+        hit still marks its voxel, so the occupied voxels are a superset of the full scan's and the free
+        ones a subset (the dropped rays' near-twins carve the rest): 0.6 % fewer known voxels on a
+        wandering fleet's merged map. Not OctoMap's ``discretize``, whose rays to voxel centres run on into
+        the surface at grazing angles and clear 11 % of its occupied voxels.
         """
         origin = _as_octomap_coords(origin).reshape(3)
         hits = _as_octomap_coords(hits).reshape(-1, 3)
@@ -167,13 +165,6 @@ class VoxelMap:
         if hits.shape[0] + ends.shape[0] == 0:
             return
         max_range = -1.0 if self.max_range_m is None else float(self.max_range_m)
-        if dedupe_end_voxels:
-            # Hits out of range only clear: deduplicated with the ends, so that no in-range hit is dropped.
-            far = beyond_range_mask(origin, hits, max_range)
-            if far.any():
-                hits, ends = hits[~far], np.vstack([ends, hits[far]])
-            hits = first_point_per_voxel(hits, self.resolution_m)
-            ends = first_point_per_voxel(ends, self.resolution_m)
         # The voxel box the rays reach, from the kernel's own cut at max range (where its walks end).
         lo, hi = scan_index_box(origin, self.resolution_m, hits, ends, max_range)
         lo_xy, hi_xy = np.array(lo[:2], dtype=np.int64), np.array(hi[:2], dtype=np.int64)
@@ -192,6 +183,7 @@ class VoxelMap:
             ends,
             max_range,
             self._model,
+            dedupe_end_voxels,
         )
 
     def _grow_to_cover_index(self, lo_xy: np.ndarray, hi_xy: np.ndarray) -> None:

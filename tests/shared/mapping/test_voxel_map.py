@@ -6,7 +6,6 @@ import pytest
 
 from services.bench.mapping_bench import room_ranges
 from shared.mapping import FREE, OCCUPIED, UNKNOWN
-from shared.mapping.raycast_kernels import first_point_per_voxel
 from shared.mapping.voxel_map import CHUNK_VOXELS, OccupancyParams, VoxelMap, logodds
 from shared.sensor import SensorSpec, ranges_to_points
 
@@ -251,16 +250,47 @@ def test_forget_occupied_within_makes_only_nearby_occupied_band_voxels_unknown()
 # -- one ray per end voxel (the server's merge) -----------------------------------------------------------
 
 
-def test_first_point_per_voxel_keeps_the_first_point_of_each_voxel():
+def _first_ray_per_end_voxel(origin, hits, ends, max_range_m):
+    """Return (hits, clear-only ends) of the rays a deduplicating scan walks, by brute force: the first ray
+    (hits, then ends) per voxel of its end cut at the range; the dropped in-range hits as their voxels."""
+    walked, kept_hits, kept_ends, dropped_hits = set(), [], [], []
+    for is_hit, p in [(True, h) for h in hits] + [(False, e) for e in ends]:
+        d = np.linalg.norm(p - origin)
+        in_range = max_range_m is None or d <= max_range_m
+        cut = p if in_range else origin + (p - origin) * (max_range_m / d)
+        key = tuple(np.floor(cut.astype(np.float32).astype(np.float64) / RES).astype(int))
+        if key in walked:
+            if is_hit and in_range:
+                dropped_hits.append(p)
+            continue
+        walked.add(key)
+        (kept_hits if is_hit else kept_ends).append(p)
+    as_array = lambda points: np.array(points).reshape(-1, 3)  # noqa: E731
+    return as_array(kept_hits), as_array(kept_ends), as_array(dropped_hits)
+
+
+@pytest.mark.parametrize("max_range_m", [None, 1.0])
+def test_one_ray_per_end_voxel_walks_the_first_ray_of_each_end_voxel(max_range_m):
     rng = np.random.default_rng(3)
-    points = rng.uniform(-0.3, 0.3, size=(400, 3))
-    first: dict[tuple, np.ndarray] = {}
-    for p in points:
-        first.setdefault(tuple(np.floor(p / RES).astype(int)), p)
-    kept = first_point_per_voxel(points, RES)
-    assert len(kept) == len(first) < len(points)
-    assert sorted(map(tuple, kept)) == sorted(map(tuple, first.values()))
-    assert first_point_per_voxel(NO_POINTS, RES).shape == (0, 3)
+    origin = np.array([0.02, -0.01, 0.33])
+    hits = origin + rng.normal(size=(600, 3)) * [0.4, 0.4, 0.15]
+    ends = origin + rng.normal(size=(200, 3)) * [0.6, 0.6, 0.1]
+    deduped = VoxelMap(RES, max_range_m=max_range_m)
+    deduped.insert_scan(origin, hits, ends, dedupe_end_voxels=True)
+    kept_hits, kept_ends, dropped_hits = _first_ray_per_end_voxel(origin, hits, ends, max_range_m)
+    assert len(dropped_hits) > 0 and len(kept_hits) + len(kept_ends) < len(hits) + len(ends)
+    # The same map as the full scan of the rays walked, whose dropped hits' voxels are hit all the same
+    # (each voxel takes one update per scan, and HIT wins).
+    full = VoxelMap(RES, max_range_m=max_range_m)
+    full.insert_scan(origin, kept_hits, kept_ends)
+    lo, hi = deduped.extent()
+    box = (tuple((np.array(lo) + 0.5) * RES), tuple((np.array(hi) - 0.5) * RES))
+    a, _ = full.states_box(*box)
+    b, _ = deduped.states_box(*box)
+    hit_voxels = np.floor(dropped_hits.astype(np.float32).astype(np.float64) / RES).astype(int) - lo
+    assert np.all(b[tuple(hit_voxels.T)] == OCCUPIED)
+    a[tuple(hit_voxels.T)] = OCCUPIED
+    assert np.array_equal(a, b)
 
 
 def _maps_from_room_scans(max_range_m: float | None) -> tuple[VoxelMap, VoxelMap]:
