@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from shared.boundary import Boundary
@@ -24,6 +25,8 @@ from shared.mapping.voxel_map import VoxelMap
 
 # Occupied voxels whose centre is this high above the floor mark an obstacle column (below: floor returns).
 OBSTACLE_COLUMN_MIN_Z_M = 0.1
+# The states as int8, as the kernel compares them with int8 voxels.
+_UNKNOWN, _FREE, _OCCUPIED = np.int8(UNKNOWN), np.int8(FREE), np.int8(OCCUPIED)
 
 
 @dataclass(frozen=True)
@@ -71,16 +74,53 @@ def goal_states(
     of voxel states whose columns ``inside`` marks in the area (per column: a region of the map works too)."""
     # The frontier is found with the voxels outside the area as no free space (as beyond the edge of an
     # axis-aligned area, where the block ends): set free, they would make every unknown voxel along a rotated
-    # edge look like a frontier voxel.
-    if settings.frontier_only:
-        frontier = frontier_voxels(np.where(inside[:, :, None], states, np.int8(OCCUPIED)))
-    else:
-        frontier = None
-    # Voxels outside the real area count as known, so they never make a cluster look unexplored.
-    states = np.where(inside[:, :, None], states, np.int8(FREE))
-    if settings.skip_obstacle_columns:
-        states = known_inside_obstacles(states, origin, resolution_m)
-    return states, frontier
+    # edge look like a frontier voxel. Voxels outside the real area count as known, so they never make a
+    # cluster look unexplored. One pass: the same as frontier_voxels and known_inside_obstacles applied to
+    # the masked states (tested so), without their temporary blocks.
+    z = origin[2] + (np.arange(states.shape[2]) + 0.5) * resolution_m
+    counted, frontier = _goal_states_kernel(
+        np.ascontiguousarray(states, dtype=np.int8),
+        np.ascontiguousarray(inside, dtype=np.bool_),
+        z >= OBSTACLE_COLUMN_MIN_Z_M,
+        settings.skip_obstacle_columns,
+    )
+    return counted, (frontier if settings.frontier_only else None)
+
+
+@numba.njit(cache=True)
+def _goal_states_kernel(states, inside, obstacle_z, skip_obstacle_columns):
+    """Return (counted states, frontier mask) of a block: columns outside ``inside`` FREE and no frontier
+    (their voxels are no free space to the frontier test); unknown voxels of columns holding an OCCUPIED
+    voxel at an ``obstacle_z`` height FREE; frontier voxels as frontier_voxels finds them."""
+    nx, ny, nz = states.shape
+    counted = np.empty_like(states)
+    frontier = np.zeros(states.shape, dtype=np.bool_)
+    for x in range(nx):
+        for y in range(ny):
+            if not inside[x, y]:
+                counted[x, y, :] = _FREE
+                continue
+            obstacle = False
+            if skip_obstacle_columns:
+                for z in range(nz):
+                    if obstacle_z[z] and states[x, y, z] == _OCCUPIED:
+                        obstacle = True
+                        break
+            for z in range(nz):
+                s = states[x, y, z]
+                if s != _UNKNOWN:
+                    counted[x, y, z] = s
+                    continue
+                counted[x, y, z] = _FREE if obstacle else _UNKNOWN
+                frontier[x, y, z] = (
+                    (z > 0 and states[x, y, z - 1] == _FREE)
+                    or (z + 1 < nz and states[x, y, z + 1] == _FREE)
+                    or (x > 0 and inside[x - 1, y] and states[x - 1, y, z] == _FREE)
+                    or (x + 1 < nx and inside[x + 1, y] and states[x + 1, y, z] == _FREE)
+                    or (y > 0 and inside[x, y - 1] and states[x, y - 1, z] == _FREE)
+                    or (y + 1 < ny and inside[x, y + 1] and states[x, y + 1, z] == _FREE)
+                )
+    return counted, frontier
 
 
 def frontier_voxels(states: np.ndarray) -> np.ndarray:

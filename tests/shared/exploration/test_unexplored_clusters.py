@@ -13,6 +13,7 @@ from shared.exploration.unexplored_clusters import (
     OBSTACLE_COLUMN_MIN_Z_M,
     ClusterGoalSettings,
     frontier_voxels,
+    goal_states,
     known_inside_obstacles,
     unexplored_clusters,
 )
@@ -354,3 +355,33 @@ def test_known_inside_obstacles_threshold_is_inclusive():
     assert known_inside_obstacles(states, np.zeros(3), 0.2)[0, 0].tolist() == [OCCUPIED, FREE]
     just_below = np.array([0.0, 0.0, -1e-6])
     assert known_inside_obstacles(states, just_below, 0.2)[0, 0].tolist() == [OCCUPIED, UNKNOWN]
+
+
+# -- goal_states: the two rules in one pass -----------------------------------------------------------------
+
+
+def _goal_states_by_the_rules(states, inside, origin, settings):
+    """goal_states spelled out with the per-voxel rules: frontier of the states with outside columns
+    occupied, then outside columns free and the unknown insides of obstacle columns free."""
+    frontier = frontier_voxels(np.where(inside[:, :, None], states, np.int8(OCCUPIED)))
+    counted = np.where(inside[:, :, None], states, np.int8(FREE))
+    if settings.skip_obstacle_columns:
+        counted = known_inside_obstacles(counted, origin, RES)
+    return counted, (frontier if settings.frontier_only else None)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_goal_states_equals_the_rules_applied_one_by_one(seed):
+    rng = np.random.default_rng(seed)
+    shape = tuple(int(v) for v in rng.integers(1, 12, size=3))
+    states = rng.choice(np.array([UNKNOWN, FREE, OCCUPIED], np.int8), size=shape, p=[0.5, 0.35, 0.15])
+    inside = rng.random(shape[:2]) < 0.8
+    origin = np.array([0.3, -0.2, rng.uniform(-0.2, 0.1)])
+    settings = ClusterGoalSettings(skip_obstacle_columns=bool(seed % 2), frontier_only=seed % 3 != 2)
+    states, inside = states[:, ::-1], inside[:, ::-1]  # strided views, as regions of a map are
+    got_counted, got_frontier = goal_states(states, inside, origin, RES, settings)
+    want_counted, want_frontier = _goal_states_by_the_rules(states, inside, origin, settings)
+    assert np.array_equal(got_counted, want_counted)
+    assert (got_frontier is None) == (want_frontier is None)
+    if want_frontier is not None:
+        assert np.array_equal(got_frontier, want_frontier)
