@@ -157,7 +157,7 @@ class VoxelMap:
         hit still marks its voxel, so the occupied voxels are a superset of the full scan's and the free
         ones a subset (the dropped rays' near-twins carve the rest): 0.6 % fewer known voxels on a
         wandering fleet's merged map. Not OctoMap's ``discretize``, whose rays to voxel centres run on into
-        the surface at grazing angles and clear 11 % of its occupied voxels.
+        the surface at grazing angles: it left 10 % fewer occupied voxels on the same frames.
         """
         origin = _as_octomap_coords(origin).reshape(3)
         hits = _as_octomap_coords(hits).reshape(-1, 3)
