@@ -17,7 +17,7 @@ from shared.mapping import FREE, OCCUPIED, UNKNOWN
 from shared.mapping.octomap_io import states_to_bt_bytes
 from shared.mapping.raycast_kernels import (
     classify_into,
-        integrate_scan,
+    integrate_scan,
     project_columns_into,
     scan_index_box,
 )

@@ -13,6 +13,7 @@ from shared.coordination.voronoi_coordinator import VoronoiCoordinator, VoronoiS
 from shared.exploration.viewpoints import DONE_CHECK_MIN_GAIN_VOXELS
 from shared.geometry import Aabb, Pose2D
 from shared.mapping import OCCUPIED, UNKNOWN
+from shared.mapping.voxel_map import VoxelMap
 from shared.merging import CloudFrame, relative_transform
 from shared.server.server_core import ServerConfig, ServerCore
 
@@ -449,3 +450,34 @@ def test_the_fleet_is_not_done_while_a_reachable_viewpoint_would_see_the_unseen(
     assert vps.gain[k] >= DONE_CHECK_MIN_GAIN_VOXELS
     without = _server_with_a_half_seen_room(None).cycle(1.0)
     assert without.done and without.goals["r1"] is None  # the thesis's rule: no cluster, done
+
+
+# ---- one ray per end voxel ---------------------------------------------------------------------------------
+
+
+def _dense_wall_frame() -> CloudFrame:
+    """A wall 1 m ahead of r1's sensor, hit by many rays per voxel (as a depth frame near a wall is)."""
+    ys, zs = np.linspace(-0.5, 0.5, 81), np.linspace(0.05, 0.45, 33)
+    hits = [[1.01, y, z] for y in ys for z in zs]
+    return _frame("r1", 1, [0.0, 0.0, 0.35], hits=hits)
+
+
+@pytest.mark.parametrize("dedupe", [False, True])
+def test_the_merge_walks_one_ray_per_end_voxel_only_when_configured(dedupe):
+    config = ServerConfig(area_fleet=AREA, root_robot="r1", dedupe_end_voxels=dedupe)
+    server = ServerCore(config, VoronoiCoordinator(VoronoiSettings()))
+    server.on_state("r1", P1, Pose2D(), 0.0, "server")
+    frame = _dense_wall_frame()
+    _merge_all(server, [frame])
+    f = frame.transformed(server.robots["r1"].T_root_robot)
+    full = VoxelMap(RES)
+    full.insert_scan(f.origin, f.hits, f.ends)
+    lo, hi = full.extent()
+    box = (tuple((np.array(lo) + 0.5) * RES), tuple((np.array(hi) - 0.5) * RES))
+    merged, _ = server.map.states_box(*box)
+    want, _ = full.states_box(*box)
+    assert np.array_equal(merged[want == OCCUPIED], want[want == OCCUPIED])  # every hit voxel, either way
+    lost = np.count_nonzero((want != UNKNOWN) & (merged == UNKNOWN))
+    # One dense frame loses a tenth of its free voxels near the wall; overlapping frames win them back
+    # (0.6 % over a wandering fleet's 40 s: docs/cost-at-scale.md).
+    assert (lost > 0) == dedupe and lost < 0.2 * np.count_nonzero(want != UNKNOWN)
