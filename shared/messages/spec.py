@@ -369,6 +369,15 @@ def _unpack(data: Any) -> Any:
         raise MessageError("not msgpack (or truncated)", type(exc).__name__) from exc
 
 
+class _WireField(NamedTuple):
+    """A message field as the codec uses it: name, spec, error path, optional."""
+
+    name: str
+    spec: _Spec
+    path: str
+    optional: bool
+
+
 class Message:
     """Base of all wire messages: validation on construction, ``encode`` and ``decode``."""
 
@@ -376,10 +385,22 @@ class Message:
     __hash__ = None  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
-        for f in fields(self):  # type: ignore[arg-type]
-            checked = f.metadata["spec"].check(getattr(self, f.name), f"{self.KIND}.{f.name}")
-            object.__setattr__(self, f.name, checked)
+        for f in self._wire_fields():
+            object.__setattr__(self, f.name, f.spec.check(getattr(self, f.name), f.path))
         self._validate()
+
+    @classmethod
+    def _wire_fields(cls) -> tuple[_WireField, ...]:
+        """Return the class's fields with their specs, once per class (``dataclasses.fields`` and the paths
+        cost a tenth of an 8-robot in-process episode when formed for every message)."""
+        cached = cls.__dict__.get("_wire_fields_cache")
+        if cached is None:
+            cached = tuple(
+                _WireField(f.name, f.metadata["spec"], f"{cls.KIND}.{f.name}", _is_optional(f))
+                for f in fields(cls)  # type: ignore[arg-type]
+            )
+            type.__setattr__(cls, "_wire_fields_cache", cached)
+        return cached
 
     def _validate(self) -> None:
         """Cross-field checks; raise MessageError."""
@@ -387,11 +408,11 @@ class Message:
     def encode(self) -> bytes:
         """Return the msgpack payload."""
         body: dict[str, Any] = {"v": SCHEMA_VERSION, "k": self.KIND}
-        for f in fields(self):  # type: ignore[arg-type]
+        for f in self._wire_fields():
             value = getattr(self, f.name)
-            if value is None and _is_optional(f):
+            if value is None and f.optional:
                 continue  # absent reads as None: old payloads and old decoders stay valid
-            body[f.name] = f.metadata["spec"].to_wire(value)
+            body[f.name] = f.spec.to_wire(value)
         return msgpack.packb(body, use_bin_type=True)
 
     @classmethod
@@ -401,8 +422,8 @@ class Message:
         if not isinstance(obj, dict):
             raise MessageError("not a map", type(obj).__name__)
         cls._check_header(obj)
-        specs = {f.name: f.metadata["spec"] for f in fields(cls)}  # type: ignore[arg-type]
-        optional = {f.name for f in fields(cls) if _is_optional(f)}  # type: ignore[arg-type]
+        specs = {f.name: f.spec for f in cls._wire_fields()}
+        optional = {f.name for f in cls._wire_fields() if f.optional}
         unknown = set(obj) - set(specs) - {"v", "k"}
         if unknown:
             raise MessageError(f"{cls.KIND}: unknown field", repr(sorted(map(str, unknown)))[:80])
