@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 import open3d as o3d
 
@@ -164,27 +165,44 @@ def ray_cylinder_distance(origins: np.ndarray, dirs: np.ndarray, cyl: RobotCylin
     """Return the distance along each unit ray to where it enters the cylinder, ``inf`` if it misses.
 
     Rays starting inside the cylinder miss it (a sensor does not see the body it sits in)."""
-    ox, oy, oz = origins[:, 0] - cyl.x_m, origins[:, 1] - cyl.y_m, origins[:, 2]
-    dx, dy, dz = dirs[:, 0], dirs[:, 1], dirs[:, 2]
-    r2 = cyl.radius_m * cyl.radius_m
-    best = np.full(len(dirs), np.inf)
-    a = dx * dx + dy * dy
-    b = ox * dx + oy * dy
-    c = ox * ox + oy * oy - r2
-    disc = b * b - a * c
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t_side = (-b - np.sqrt(disc)) / a
-        z_side = oz + t_side * dz
-        side_ok = (
-            (disc >= 0) & (a > 0) & (c > 0) & (t_side > 0) & (z_side >= cyl.z_lo_m) & (z_side <= cyl.z_hi_m)
-        )
-        best = np.where(side_ok, t_side, best)
-        for z_cap, outside in ((cyl.z_hi_m, oz > cyl.z_hi_m), (cyl.z_lo_m, oz < cyl.z_lo_m)):
+    out = np.full(len(dirs), np.inf)
+    o, d = _as_f64(origins), _as_f64(dirs)
+    _cylinder_entry_min(o, d, cyl.x_m, cyl.y_m, cyl.radius_m, cyl.z_lo_m, cyl.z_hi_m, out)
+    return out
+
+
+def _as_f64(a: np.ndarray) -> np.ndarray:
+    """Return ``a`` as a C-contiguous float64 array (no copy when it is one)."""
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+@numba.njit(cache=True)
+def _cylinder_entry_min(origins, dirs, cx, cy, radius, z_lo, z_hi, t):
+    """Lower each ray's ``t`` to where it enters the upright cylinder (side, then top and bottom caps), if it
+    does so sooner; rays that start inside the cylinder's circle never hit its side."""
+    r2 = radius * radius
+    for i in range(dirs.shape[0]):
+        ox, oy, oz = origins[i, 0] - cx, origins[i, 1] - cy, origins[i, 2]
+        dx, dy, dz = dirs[i, 0], dirs[i, 1], dirs[i, 2]
+        best = np.inf
+        a = dx * dx + dy * dy
+        b = ox * dx + oy * dy
+        c = ox * ox + oy * oy - r2
+        disc = b * b - a * c
+        if disc >= 0 and a > 0 and c > 0:
+            t_side = (-b - math.sqrt(disc)) / a
+            z_side = oz + t_side * dz
+            if t_side > 0 and z_lo <= z_side <= z_hi:
+                best = t_side
+        for z_cap, outside in ((z_hi, oz > z_hi), (z_lo, oz < z_lo)):
+            if not outside or dz == 0.0:  # a level ray never reaches a cap's plane
+                continue
             t_cap = (z_cap - oz) / dz
             px, py = ox + t_cap * dx, oy + t_cap * dy
-            cap_ok = outside & (t_cap > 0) & (px * px + py * py <= r2)
-            best = np.where(cap_ok & (t_cap < best), t_cap, best)
-    return best
+            if t_cap > 0 and px * px + py * py <= r2 and t_cap < best:
+                best = t_cap
+        if best < t[i]:
+            t[i] = best
 
 
 class Open3dRaycaster:
@@ -203,8 +221,9 @@ class Open3dRaycaster:
         rays[:, :3] = origins
         rays[:, 3:] = dirs
         t = self.cast_packed(rays).astype(np.float64)
+        o, d = _as_f64(origins), _as_f64(dirs)
         for cyl in robots:
-            np.minimum(t, ray_cylinder_distance(origins, dirs, cyl), out=t)
+            _cylinder_entry_min(o, d, cyl.x_m, cyl.y_m, cyl.radius_m, cyl.z_lo_m, cyl.z_hi_m, t)
         return t
 
     def cast_packed(self, rays: np.ndarray) -> np.ndarray:

@@ -108,6 +108,36 @@ def test_ray_cylinder_side_cap_and_inside() -> None:
     assert np.isinf(t[2]) and np.isinf(t[3])
 
 
+def _inside(points: np.ndarray, cyl: RobotCylinder) -> np.ndarray:
+    """Return which points lie inside the closed cylinder."""
+    r2 = (points[:, 0] - cyl.x_m) ** 2 + (points[:, 1] - cyl.y_m) ** 2
+    return (r2 <= cyl.radius_m**2) & (points[:, 2] >= cyl.z_lo_m) & (points[:, 2] <= cyl.z_hi_m)
+
+
+def test_ray_cylinder_entry_is_the_first_point_inside_on_random_rays() -> None:
+    """Marching each ray in 1 mm steps finds the body where the analytic entry says, and nowhere before."""
+    rng = np.random.default_rng(7)
+    cyl = RobotCylinder(0.3, -0.2, 0.25, 0.05, 0.6)
+    origins = rng.uniform([-1.5, -1.5, -0.3], [1.5, 1.5, 1.0], size=(400, 3))
+    origins = origins[~_inside(origins, cyl)]
+    # Aimed at points round the body, so that many enter it and many pass close by.
+    dirs = rng.uniform([0.0, -0.5, -0.1], [0.6, 0.1, 0.75], size=(len(origins), 3)) - origins
+    dirs[::9, 2] = 0.0  # level rays: they can only enter through the side
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    t = ray_cylinder_distance(origins, dirs, cyl)
+    step_m, steps = 0.001, np.arange(0.0, 4.0, 0.001)
+    entered = 0
+    for o, d, ti in zip(origins, dirs, t, strict=True):
+        inside = _inside(o + steps[:, None] * d, cyl)
+        if np.isinf(ti):
+            assert not inside.any()
+        else:
+            entered += 1
+            first = steps[np.argmax(inside)]
+            assert inside.any() and abs(first - ti) <= 2 * step_m
+    assert 50 < entered < len(origins) - 50
+
+
 def test_pybullet_raycaster_misses_everything_is_inf() -> None:
     """Rays into the empty sky read inf."""
     client = p.connect(p.DIRECT)
