@@ -208,11 +208,6 @@ class VoxelMap:
         self._stamp = np.zeros(shape, dtype=np.int32)  # stamps only matter within one scan
         self._lo = np.array([new_lo[0], new_lo[1], self._lo[2]], dtype=np.int64)
 
-    def _mark_changed(self, reach: np.ndarray) -> None:
-        """Record the current scan id on every column block within the margin of the (N, 3) points."""
-        idx = np.floor(reach[:, :2] * self._inv_res).astype(np.int64)
-        self._mark_changed_index(idx.min(axis=0), idx.max(axis=0))
-
     def _mark_changed_index(self, lo_xy: np.ndarray, hi_xy: np.ndarray) -> None:
         """Record the current scan id on every column block within the margin of a global voxel index box."""
         blocks = self._block_scan
@@ -259,9 +254,8 @@ class VoxelMap:
                                       self._threshold)
         if n:
             self._scan_id += 1
-            reach = np.column_stack([pts, np.zeros(len(pts))])
-            margin = np.array([[radius_m, radius_m, 0.0]])
-            self._mark_changed(np.vstack([reach - margin, reach + margin]))
+            idx = np.floor(np.vstack([pts - radius_m, pts + radius_m]) * self._inv_res).astype(np.int64)
+            self._mark_changed_index(idx.min(axis=0), idx.max(axis=0))
         return n
 
     # -- queries -------------------------------------------------------------------------------------
