@@ -154,19 +154,20 @@ def scan_index_box(origin, res, hits, max_range_ends, max_range):
 
 
 @numba.njit(cache=True)
-def _mark_box(origin, res, hits, max_range_ends, max_range):
-    """Return the lowest global voxel index and the shape of the box holding every ray of the scan (cut at
-    ``max_range``) with MARK_MARGIN_VOXELS of margin."""
-    (lo_x, lo_y, lo_z), (hi_x, hi_y, hi_z) = scan_index_box(origin, res, hits, max_range_ends, max_range)
+def _mark_box(box_lo, box_hi):
+    """Return the lowest global voxel index and the shape of the scan's voxel box (``scan_index_box``) with
+    MARK_MARGIN_VOXELS of margin."""
     m = MARK_MARGIN_VOXELS
-    lo = (lo_x - m, lo_y - m, lo_z - m)
-    shape = (hi_x - lo_x + 1 + 2 * m, hi_y - lo_y + 1 + 2 * m, hi_z - lo_z + 1 + 2 * m)
+    lo = (box_lo[0] - m, box_lo[1] - m, box_lo[2] - m)
+    span = 1 + 2 * m
+    shape = (box_hi[0] - box_lo[0] + span, box_hi[1] - box_lo[1] + span, box_hi[2] - box_lo[2] + span)
     return lo, shape
 
 
 @numba.njit(cache=True)
 def integrate_scan(
-    logodds, stamp, scan_id, grid_lo, res, origin, hits, max_range_ends, max_range, model, one_ray_per_voxel
+    logodds, stamp, scan_id, grid_lo, res, origin, hits, max_range_ends, max_range, model, box,
+    one_ray_per_voxel,
 ):
     """Integrate one scan like OctoMap's insertPointCloud(cloud, origin, max_range, False, False).
 
@@ -179,11 +180,12 @@ def integrate_scan(
     the one-pass walk's (update as visited, deduplicated by ``stamp``), with the walks touching a small mask
     instead of the whole grid.
 
+    ``box``: the scan's (lowest, highest) voxel index, as ``scan_index_box`` returns it.
     ``one_ray_per_voxel``: walk only the first ray (hits first, then the ends, in order) that ends in each
     voxel (its end cut at ``max_range``); every in-range hit still marks its voxel.
     """
     start = (origin[0], origin[1], origin[2])
-    mark_lo, mark_shape = _mark_box(origin, res, hits, max_range_ends, max_range)
+    mark_lo, mark_shape = _mark_box(box[0], box[1])
     mark = np.zeros(mark_shape, dtype=np.uint8)
     mx, my, mz = mark_lo
     for i in range(hits.shape[0]):

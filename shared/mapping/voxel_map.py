@@ -183,6 +183,7 @@ class VoxelMap:
             ends,
             max_range,
             self._model,
+            (lo, hi),
             dedupe_end_voxels,
         )
 
