@@ -90,16 +90,47 @@ def check_corridor(
     z_lo_m: float,
     z_hi_m: float,
     unknown_tolerance: float = 0.0,
+    face_ring_m: float = 0.0,
 ) -> Corridor:
     """Classify the corridor: BLOCKED if any column is occupied (now or remembered), UNKNOWN if more than
-    ``unknown_tolerance`` of it is neither known free nor swept, else CLEAR."""
+    ``unknown_tolerance`` of it is neither known free nor swept, else CLEAR. A known-free column with an
+    unknown one within ``face_ring_m`` (see ``beside_unknown``) counts as unknown."""
     if len(pts) == 0:
         return Corridor.CLEAR
     occupied, free = column_states(vmap, pts, z_lo_m, z_hi_m)
     if occupied.any() or memory.obstacle_at(pts).any():
         return Corridor.BLOCKED
-    unknown = ~free & ~swept.contains(pts)
+    swept_in = swept.contains(pts)
+    seen = free & ~swept_in  # known free from the map alone
+    if face_ring_m > 0.0 and seen.any():
+        free[seen] = ~beside_unknown(vmap, swept, pts[seen], z_lo_m, z_hi_m, face_ring_m)
+    unknown = ~free & ~swept_in
     return Corridor.UNKNOWN if unknown.mean() > unknown_tolerance else Corridor.CLEAR
+
+
+# The eight neighbours of a column, one step (ring) away: the diagonals reach a voxel's diagonal.
+_RING = np.array([(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)], dtype=float)
+
+
+def beside_unknown(
+    vmap: VoxelMap,
+    swept: SweptArea,
+    xy: np.ndarray,
+    z_lo_m: float,
+    z_hi_m: float,
+    ring_m: float,
+) -> np.ndarray:
+    """Return which of the (N, 2) points have a column ``ring_m`` away (8 neighbours) that is neither
+    occupied, known free nor swept.
+
+    A voxel that straddles a face no ray ever ended on reads free: the rays that passed its outer part
+    cleared it. The box behind it stays unknown, so a free column beside an unknown one may hold up to a
+    voxel of the obstacle (a robot brushed such a box corner: cluttered-hall soak, session 17)."""
+    if len(xy) == 0:
+        return np.zeros(0, dtype=bool)
+    nb = (xy[None, :, :] + ring_m * _RING[:, None, :]).reshape(-1, 2)
+    occupied, free = column_states(vmap, nb, z_lo_m, z_hi_m)
+    return (~occupied & ~free & ~swept.contains(nb)).reshape(len(_RING), len(xy)).any(axis=0)
 
 
 def robot_in_corridor(
@@ -146,6 +177,8 @@ class CorridorSettings:
 
     side_margin_m: float = 0.02  # half-width beyond the radius: a little slack on either side
     start_inset_m: float = 0.05  # it begins this far inside the body's front edge, leaving no gap
+    # A known-free column this many voxels from an unknown one counts as unknown (``beside_unknown``).
+    face_ring_voxels: int = 1
 
 
 class CorridorProbe:
@@ -173,7 +206,10 @@ class CorridorProbe:
 
     def state(self, pts: np.ndarray) -> Corridor:
         """Classify the corridor sampled by ``pts``."""
-        return check_corridor(self.vmap, self.swept, self.memory, pts, self.band_m[0], self.band_m[1])
+        ring_m = self.settings.face_ring_voxels * self.vmap.resolution_m
+        return check_corridor(
+            self.vmap, self.swept, self.memory, pts, self.band_m[0], self.band_m[1], face_ring_m=ring_m
+        )
 
     def is_clear(self, pose: Pose2D, direction: int, travel_m: float) -> bool:
         """Return True when the straight corridor the body sweeps moving ``travel_m`` is known free."""

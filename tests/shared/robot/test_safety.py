@@ -19,7 +19,7 @@ from shared.robot.safety import (
     robot_in_corridor,
 )
 
-from .map_builders import RES, centres, free_box, wall_x
+from .map_builders import RADIUS_M, RES, centres, corridor_probe, free_box, wall_x, wall_y
 
 BAND = (0.08, 0.55)
 
@@ -225,3 +225,86 @@ def test_robot_in_corridor_follows_the_heading():
 def test_robot_in_corridor_names_the_nearest_robot_in_the_way():
     p = Pose2D(0.0, 0.0, 0.0)
     assert robot_in_corridor(p, 1, [(0.9, 0.0), (0.5, 0.6), (0.5, 0.1)], length_m=1.0, clearance_m=0.46) == 2
+
+
+# ---- a box corner no ray ended on ------------------------------------------------------------------
+
+BOX_C, BOX_HALF_M, BOX_YAW = np.array([1.0, 0.4]), 0.2, math.radians(15.0)  # a 0.4 m box at 15° to the grid
+
+
+def _box_frame(u: float, v: float) -> np.ndarray:
+    """Return the point ``u`` along the box's south face and ``v`` south of its centre (m), in the map frame:
+    the box's south-east corner is (0.2, 0.2)."""
+    c, s = math.cos(BOX_YAW), math.sin(BOX_YAW)
+    return BOX_C + u * np.array([c, s]) + v * np.array([s, -c])
+
+
+def _ray_rows(vmap: VoxelMap, ends: list[tuple[np.ndarray, np.ndarray]]) -> None:
+    """Insert max-range rays from each (start, end) pair at every height of the band."""
+    for a, b in ends:
+        for z in centres(0.0, 0.6):
+            vmap.insert_scan(np.array([a[0], a[1], z]), np.zeros((0, 3)), np.array([[b[0], b[1], z]]))
+
+
+def _map_grazing_the_corner() -> VoxelMap:
+    """Return a map of the floor round the box's south-east corner, cleared by horizontal rays along its
+    south and its east face, 5 mm to 0.6 m outside them: none ends on the box, so its inside stays unknown."""
+    vmap = VoxelMap(RES)
+    gaps = np.arange(0.005, 0.6, 0.01)
+    h = BOX_HALF_M
+    _ray_rows(vmap, [(_box_frame(-1.0, h + g), _box_frame(1.0, h + g)) for g in gaps])
+    _ray_rows(vmap, [(_box_frame(h + g, -1.0), _box_frame(h + g, 1.0)) for g in gaps])
+    return vmap
+
+
+def _passing_the_corner(vmap: VoxelMap, clearance_m: float) -> np.ndarray:
+    """Return the 0.6 m corridor of a 0.18 m body driving east along the south face, ``clearance_m`` off
+    its line; the corridor begins 2 cm before the corner."""
+    x, y = _box_frame(0.05, BOX_HALF_M + RADIUS_M + clearance_m)
+    return corridor_probe(vmap).points(Pose2D(float(x), float(y), BOX_YAW), 1, 0.6)
+
+
+def test_grazing_rays_clear_a_rotated_box_corner():
+    """The collision's cause: at the corner the columns read known free, though part of each is box, and
+    a corridor that cuts the corner by 3 cm (the body by 1 cm) passes as clear on the map alone."""
+    vmap = _map_grazing_the_corner()
+    corner = np.array([_box_frame(BOX_HALF_M - 0.01, BOX_HALF_M - 0.01)])
+    occupied, free = column_states(vmap, corner, *BAND)
+    assert not occupied[0] and free[0]
+    pts = _passing_the_corner(vmap, -0.01)
+    assert check_corridor(vmap, _swept(), _memory(), pts, *BAND) is Corridor.CLEAR
+
+
+def test_a_corridor_beside_the_unknown_inside_of_a_box_is_not_clear():
+    """The probe counts a free column with an unknown one a voxel away as unknown: the corridor that cuts the
+    corner is unknown; with more than a voxel to spare it is clear again."""
+    vmap = _map_grazing_the_corner()
+    probe = corridor_probe(vmap)
+    assert probe.state(_passing_the_corner(vmap, -0.01)) is Corridor.UNKNOWN
+    assert probe.state(_passing_the_corner(vmap, 0.02)) is Corridor.UNKNOWN
+    assert probe.state(_passing_the_corner(vmap, 0.08)) is Corridor.CLEAR
+
+
+def test_a_wall_seen_face_on_does_not_make_its_free_side_unknown():
+    """Behind a hit wall the map is unknown, but the wall's occupied voxels stand between: the corridor
+    along it stays clear."""
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 1.5, -0.5, 0.5)
+    wall_y(vmap, 0.52, -0.5, 1.5, from_y=0.0)
+    probe = corridor_probe(vmap)
+    assert probe.state(probe.points(Pose2D(0.0, 0.25, 0.0), 1, 0.8)) is Corridor.CLEAR
+
+
+def test_a_swept_neighbour_is_no_unknown_one():
+    """The floor the body covered is free by construction: a free column beside an unseen but swept strip
+    stays free."""
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 1.2, -0.5, -0.1)
+    free_box(vmap, -0.5, 1.2, 0.1, 0.5)  # the strip |y| < 0.1 is never seen
+    swept = _swept()
+    for x in np.arange(-0.3, 1.2, 0.05):
+        swept.add(float(x), 0.0)
+    probe = corridor_probe(vmap, swept)
+    pts = probe.points(Pose2D(0.0, 0.0, 0.0), 1, 0.8)
+    assert probe.state(pts) is Corridor.CLEAR
+    assert corridor_probe(vmap).state(pts) is Corridor.UNKNOWN
