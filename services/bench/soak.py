@@ -68,9 +68,9 @@ def generous_limit_s(area_m2: float, robots: int) -> float:
 
 def soak_cases(worlds: dict[str, tuple[int, float]], episodes: int, strategy: str = "oens") -> list[SoakCase]:
     """Return ``episodes`` cases over ``worlds`` (name -> (starts, floor area m²)): the worlds take turns,
-    each cycling through its robot counts 1..min(8, starts) with a new seed per visit; a heavy world takes
-    a turn every HEAVY_EVERY rounds."""
-    counts = {w: list(range(1, min(MAX_ROBOTS, starts) + 1)) for w, (starts, _a) in worlds.items()}
+    each cycling through its robot counts 1..min(8, starts), the fewest and the most first (``spread``), with
+    a new seed per cycle; a heavy world takes a turn every HEAVY_EVERY rounds."""
+    counts = {w: spread(min(MAX_ROBOTS, starts)) for w, (starts, _a) in worlds.items()}
     visits: dict[str, int] = dict.fromkeys(worlds, 0)
     out: list[SoakCase] = []
     rnd = 0
@@ -86,6 +86,18 @@ def soak_cases(worlds: dict[str, tuple[int, float]], episodes: int, strategy: st
             seed = 1 + k // len(counts[w])
             out.append(SoakCase(w, robots, strategy, seed, generous_limit_s(area, robots)))
         rnd += 1
+    return out
+
+
+def spread(n: int) -> list[int]:
+    """Return the robot counts 1..n from both ends in turn (1, n, 2, n-1, ...): a soak that ends early on a
+    heavy world, which takes few turns, has still run its largest fleet."""
+    out, lo, hi = [], 1, n
+    while lo <= hi:
+        out.append(lo)
+        if hi != lo:
+            out.append(hi)
+        lo, hi = lo + 1, hi - 1
     return out
 
 

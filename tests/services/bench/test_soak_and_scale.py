@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from services.bench.scale_report import system_rows, write_scale_report
-from services.bench.soak import SoakCase, generous_limit_s, soak_cases, verdicts, write_soak_report
+from services.bench.soak import SoakCase, generous_limit_s, soak_cases, spread, verdicts, write_soak_report
 from services.bench.suite import scale_strategies, scale_systems
 from services.cli import EXIT_BAD_INPUT, main
 
@@ -20,11 +20,19 @@ def test_cases_take_turns_cycle_robot_counts_and_visit_the_heavy_world_less():
     cases = soak_cases(WORLDS, 30)
     assert len(cases) == 30
     small = [(c.robots, c.seed) for c in cases if c.world == "small"]
-    assert small[:5] == [(1, 1), (2, 1), (3, 1), (4, 1), (1, 2)]
+    assert small[:5] == [(1, 1), (4, 1), (2, 1), (3, 1), (1, 2)]
     assert max(c.robots for c in cases if c.world == "hall") == 3
     heavy = [c for c in cases if c.world == "campus"]
     assert 0 < len(heavy) < len(small) / 2  # one turn in four
+    assert [c.robots for c in heavy][:2] == [1, 8]  # its largest fleet on its second turn
     assert len({(c.world, c.robots, c.seed) for c in cases}) == 30  # no case twice
+
+
+def test_spread_takes_the_counts_from_both_ends():
+    assert spread(1) == [1]
+    assert spread(4) == [1, 4, 2, 3]
+    assert spread(5) == [1, 5, 2, 4, 3]
+    assert sorted(spread(8)) == list(range(1, 9))
 
 
 def test_limits_are_generous_and_shrink_with_robots():
