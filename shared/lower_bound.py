@@ -71,16 +71,20 @@ class LowerBound:
 
     times_s: np.ndarray
     unwitnessed: int = 0
+    tour_s: float = 0.0  # seeing all of it takes at least this (shared/tour_bound.py; 0: not computed)
+    tour_sets: int = 0  # the disjoint seeing sets that bound used
 
     def lower_bound_s(self, fraction: float) -> float:
-        """Return the least time by which ``fraction`` (0..1] of the explorable volume can have been seen."""
+        """Return the least time by which ``fraction`` (0..1] of the explorable volume can have been seen;
+        for all of it, also no sooner than the tour over disjoint seeing sets."""
         n = len(self.times_s)
         if n == 0:
             return 0.0
         if not 0.0 < fraction <= 1.0:
             raise ValueError(f"a lower bound needs a fraction in (0, 1], got {fraction}")
         k = max(1, math.ceil(fraction * n - 1e-9 * n))  # the k-th earliest voxel must have been seen
-        return float(self.times_s[min(k, n) - 1])
+        quantile = float(self.times_s[min(k, n) - 1])
+        return max(quantile, self.tour_s) if k >= n else quantile
 
 
 def box_prism(center, size, yaw_deg: float, shrink_m: float) -> Prism | None:
@@ -132,33 +136,46 @@ def obstacle_prisms(
     return [p for p in out if p is not None]
 
 
+class FloorGraph:
+    """The 8-connected graph of a floor's cells, built once for many distance fields."""
+
+    def __init__(self, free: np.ndarray, cell_m: float) -> None:
+        self.free, self.cell_m = free, cell_m
+        nx, ny = free.shape
+        idx = np.full((nx + 2, ny + 2), -1, dtype=np.int64)  # padded by one cell of nothing on every side
+        idx[1:-1, 1:-1][free] = np.arange(int(free.sum()))
+        self.index = idx[1:-1, 1:-1]
+        rows, cols, w = [], [], []
+        for di, dj in ((1, 0), (0, 1), (1, 1), (1, -1)):
+            there = idx[1 + di : 1 + di + nx, 1 + dj : 1 + dj + ny]
+            both = (self.index >= 0) & (there >= 0)
+            rows.append(self.index[both])
+            cols.append(there[both])
+            w.append(np.full(int(both.sum()), math.hypot(di, dj) * cell_m))
+        n = int(free.sum())
+        edges = (np.concatenate(rows), np.concatenate(cols))
+        self.graph = coo_matrix((np.concatenate(w), edges), shape=(n, n)).tocsr()
+
+    def distance_lb_m(self, sources: list[tuple[int, int]] | np.ndarray) -> np.ndarray:
+        """Return ``floor_distance_lb_m`` from the (K, 2) source cells (off-floor ones ignored)."""
+        nx, ny = self.free.shape
+        on = [(int(i), int(j)) for i, j in sources if 0 <= i < nx and 0 <= j < ny]
+        src = [int(self.index[i, j]) for i, j in on if self.index[i, j] >= 0]
+        out = np.full(self.free.shape, np.inf)
+        if not src:
+            return out
+        d = dijkstra(self.graph, directed=False, indices=src, min_only=True)
+        snap_m = math.sqrt(2.0) * self.cell_m  # each end: within half a cell diagonal of its cell's centre
+        out[self.free] = np.maximum(d / OCTILE_OVERESTIMATE - snap_m, 0.0)
+        return out
+
+
 def floor_distance_lb_m(free: np.ndarray, cell_m: float, sources: list[tuple[int, int]]) -> np.ndarray:
     """Return, per floor cell, a lower bound (m) on the shortest path length from the nearest source point.
 
     ``free`` is the (wider than true) floor; the 8-connected grid distance between cell centres is divided
     by ``OCTILE_OVERESTIMATE`` and less the snap of both ends to their cell centres; inf off the floor."""
-    nx, ny = free.shape
-    idx = np.full((nx + 2, ny + 2), -1, dtype=np.int64)  # padded by one cell of nothing on every side
-    idx[1:-1, 1:-1][free] = np.arange(int(free.sum()))
-    here = idx[1:-1, 1:-1]
-    rows, cols, w = [], [], []
-    for di, dj in ((1, 0), (0, 1), (1, 1), (1, -1)):
-        there = idx[1 + di : 1 + di + nx, 1 + dj : 1 + dj + ny]
-        both = (here >= 0) & (there >= 0)
-        rows.append(here[both])
-        cols.append(there[both])
-        w.append(np.full(int(both.sum()), math.hypot(di, dj) * cell_m))
-    n = int(free.sum())
-    edges = (np.concatenate(rows), np.concatenate(cols))
-    graph = coo_matrix((np.concatenate(w), edges), shape=(n, n)).tocsr()
-    src = [int(here[i, j]) for i, j in sources if 0 <= i < nx and 0 <= j < ny and here[i, j] >= 0]
-    out = np.full(free.shape, np.inf)
-    if not src:
-        return out
-    d = dijkstra(graph, directed=False, indices=src, min_only=True)
-    snap_m = math.sqrt(2.0) * cell_m  # each end lies within half a cell diagonal of its cell's centre
-    out[free] = np.maximum(d / OCTILE_OVERESTIMATE - snap_m, 0.0)
-    return out
+    return FloorGraph(free, cell_m).distance_lb_m(sources)
 
 
 def origin_distance_field(distance_m: np.ndarray, cell_m: float, reach_m: float) -> np.ndarray:
@@ -304,12 +321,71 @@ def _ramp_time(x, top, accel):
     return math.sqrt(2.0 * x / accel)
 
 
+@numba.njit(cache=True, nogil=True)
+def sector_blocks(px, py, cover_lo, cover_hi, verts, offsets, zr, sectors, reach_max):
+    """Return (layers, sectors) distances from the column at (px, py) beyond which a sector is certainly
+    hidden by a prism that covers the layer's interval (inf: nothing hides it)."""
+    n_layers = cover_lo.shape[0]
+    n_prisms = zr.shape[0]
+    alpha = 2.0 * math.pi / sectors
+    block = np.full((n_layers, sectors), np.inf)
+    exit_at = np.empty(sectors + 1)
+    far = np.empty(sectors + 1)
+    for p in range(n_prisms):
+        a, b = offsets[p], offsets[p + 1]
+        covers = False
+        for k in range(n_layers):
+            if zr[p, 0] <= cover_lo[k] and zr[p, 1] >= cover_hi[k]:
+                covers = True
+        if not covers or _inside(px, py, verts, a, b):
+            continue
+        if _distance(px, py, verts, a, b) > reach_max:
+            continue  # wholly out of reach: it hides nothing a sample could see
+        # Only the sector edges within the prism's angular span (under pi: the column is outside) can
+        # meet it; ``lo_e`` is the first edge, local index 0.
+        cxp, cyp = 0.0, 0.0
+        for v in range(a, b):
+            cxp += verts[v, 0] / (b - a)
+            cyp += verts[v, 1] / (b - a)
+        base = math.atan2(cyp - py, cxp - px)
+        a_min, a_max = 0.0, 0.0
+        for v in range(a, b):
+            rel = math.atan2(verts[v, 1] - py, verts[v, 0] - px) - base
+            rel = (rel + math.pi) % (2.0 * math.pi) - math.pi
+            a_min, a_max = min(a_min, rel), max(a_max, rel)
+        lo_e = int(math.floor((base + a_min) / alpha)) - 1
+        n_e = min(int(math.ceil((base + a_max) / alpha)) + 1 - lo_e + 1, sectors)
+        for q in range(n_e):
+            th = (lo_e + q) * alpha
+            exit_at[q] = _ray_exit(px, py, math.cos(th), math.sin(th), verts, a, b)
+            far[q] = -1.0
+        for v in range(a, b):  # a vertex inside a sector may be the sector's farthest point of the prism
+            th = math.atan2(verts[v, 1] - py, verts[v, 0] - px)
+            dv = math.hypot(verts[v, 0] - px, verts[v, 1] - py)
+            pos = th / alpha - lo_e
+            pos -= sectors * math.floor(pos / sectors)  # local sector position, in [0, sectors)
+            q = int(pos)
+            far[q] = max(far[q], dv)
+            if pos - q < EDGE_ROUNDING and q > 0:  # on an edge, within rounding: it counts on both sides
+                far[q - 1] = max(far[q - 1], dv)
+            if q + 1 - pos < EDGE_ROUNDING and q + 1 < n_e:
+                far[q + 1] = max(far[q + 1], dv)
+        for q in range(n_e - 1):
+            if exit_at[q] < 0.0 or exit_at[q + 1] < 0.0:
+                continue  # some ray of the sector may pass the prism
+            dist = max(exit_at[q], exit_at[q + 1], far[q])
+            e = (lo_e + q) % sectors
+            for k in range(n_layers):
+                if zr[p, 0] <= cover_lo[k] and zr[p, 1] >= cover_hi[k]:
+                    block[k, e] = min(block[k, e], dist)
+    return block
+
+
 @numba.njit(cache=True, parallel=True)
 def _columns_kernel(cols, cover_lo, cover_hi, reach_lo, reach_hi, verts, offsets, zr, origin, yaw0,
                     cx0, cy0, cell, sectors, step, shrink, half_hfov, v_max, a_lin, w_max, a_ang, out):
     """Fill out[c, k]: see ``earliest_see_m``."""
     n_layers = cover_lo.shape[0]
-    n_prisms = zr.shape[0]
     alpha = 2.0 * math.pi / sectors
     reach_max = 0.0
     for k in range(n_layers):
@@ -329,56 +405,7 @@ def _columns_kernel(cols, cover_lo, cover_hi, reach_lo, reach_hi, verts, offsets
         widen[j] = math.asin(shrink / near_m) if near_m > shrink else math.pi
     for c in numba.prange(cols.shape[0]):
         px, py = cols[c, 0], cols[c, 1]
-        block = np.full((n_layers, sectors), np.inf)  # beyond this distance a sector is certainly hidden
-        exit_at = np.empty(sectors + 1)
-        far = np.empty(sectors + 1)
-        for p in range(n_prisms):
-            a, b = offsets[p], offsets[p + 1]
-            covers = False
-            for k in range(n_layers):
-                if zr[p, 0] <= cover_lo[k] and zr[p, 1] >= cover_hi[k]:
-                    covers = True
-            if not covers or _inside(px, py, verts, a, b):
-                continue
-            if _distance(px, py, verts, a, b) > reach_max:
-                continue  # wholly out of reach: it hides nothing a sample could see
-            # Only the sector edges within the prism's angular span (under pi: the column is outside) can
-            # meet it; ``lo_e`` is the first edge, local index 0.
-            cxp, cyp = 0.0, 0.0
-            for v in range(a, b):
-                cxp += verts[v, 0] / (b - a)
-                cyp += verts[v, 1] / (b - a)
-            base = math.atan2(cyp - py, cxp - px)
-            a_min, a_max = 0.0, 0.0
-            for v in range(a, b):
-                rel = math.atan2(verts[v, 1] - py, verts[v, 0] - px) - base
-                rel = (rel + math.pi) % (2.0 * math.pi) - math.pi
-                a_min, a_max = min(a_min, rel), max(a_max, rel)
-            lo_e = int(math.floor((base + a_min) / alpha)) - 1
-            n_e = min(int(math.ceil((base + a_max) / alpha)) + 1 - lo_e + 1, sectors)
-            for q in range(n_e):
-                th = (lo_e + q) * alpha
-                exit_at[q] = _ray_exit(px, py, math.cos(th), math.sin(th), verts, a, b)
-                far[q] = -1.0
-            for v in range(a, b):  # a vertex inside a sector may be the sector's farthest point of the prism
-                th = math.atan2(verts[v, 1] - py, verts[v, 0] - px)
-                dv = math.hypot(verts[v, 0] - px, verts[v, 1] - py)
-                pos = th / alpha - lo_e
-                pos -= sectors * math.floor(pos / sectors)  # local sector position, in [0, sectors)
-                q = int(pos)
-                far[q] = max(far[q], dv)
-                if pos - q < EDGE_ROUNDING and q > 0:  # on an edge, within rounding: it counts on both sides
-                    far[q - 1] = max(far[q - 1], dv)
-                if q + 1 - pos < EDGE_ROUNDING and q + 1 < n_e:
-                    far[q + 1] = max(far[q + 1], dv)
-            for q in range(n_e - 1):
-                if exit_at[q] < 0.0 or exit_at[q + 1] < 0.0:
-                    continue  # some ray of the sector may pass the prism
-                dist = max(exit_at[q], exit_at[q + 1], far[q])
-                e = (lo_e + q) % sectors
-                for k in range(n_layers):
-                    if zr[p, 0] <= cover_lo[k] and zr[p, 1] >= cover_hi[k]:
-                        block[k, e] = min(block[k, e], dist)
+        block = sector_blocks(px, py, cover_lo, cover_hi, verts, offsets, zr, sectors, reach_max)
         samples = np.empty(n_samples)
         turn0 = np.empty(n_robots)
         for e in range(sectors):

@@ -16,21 +16,23 @@ import numpy as np
 
 from shared.evaluation import ExplorableVolume
 from shared.lower_bound import (
+    FloorGraph,
+    Layers,
     LowerBound,
     LowerBoundSettings,
     Motion,
     earliest_see_s,
-    floor_distance_lb_m,
     layer_reach,
     obstacle_prisms,
     origin_distance_field,
 )
+from shared.tour_bound import FloorFrame, SeeingSets, TourBound, TourBoundSettings, candidates, tour_bound
 from shared.world import Box, World
 from sim.pybullet_sim import SimSettings
 from sim.raycast import ROUND_SEGMENTS, wall_boxes
 from sim.truth import TruthSettings, cache_dir, cached_explorable_volume, reachable_floor, world_cache_key
 
-LOWER_BOUND_VERSION = 1
+LOWER_BOUND_VERSION = 2  # 2: the tour over disjoint seeing sets
 SIM = SimSettings()
 
 
@@ -44,21 +46,30 @@ class BoundInputs:
         SIM.max_speed_mps, SIM.max_accel_mps2, SIM.max_yaw_rate_radps, SIM.max_yaw_accel_radps2
     )  # the simulator clips and ramps every command to these
     settings: LowerBoundSettings = LowerBoundSettings()
+    tour: TourBoundSettings = TourBoundSettings()  # the bound for seeing it all (shared/tour_bound.py)
 
 
-def earliest_see_times(
-    world: World, inputs: BoundInputs, volume: ExplorableVolume | None = None
-) -> np.ndarray:
-    """Return the earliest-see time (s) of every voxel of the explorable mask's grid (inf outside it)."""
+@dataclasses.dataclass(frozen=True)
+class _Geometry:
+    """What both bounds read from the world: the wide floor, the layers' reach and the blocking prisms."""
+
+    floor: np.ndarray
+    corner: np.ndarray
+    cell_m: float
+    layers: Layers
+    prisms: list
+    reach_m: float  # a floor cell stands for every sample within this (see origin_distance_field)
+    shrink_m: float
+    z_lo: np.ndarray  # each layer's lowest height (m)
+
+
+def _geometry(world: World, inputs: BoundInputs, volume: ExplorableVolume) -> _Geometry:
+    """Return the bounds' shared geometry of ``world``."""
     s, ts = inputs.settings, inputs.truth
-    volume = volume if volume is not None else cached_explorable_volume(world, ts)
     res = volume.resolution_m
     wide = dataclasses.replace(ts, robot_radius_m=max(ts.robot_radius_m - s.floor_margin_m, 0.0))
     floor, corner = reachable_floor(world, wide)
     cell = ts.floor_cell_m
-    used = world.starts[: inputs.robots]
-    starts = [(int((x - corner[0]) / cell), int((y - corner[1]) / cell)) for x, y, _ in used]
-    travel_m = [floor_distance_lb_m(floor, cell, [start]) for start in starts]
     shrink_m = res * math.sqrt(2.0) / 2.0 + 1e-6  # the voxel's horizontal half-diagonal
     lo = np.asarray(volume.lo_index)
     z_lo = (lo[2] + np.arange(volume.mask.shape[2])) * res
@@ -67,15 +78,35 @@ def earliest_see_times(
     half_diag = cell * math.sqrt(2.0) / 2.0
     sampling_m = s.sample_step_m / 2.0 + reach_max * math.pi / s.sectors  # a place to its nearest sample
     reach_m = sampling_m + 2.0 * half_diag + ts.sensor.mount_forward_m
-    origin_m = np.stack([origin_distance_field(t, cell, reach_m) for t in travel_m])
-    yaws = np.radians([yaw for _, _, yaw in world.starts[: inputs.robots]])
     intervals = list(zip(layers.cover_lo.tolist(), layers.cover_hi.tolist(), strict=True))
     obstacles = list(world.obstacles) + [Box(c, sz) for c, sz in wall_boxes(world)]
     prisms = obstacle_prisms(obstacles, intervals, shrink_m, math.cos(math.pi / ROUND_SEGMENTS), s.disc_sides)
+    return _Geometry(floor, np.asarray(corner, dtype=float), cell, layers, prisms, reach_m, shrink_m, z_lo)
+
+
+def _start_cells(world: World, inputs: BoundInputs, g: _Geometry) -> list[tuple[int, int]]:
+    """Return the floor cells of the first N starts."""
+    used = world.starts[: inputs.robots]
+    return [(int((x - g.corner[0]) / g.cell_m), int((y - g.corner[1]) / g.cell_m)) for x, y, _ in used]
+
+
+def earliest_see_times(
+    world: World, inputs: BoundInputs, volume: ExplorableVolume | None = None
+) -> np.ndarray:
+    """Return the earliest-see time (s) of every voxel of the explorable mask's grid (inf outside it)."""
+    s, ts = inputs.settings, inputs.truth
+    volume = volume if volume is not None else cached_explorable_volume(world, ts)
+    g = _geometry(world, inputs, volume)
+    graph = FloorGraph(g.floor, g.cell_m)
+    travel_m = [graph.distance_lb_m([start]) for start in _start_cells(world, inputs, g)]
+    origin_m = np.stack([origin_distance_field(t, g.cell_m, g.reach_m) for t in travel_m])
+    yaws = np.radians([yaw for _, _, yaw in world.starts[: inputs.robots]])
+    res, lo = volume.resolution_m, np.asarray(volume.lo_index)
     ii, jj = np.nonzero(volume.mask.any(axis=2))
     columns = np.column_stack([(lo[0] + ii + 0.5) * res, (lo[1] + jj + 0.5) * res])
     per_column = earliest_see_s(
-        columns, layers, prisms, origin_m, yaws, corner, cell, ts.sensor, inputs.motion, shrink_m, s
+        columns, g.layers, g.prisms, origin_m, yaws, g.corner, g.cell_m, ts.sensor, inputs.motion,
+        g.shrink_m, s,
     )
     times = np.full(volume.mask.shape, np.inf)
     times[ii, jj, :] = per_column
@@ -83,8 +114,31 @@ def earliest_see_times(
     return times
 
 
+def tour_bound_of(world: World, inputs: BoundInputs, volume: ExplorableVolume | None = None) -> TourBound:
+    """Return the bound on seeing all of the explorable volume from disjoint seeing sets
+    (shared/tour_bound.py), over explorable columns one ``candidate_spacing_m`` apart, on the floor the
+    starts can reach."""
+    s, ts = inputs.settings, inputs.truth
+    volume = volume if volume is not None else cached_explorable_volume(world, ts)
+    g = _geometry(world, inputs, volume)
+    starts = _start_cells(world, inputs, g)
+    reachable = np.isfinite(FloorGraph(g.floor, g.cell_m).distance_lb_m(starts))
+    floor = FloorFrame(reachable, g.corner, g.cell_m)
+    sets = SeeingSets(g.layers, g.prisms, floor, g.reach_m, s.sectors, s.sample_step_m)
+    res, lo = volume.resolution_m, np.asarray(volume.lo_index)
+    step = max(1, int(round(inputs.tour.candidate_spacing_m / res)))
+    mask = volume.mask[step // 2 :: step, step // 2 :: step]
+    ii, jj = np.nonzero(mask.any(axis=2))
+    first = lo[:2] + step // 2  # the lattice's first column's global index
+    columns = np.column_stack([(first[0] + ii * step + 0.5) * res, (first[1] + jj * step + 0.5) * res])
+    found = candidates(sets, columns, mask[ii, jj, :])
+    start_xy = np.array([(x, y) for x, y, _ in world.starts[: inputs.robots]], dtype=float)
+    return tour_bound(sets, found, g.z_lo + res / 2.0, start_xy, inputs.robots, inputs.motion, inputs.tour)
+
+
 def lower_bound(world: World, inputs: BoundInputs = BoundInputs()) -> LowerBound:
-    """Return the world's lower bound: the sorted earliest-see times of its explorable voxels.
+    """Return the world's lower bound: the sorted earliest-see times of its explorable voxels, and the bound
+    on seeing all of them from disjoint seeing sets.
 
     A voxel no sample could see (it should not happen: the truth saw it from a reachable pose) gets time 0,
     which keeps the bound a bound, and is counted as unwitnessed."""
@@ -92,7 +146,8 @@ def lower_bound(world: World, inputs: BoundInputs = BoundInputs()) -> LowerBound
     times = earliest_see_times(world, inputs, volume)[volume.mask]
     unwitnessed = int(np.count_nonzero(~np.isfinite(times)))
     times = np.where(np.isfinite(times), times, 0.0)
-    return LowerBound(np.sort(times).astype(np.float32), unwitnessed)
+    tour = tour_bound_of(world, inputs, volume)
+    return LowerBound(np.sort(times).astype(np.float32), unwitnessed, tour.time_s, len(tour.voxels_xyz))
 
 
 def cached_lower_bound(world: World, inputs: BoundInputs = BoundInputs()) -> LowerBound:
@@ -100,11 +155,14 @@ def cached_lower_bound(world: World, inputs: BoundInputs = BoundInputs()) -> Low
     path = cache_path(world, inputs)
     if path.exists():
         with np.load(path) as z:
-            return LowerBound(z["times_s"], int(z["unwitnessed"]))
+            return LowerBound(z["times_s"], int(z["unwitnessed"]), float(z["tour_s"]), int(z["tour_sets"]))
     bound = lower_bound(world, inputs)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(f".{time.monotonic_ns()}.tmp.npz")
-    np.savez_compressed(tmp, times_s=bound.times_s, unwitnessed=np.array(bound.unwitnessed))
+    np.savez_compressed(
+        tmp, times_s=bound.times_s, unwitnessed=np.array(bound.unwitnessed), tour_s=np.array(bound.tour_s),
+        tour_sets=np.array(bound.tour_sets),
+    )
     tmp.replace(path)
     return bound
 
