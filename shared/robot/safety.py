@@ -67,19 +67,30 @@ def corridor_points(
     return np.stack([(pose.x + F * c - S * s).ravel(), (pose.y + F * s + S * c).ravel()], axis=1)
 
 
+KNOWN_FREE_SHARE = 0.75  # of a column's band seen free, for the column to count as known free
+
+
+def _band_shares(
+    vmap: VoxelMap, xy: np.ndarray, z_lo_m: float, z_hi_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Return, per map column at ``xy``, the share of its band's voxels seen free and whether one is
+    occupied."""
+    res = vmap.resolution_m
+    zs = np.arange(z_lo_m + res / 2, z_hi_m, res)
+    pts = np.concatenate([np.column_stack([xy, np.full(len(xy), z)]) for z in zs])
+    st = vmap.states_at(pts).reshape(len(zs), len(xy))
+    return np.mean(st == FREE, axis=0), np.any(st == OCCUPIED, axis=0)
+
+
 def column_states(
-    vmap: VoxelMap, xy: np.ndarray, z_lo_m: float, z_hi_m: float, known_fraction: float = 0.75
+    vmap: VoxelMap, xy: np.ndarray, z_lo_m: float, z_hi_m: float, known_fraction: float = KNOWN_FREE_SHARE
 ) -> tuple[np.ndarray, np.ndarray]:
     """Return (occupied, known-free) bool masks of the map columns at ``xy`` within the height band.
 
     A column counts as known free only when most of its band is seen free: a box seen from above has free
     voxels over its top, and its unseen sides must not pass for free floor."""
-    res = vmap.resolution_m
-    zs = np.arange(z_lo_m + res / 2, z_hi_m, res)
-    pts = np.concatenate([np.column_stack([xy, np.full(len(xy), z)]) for z in zs])
-    st = vmap.states_at(pts).reshape(len(zs), len(xy))
-    occupied = np.any(st == OCCUPIED, axis=0)
-    return occupied, ~occupied & (np.mean(st == FREE, axis=0) >= known_fraction)
+    free_share, occupied = _band_shares(vmap, xy, z_lo_m, z_hi_m)
+    return occupied, ~occupied & (free_share >= known_fraction)
 
 
 def check_corridor(
@@ -93,8 +104,8 @@ def check_corridor(
     face_ring_m: float = 0.0,
 ) -> Corridor:
     """Classify the corridor: BLOCKED if any column is occupied (now or remembered), UNKNOWN if more than
-    ``unknown_tolerance`` of it is neither known free nor swept, else CLEAR. A known-free column with an
-    unknown one within ``face_ring_m`` (see ``beside_unknown``) counts as unknown."""
+    ``unknown_tolerance`` of it is neither known free nor swept, else CLEAR. A known-free column with a
+    part-seen one ``face_ring_m`` away (see ``beside_unknown``) counts as unknown."""
     if len(pts) == 0:
         return Corridor.CLEAR
     occupied, free = column_states(vmap, pts, z_lo_m, z_hi_m)
@@ -120,17 +131,20 @@ def beside_unknown(
     z_hi_m: float,
     ring_m: float,
 ) -> np.ndarray:
-    """Return which of the (N, 2) points have a column ``ring_m`` away (8 neighbours) that is neither
-    occupied, known free nor swept.
+    """Return which of the (N, 2) points have a column ``ring_m`` away (8 neighbours) that is seen only in
+    part: some of its band free, less than the known-free share, none occupied, and not swept.
 
     A voxel that straddles a face no ray ever ended on reads free: the rays that passed its outer part
-    cleared it. The box behind it stays unknown, so a free column beside an unknown one may hold up to a
-    voxel of the obstacle (a robot brushed such a box corner: cluttered-hall soak, session 17)."""
+    cleared it. The inside of a box seen from above stays unknown under a free top, so a free column beside
+    such a part-seen one may hold up to a voxel of the box (a robot brushed such a box corner: cluttered-hall
+    soak, session 17). A column never seen at all is left out: it is mostly floor not yet looked at, and
+    counting it too slowed the robots (session 18)."""
     if len(xy) == 0:
         return np.zeros(0, dtype=bool)
     nb = (xy[None, :, :] + ring_m * _RING[:, None, :]).reshape(-1, 2)
-    occupied, free = column_states(vmap, nb, z_lo_m, z_hi_m)
-    return (~occupied & ~free & ~swept.contains(nb)).reshape(len(_RING), len(xy)).any(axis=0)
+    free_share, occupied = _band_shares(vmap, nb, z_lo_m, z_hi_m)
+    part_seen = ~occupied & (free_share > 0.0) & (free_share < KNOWN_FREE_SHARE)
+    return (part_seen & ~swept.contains(nb)).reshape(len(_RING), len(xy)).any(axis=0)
 
 
 def robot_in_corridor(
@@ -177,7 +191,7 @@ class CorridorSettings:
 
     side_margin_m: float = 0.02  # half-width beyond the radius: a little slack on either side
     start_inset_m: float = 0.05  # it begins this far inside the body's front edge, leaving no gap
-    # A known-free column this many voxels from an unknown one counts as unknown (``beside_unknown``).
+    # A known-free column this many voxels from a part-seen one counts as unknown (``beside_unknown``).
     face_ring_voxels: int = 1
 
 

@@ -247,13 +247,18 @@ def _ray_rows(vmap: VoxelMap, ends: list[tuple[np.ndarray, np.ndarray]]) -> None
 
 
 def _map_grazing_the_corner() -> VoxelMap:
-    """Return a map of the floor round the box's south-east corner, cleared by horizontal rays along its
-    south and its east face, 5 mm to 0.6 m outside them: none ends on the box, so its inside stays unknown."""
+    """Return a map of the floor round the 0.4 m box's south-east corner, cleared by horizontal rays along
+    its south and its east face, 5 mm to 0.6 m outside them, and of the band over its top, cleared by rays
+    from above that stop on it: none ends on a face, so the box's inside stays unknown under a free top."""
     vmap = VoxelMap(RES)
     gaps = np.arange(0.005, 0.6, 0.01)
     h = BOX_HALF_M
     _ray_rows(vmap, [(_box_frame(-1.0, h + g), _box_frame(1.0, h + g)) for g in gaps])
     _ray_rows(vmap, [(_box_frame(h + g, -1.0), _box_frame(h + g, 1.0)) for g in gaps])
+    for u in np.arange(-h + 0.01, h, 0.02):
+        for v in np.arange(-h + 0.01, h, 0.02):
+            x, y = _box_frame(u, v)
+            vmap.insert_scan(np.array([x, y, 1.2]), np.zeros((0, 3)), np.array([[x, y, 0.41]]))
     return vmap
 
 
@@ -276,8 +281,9 @@ def test_grazing_rays_clear_a_rotated_box_corner():
 
 
 def test_a_corridor_beside_the_unknown_inside_of_a_box_is_not_clear():
-    """The probe counts a free column with an unknown one a voxel away as unknown: the corridor that cuts the
-    corner is unknown; with more than a voxel to spare it is clear again."""
+    """The probe counts a free column with a part-seen one (the box's inside, under its free top) a voxel
+    away as unknown: the corridor that cuts the corner is unknown; with more than a voxel to spare it is
+    clear again."""
     vmap = _map_grazing_the_corner()
     probe = corridor_probe(vmap)
     assert probe.state(_passing_the_corner(vmap, -0.01)) is Corridor.UNKNOWN
@@ -293,6 +299,14 @@ def test_a_wall_seen_face_on_does_not_make_its_free_side_unknown():
     wall_y(vmap, 0.52, -0.5, 1.5, from_y=0.0)
     probe = corridor_probe(vmap)
     assert probe.state(probe.points(Pose2D(0.0, 0.25, 0.0), 1, 0.8)) is Corridor.CLEAR
+
+
+def test_floor_never_seen_beside_the_corridor_does_not_make_it_unknown():
+    """A column never seen at all (floor not yet looked at) a voxel beside the corridor is left out."""
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 1.2, -0.25, 0.25)  # the corridor (0.2 m each side) and a voxel more, no further
+    probe = corridor_probe(vmap)
+    assert probe.state(probe.points(Pose2D(0.0, 0.0, 0.0), 1, 0.8)) is Corridor.CLEAR
 
 
 def test_a_swept_neighbour_is_no_unknown_one():
