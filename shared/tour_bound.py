@@ -1,15 +1,13 @@
 """The tighter bound for seeing all of the volume (docs/lower-bound.md, "The tour over disjoint seeing sets").
 
 A voxel can be seen only while some robot stands in its *seeing set*: the floor places from which the sensor
-could see a point of it. ``seeing_cells`` over-approximates that set with the same generous rules as the
+could see a point of it. ``SeeingSets`` over-approximates that set with the same generous rules as the
 earliest-see times (any yaw, the full range plus a slack, only certain occlusion, the sampling's reach), so
 the true set lies inside it. If the sets of some voxels are pairwise disjoint, a fleet that sees all of them
-has visited every one of those sets, one after another along each robot's path: the robots' paths, joined
-at their starts, hold a tree that spans the sets, so their total length is at least the minimum spanning
-tree over the sets and the starts (merged into one node), with each edge the least floor distance between
-the two sets (``FloorGraph.distance_lb_m``). The longest of N paths is at least a 1/N share of that, and
-driving it from rest takes at least its ramp time.
-"""
+has visited every one of those sets, one after another along its robots' paths, and each step between two
+sets (or from a start) is at least the least floor distance between them (``FloorGraph.distance_lb_m``).
+``longest_path_lb_m`` turns that into a bound on the longest robot path with spanning trees, and driving it
+from rest takes at least its ramp time."""
 
 from __future__ import annotations
 
@@ -39,12 +37,13 @@ class TourBoundSettings:
 @dataclass(frozen=True)
 class TourBound:
     """The bound (s) on seeing all of the volume; the voxels (x, y, z of their centres) it used, their
-    seeing sets (floor cells) and the spanning tree's length (m)."""
+    seeing sets (floor cells), the spanning tree's length over them and the starts (m)."""
 
     time_s: float
     voxels_xyz: np.ndarray
     spanning_tree_m: float
     sets: list[np.ndarray]
+    longest_path_m: float  # the bound on the longest robot path that the time is the ramp of
 
 
 @dataclass(frozen=True)
@@ -174,23 +173,58 @@ def disjoint_sets(
     return out, used
 
 
-def spanning_tree_m(graph: FloorGraph, sets: list[np.ndarray], start_cells: np.ndarray) -> float:
-    """Return the minimum spanning tree's length (m) over the sets and the starts (one node), each edge the
-    floor distance bound between the two; inf when some set cannot be reached."""
+def set_distances(graph: FloorGraph, sets: list[np.ndarray], start_cells: np.ndarray) -> np.ndarray:
+    """Return the (n + 1, n + 1) floor distance bounds (m) between the starts (node 0, as one) and the n
+    sets: the least over a set's cells of the other's distance field; inf where one cannot reach the other."""
     n = len(sets)
-    if n == 0:
-        return 0.0
     d = np.zeros((n + 1, n + 1))
     fields = [graph.distance_lb_m(start_cells)] + [graph.distance_lb_m(c) for c in sets[:-1]]
     for i, field in enumerate(fields):
         for j in range(i + 1, n + 1):
             c = sets[j - 1]
             d[i, j] = d[j, i] = float(np.min(field[c[:, 0], c[:, 1]]))
+    return d
+
+
+def tree_edges_m(d: np.ndarray) -> np.ndarray:
+    """Return the edge lengths (m, ascending) of the minimum spanning tree over the distance matrix."""
+    if len(d) < 2:
+        return np.zeros(0)
+    # csgraph reads a zero as "no edge": sets that touch get a tiny length instead
+    tree = minimum_spanning_tree(np.where(d > 0.0, d, 1e-12) * (1.0 - np.eye(len(d))))
+    edges = np.sort(tree.data)
+    return np.where(edges > 1e-9, edges, 0.0)
+
+
+def spanning_tree_m(graph: FloorGraph, sets: list[np.ndarray], start_cells: np.ndarray) -> float:
+    """Return the minimum spanning tree's length (m) over the sets and the starts (one node), each edge the
+    floor distance bound between the two; inf when some set cannot be reached."""
+    if not sets:
+        return 0.0
+    d = set_distances(graph, sets, start_cells)
+    return float(tree_edges_m(d).sum()) if np.isfinite(d).all() else math.inf
+
+
+def longest_path_lb_m(d: np.ndarray, robots: int) -> float:
+    """Return a lower bound (m) on the longest robot path of a fleet of ``robots`` that visits every set of
+    ``d`` (``set_distances``; node 0 the starts).
+
+    Two bounds, the larger is kept. (1) The paths joined at the starts span all nodes: total >= the tree
+    over all, and the longest >= total / robots. (2) If k robots move, each first drives at least the least
+    start-to-set distance, and their visits form k paths over the sets, a spanning forest of k trees,
+    which weighs at least the sets' own tree less its k - 1 longest edges; the longest path is at least a
+    k-th of the sum. k is not known, so the least over k = 1..robots counts."""
+    n = len(d) - 1
+    if n <= 0:
+        return 0.0
     if not np.isfinite(d).all():
         return math.inf
-    # csgraph reads a zero as "no edge": a set that touches another or a start gets a tiny length instead
-    tree = minimum_spanning_tree(np.where(d > 0.0, d, 1e-12) * (1.0 - np.eye(n + 1)))
-    return float(np.sum(tree.data[tree.data > 1e-9]))
+    joined = float(tree_edges_m(d).sum()) / robots
+    own = tree_edges_m(d[1:, 1:])[::-1]  # the sets' own tree, longest edge first
+    first_m = float(d[0, 1:].min())
+    total = float(own.sum())
+    by_k = [(total - float(own[: k - 1].sum()) + k * first_m) / k for k in range(1, robots + 1)]
+    return max(joined, min(by_k))
 
 
 def ramp_time_s(x_m: float, top: float, accel: float) -> float:
@@ -215,7 +249,9 @@ def tour_bound(
     ``start_xy`` (R, 2), on the floor of ``sets`` (only the part the starts can reach)."""
     chosen, used = disjoint_sets(sets, found, s.max_sets)
     graph = FloorGraph(sets.floor.free, sets.floor.cell_m)
-    tree_m = spanning_tree_m(graph, chosen, sets.floor.cells_of(start_xy))
+    d = set_distances(graph, chosen, sets.floor.cells_of(start_xy))
+    tree_m = float(tree_edges_m(d).sum()) if np.isfinite(d).all() else math.inf
+    path_m = longest_path_lb_m(d, max(robots, 1))
     xyz = np.array([(found[v].x_m, found[v].y_m, z_of_layer[found[v].layer]) for v in used]).reshape(-1, 3)
-    t = ramp_time_s(tree_m / max(robots, 1), motion.max_speed_mps, motion.max_accel_mps2)
-    return TourBound(t, xyz, tree_m, chosen)
+    t = ramp_time_s(path_m, motion.max_speed_mps, motion.max_accel_mps2)
+    return TourBound(t, xyz, tree_m, chosen, path_m)

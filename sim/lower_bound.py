@@ -32,7 +32,7 @@ from sim.pybullet_sim import SimSettings
 from sim.raycast import ROUND_SEGMENTS, wall_boxes
 from sim.truth import TruthSettings, cache_dir, cached_explorable_volume, reachable_floor, world_cache_key
 
-LOWER_BOUND_VERSION = 2  # 2: the tour over disjoint seeing sets
+LOWER_BOUND_VERSION = 3  # 2: the tour over disjoint seeing sets; 3: its longest-path bound
 SIM = SimSettings()
 
 

@@ -15,6 +15,7 @@ from shared.tour_bound import (
     FloorFrame,
     TourBoundSettings,
     disjoint_sets,
+    longest_path_lb_m,
     ramp_time_s,
     spanning_tree_m,
 )
@@ -103,3 +104,38 @@ def test_settings_are_checked():
         TourBoundSettings(candidate_spacing_m=0.0)
     with pytest.raises(ValueError):
         TourBoundSettings(max_sets=0)
+
+
+def _brute_longest_m(d: np.ndarray, robots: int) -> float:
+    """Return the least longest path over every split of the sets 1..n between the robots and every order
+    (each robot from node 0, the starts), under the distances d."""
+    n = len(d) - 1
+    best = math.inf
+    for owner in itertools.product(range(robots), repeat=n):
+        longest = 0.0
+        for r in range(robots):
+            mine = [v + 1 for v in range(n) if owner[v] == r]
+            if mine:
+                orders = itertools.permutations(mine)
+                ways = [sum(d[a, b] for a, b in itertools.pairwise((0, *o))) for o in orders]
+                longest = max(longest, min(ways))
+        best = min(best, longest)
+    return best
+
+
+@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("robots", [1, 2, 3])
+def test_the_longest_path_bound_is_below_brute_force_over_splits_and_orders(seed: int, robots: int):
+    rng = np.random.default_rng(seed)
+    pts = rng.uniform(0.0, 10.0, size=(6, 2))  # node 0 the starts, then five sets
+    d = np.hypot(*(pts[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
+    bound = longest_path_lb_m(d, robots)
+    assert bound <= _brute_longest_m(d, robots) + 1e-9
+    assert bound >= float(minimum_spanning_tree(d).sum()) / robots - 1e-9  # never below the joined share
+
+
+def test_one_robot_in_the_middle_of_a_line_pays_for_the_way_back():
+    """Sets at -3 and +3 on a line, the start at 0: the joined tree is 6, but one robot must go 3 + 6."""
+    d = np.array([[0.0, 3.0, 3.0], [3.0, 0.0, 6.0], [3.0, 6.0, 0.0]])
+    assert longest_path_lb_m(d, 1) == pytest.approx(9.0)
+    assert longest_path_lb_m(d, 2) == pytest.approx(3.0)

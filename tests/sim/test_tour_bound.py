@@ -46,6 +46,7 @@ def test_a_robot_in_the_middle_of_a_corridor_must_go_both_ways():
     quantile_s = float(lower_bound(world).times_s[-1])
     assert len(tour.sets) >= 2
     assert tour.time_s > 1.3 * quantile_s
+    assert tour.longest_path_m > 1.4 * tour.spanning_tree_m  # one robot pays for the way back
     # The sensor must come within the range of each end's first voxel: the centre within RANGE + MOUNT.
     one_way_m = 6.0 - (RANGE + MOUNT + 0.05)
     assert tour.time_s <= ramp_time_s(3.0 * one_way_m, SIM.max_speed_mps, SIM.max_accel_mps2)
