@@ -142,8 +142,13 @@ def beside_unknown(
     if len(xy) == 0:
         return np.zeros(0, dtype=bool)
     nb = (xy[None, :, :] + ring_m * _RING[:, None, :]).reshape(-1, 2)
-    free_share, occupied = _band_shares(vmap, nb, z_lo_m, z_hi_m)
-    part_seen = ~occupied & (free_share > 0.0) & (free_share < KNOWN_FREE_SHARE)
+    # Neighbours share columns (the corridor is sampled a voxel apart): look each column up once.
+    cells = np.floor(nb / vmap.resolution_m).astype(np.int64)
+    cells -= cells.min(axis=0)
+    _, first, back = np.unique(cells[:, 0] * (int(cells[:, 1].max()) + 1) + cells[:, 1], return_index=True,
+                               return_inverse=True)
+    free_share, occupied = _band_shares(vmap, nb[first], z_lo_m, z_hi_m)
+    part_seen = (~occupied & (free_share > 0.0) & (free_share < KNOWN_FREE_SHARE))[back]
     return (part_seen & ~swept.contains(nb)).reshape(len(_RING), len(xy)).any(axis=0)
 
 

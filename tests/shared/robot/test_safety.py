@@ -8,11 +8,13 @@ import numpy as np
 import pytest
 
 from shared.geometry import Pose2D
+from shared.mapping import FREE, OCCUPIED
 from shared.mapping.voxel_map import VoxelMap
 from shared.robot.obstacle_memory import ObstacleMemory
 from shared.robot.safety import (
     Corridor,
     SweptArea,
+    beside_unknown,
     check_corridor,
     column_states,
     corridor_points,
@@ -322,3 +324,24 @@ def test_a_swept_neighbour_is_no_unknown_one():
     pts = probe.points(Pose2D(0.0, 0.0, 0.0), 1, 0.8)
     assert probe.state(pts) is Corridor.CLEAR
     assert corridor_probe(vmap).state(pts) is Corridor.UNKNOWN
+
+
+def test_beside_unknown_looks_each_column_up_once_with_the_same_answer():
+    """The ring's lookup of unique columns against the spelled-out rule, one neighbour at a time."""
+    vmap = _map_grazing_the_corner()
+    swept = _swept()
+    swept.add(1.6, -0.1)
+    rng = np.random.default_rng(5)
+    xy = rng.uniform((0.6, -0.4), (1.9, 0.9), size=(300, 2))
+    res = vmap.resolution_m
+    zs = np.arange(BAND[0] + res / 2, BAND[1], res)
+    expected = np.zeros(len(xy), dtype=bool)
+    for off in np.array([(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)]) * res:
+        nb = xy + off
+        st = np.stack([vmap.states_at(np.column_stack([nb, np.full(len(nb), z)])) for z in zs])
+        share = np.mean(st == FREE, axis=0)
+        part = ~np.any(st == OCCUPIED, axis=0) & (share > 0) & (share < 0.75) & ~swept.contains(nb)
+        expected |= part
+    got = beside_unknown(vmap, swept, xy, *BAND, res)
+    assert expected.any() and not expected.all()
+    np.testing.assert_array_equal(got, expected)
