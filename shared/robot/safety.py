@@ -105,7 +105,7 @@ def check_corridor(
 ) -> Corridor:
     """Classify the corridor: BLOCKED if any column is occupied (now or remembered), UNKNOWN if more than
     ``unknown_tolerance`` of it is neither known free nor swept, else CLEAR. A known-free column with a
-    part-seen one ``face_ring_m`` away (see ``beside_unknown``) counts as unknown."""
+    part-seen one ``face_ring_m`` away (see ``beside_part_seen``) counts as unknown."""
     if len(pts) == 0:
         return Corridor.CLEAR
     occupied, free = column_states(vmap, pts, z_lo_m, z_hi_m)
@@ -114,7 +114,7 @@ def check_corridor(
     swept_in = swept.contains(pts)
     seen = free & ~swept_in  # known free from the map alone
     if face_ring_m > 0.0 and seen.any():
-        free[seen] = ~beside_unknown(vmap, swept, pts[seen], z_lo_m, z_hi_m, face_ring_m)
+        free[seen] = ~beside_part_seen(vmap, swept, pts[seen], z_lo_m, z_hi_m, face_ring_m)
     unknown = ~free & ~swept_in
     return Corridor.UNKNOWN if unknown.mean() > unknown_tolerance else Corridor.CLEAR
 
@@ -123,7 +123,7 @@ def check_corridor(
 _RING = np.array([(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)], dtype=float)
 
 
-def beside_unknown(
+def beside_part_seen(
     vmap: VoxelMap,
     swept: SweptArea,
     xy: np.ndarray,
@@ -196,7 +196,7 @@ class CorridorSettings:
 
     side_margin_m: float = 0.02  # half-width beyond the radius: a little slack on either side
     start_inset_m: float = 0.05  # it begins this far inside the body's front edge, leaving no gap
-    # A known-free column this many voxels from a part-seen one counts as unknown (``beside_unknown``).
+    # A known-free column this many voxels from a part-seen one counts as unknown (``beside_part_seen``).
     face_ring_voxels: int = 1
 
 

@@ -2,7 +2,8 @@
 of the 0.4 m box that stands at 15° to its map's grid, at 430.85 s. Rays that grazed the box's two faces had
 cleared the voxels at its corner, whose inside no ray ever reached, so the look-ahead saw known-free floor
 there. The look-ahead now counts a free column beside a part-seen one (the box's inside, under its free
-top) as unknown (shared/robot/safety.py, ``beside_unknown``); this is the same episode, played to its end."""
+top) as unknown (shared/robot/safety.py, ``beside_part_seen``); this is the same episode, played to its
+end."""
 
 from __future__ import annotations
 

@@ -14,7 +14,7 @@ from shared.robot.obstacle_memory import ObstacleMemory
 from shared.robot.safety import (
     Corridor,
     SweptArea,
-    beside_unknown,
+    beside_part_seen,
     check_corridor,
     column_states,
     corridor_points,
@@ -326,7 +326,7 @@ def test_a_swept_neighbour_is_no_unknown_one():
     assert corridor_probe(vmap).state(pts) is Corridor.UNKNOWN
 
 
-def test_beside_unknown_looks_each_column_up_once_with_the_same_answer():
+def test_beside_part_seen_looks_each_column_up_once_with_the_same_answer():
     """The ring's lookup of unique columns against the spelled-out rule, one neighbour at a time."""
     vmap = _map_grazing_the_corner()
     swept = _swept()
@@ -342,6 +342,6 @@ def test_beside_unknown_looks_each_column_up_once_with_the_same_answer():
         share = np.mean(st == FREE, axis=0)
         part = ~np.any(st == OCCUPIED, axis=0) & (share > 0) & (share < 0.75) & ~swept.contains(nb)
         expected |= part
-    got = beside_unknown(vmap, swept, xy, *BAND, res)
+    got = beside_part_seen(vmap, swept, xy, *BAND, res)
     assert expected.any() and not expected.all()
     np.testing.assert_array_equal(got, expected)
