@@ -312,7 +312,7 @@ def _inside(px, py, verts, a, b):
 
 
 @numba.njit(cache=True, nogil=True)
-def _ramp_time(x, top, accel):
+def ramp_time_s(x, top, accel):
     """Return the least time (s) to cover ``x`` from rest with speed at most ``top`` and ``accel``."""
     if x <= 0.0:
         return 0.0
@@ -397,7 +397,7 @@ def _columns_kernel(cols, cover_lo, cover_hi, reach_lo, reach_hi, verts, offsets
     for r in range(n_robots):
         for i in range(nx):
             for jj in range(ny):
-                drive_s[r, i, jj] = _ramp_time(origin[r, i, jj], v_max, a_lin) if origin[r, i, jj] < np.inf \
+                drive_s[r, i, jj] = ramp_time_s(origin[r, i, jj], v_max, a_lin) if origin[r, i, jj] < np.inf \
                     else np.inf
     widen = np.empty(n_samples)  # how far off the sector's bearings a voxel point can lie, per sample
     for j in range(n_samples):
@@ -429,7 +429,7 @@ def _columns_kernel(cols, cover_lo, cover_hi, reach_lo, reach_hi, verts, offsets
                         continue
                     turn = turn0[r] - widen[j]
                     if turn > 0.0:
-                        t = max(t, _ramp_time(turn, w_max, a_ang))
+                        t = max(t, ramp_time_s(turn, w_max, a_ang))
                     samples[j] = min(samples[j], t)
                 least = min(least, samples[j])
             if least == np.inf:

@@ -19,7 +19,7 @@ import numpy as np
 from scipy import ndimage
 from scipy.sparse.csgraph import minimum_spanning_tree
 
-from shared.lower_bound import FloorGraph, Layers, Motion, Prism, pack_prisms, sector_blocks
+from shared.lower_bound import FloorGraph, Layers, Motion, Prism, pack_prisms, ramp_time_s, sector_blocks
 
 
 @dataclass(frozen=True)
@@ -199,9 +199,11 @@ def tree_edges_m(d: np.ndarray) -> np.ndarray:
 def spanning_tree_m(graph: FloorGraph, sets: list[np.ndarray], start_cells: np.ndarray) -> float:
     """Return the minimum spanning tree's length (m) over the sets and the starts (one node), each edge the
     floor distance bound between the two; inf when some set cannot be reached."""
-    if not sets:
-        return 0.0
-    d = set_distances(graph, sets, start_cells)
+    return _tree_m(set_distances(graph, sets, start_cells)) if sets else 0.0
+
+
+def _tree_m(d: np.ndarray) -> float:
+    """Return the spanning tree's length (m) over the distance matrix; inf when a node cannot be reached."""
     return float(tree_edges_m(d).sum()) if np.isfinite(d).all() else math.inf
 
 
@@ -227,31 +229,21 @@ def longest_path_lb_m(d: np.ndarray, robots: int) -> float:
     return max(joined, min(by_k))
 
 
-def ramp_time_s(x_m: float, top: float, accel: float) -> float:
-    """Return the least time (s) to cover ``x_m`` from rest with speed at most ``top`` and ``accel``."""
-    if x_m <= 0.0:
-        return 0.0
-    if x_m >= top * top / (2.0 * accel):
-        return x_m / top + top / (2.0 * accel)
-    return math.sqrt(2.0 * x_m / accel)
-
-
 def tour_bound(
     sets: SeeingSets,
     found: list[Candidate],
     z_of_layer: np.ndarray,
-    start_xy: np.ndarray,
+    graph: FloorGraph,
+    start_cells: list[tuple[int, int]],
     robots: int,
     motion: Motion,
     s: TourBoundSettings = TourBoundSettings(),
 ) -> TourBound:
-    """Return the bound on the time to see all of the ``found`` voxels with ``robots`` robots from
-    ``start_xy`` (R, 2), on the floor of ``sets`` (only the part the starts can reach)."""
+    """Return the bound on the time to see all of the ``found`` voxels with ``robots`` robots from their
+    ``start_cells``; ``graph`` is the floor's (``sets`` stand on the part of it the starts reach)."""
     chosen, used = disjoint_sets(sets, found, s.max_sets)
-    graph = FloorGraph(sets.floor.free, sets.floor.cell_m)
-    d = set_distances(graph, chosen, sets.floor.cells_of(start_xy))
-    tree_m = float(tree_edges_m(d).sum()) if np.isfinite(d).all() else math.inf
+    d = set_distances(graph, chosen, np.asarray(start_cells).reshape(-1, 2))
     path_m = longest_path_lb_m(d, max(robots, 1))
     xyz = np.array([(found[v].x_m, found[v].y_m, z_of_layer[found[v].layer]) for v in used]).reshape(-1, 3)
     t = ramp_time_s(path_m, motion.max_speed_mps, motion.max_accel_mps2)
-    return TourBound(t, xyz, tree_m, chosen, path_m)
+    return TourBound(t, xyz, _tree_m(d), chosen, path_m)

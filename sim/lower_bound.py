@@ -94,10 +94,16 @@ def earliest_see_times(
     world: World, inputs: BoundInputs, volume: ExplorableVolume | None = None
 ) -> np.ndarray:
     """Return the earliest-see time (s) of every voxel of the explorable mask's grid (inf outside it)."""
-    s, ts = inputs.settings, inputs.truth
-    volume = volume if volume is not None else cached_explorable_volume(world, ts)
+    volume = volume if volume is not None else cached_explorable_volume(world, inputs.truth)
     g = _geometry(world, inputs, volume)
-    graph = FloorGraph(g.floor, g.cell_m)
+    return _earliest_see_times(world, inputs, volume, g, FloorGraph(g.floor, g.cell_m))
+
+
+def _earliest_see_times(
+    world: World, inputs: BoundInputs, volume: ExplorableVolume, g: _Geometry, graph: FloorGraph
+) -> np.ndarray:
+    """``earliest_see_times`` on the world's geometry and floor graph."""
+    s, ts = inputs.settings, inputs.truth
     travel_m = [graph.distance_lb_m([start]) for start in _start_cells(world, inputs, g)]
     origin_m = np.stack([origin_distance_field(t, g.cell_m, g.reach_m) for t in travel_m])
     yaws = np.radians([yaw for _, _, yaw in world.starts[: inputs.robots]])
@@ -118,11 +124,18 @@ def tour_bound_of(world: World, inputs: BoundInputs, volume: ExplorableVolume | 
     """Return the bound on seeing all of the explorable volume from disjoint seeing sets
     (shared/tour_bound.py), over explorable columns one ``candidate_spacing_m`` apart, on the floor the
     starts can reach."""
-    s, ts = inputs.settings, inputs.truth
-    volume = volume if volume is not None else cached_explorable_volume(world, ts)
+    volume = volume if volume is not None else cached_explorable_volume(world, inputs.truth)
     g = _geometry(world, inputs, volume)
+    return _tour_bound(world, inputs, volume, g, FloorGraph(g.floor, g.cell_m))
+
+
+def _tour_bound(
+    world: World, inputs: BoundInputs, volume: ExplorableVolume, g: _Geometry, graph: FloorGraph
+) -> TourBound:
+    """``tour_bound_of`` on the world's geometry and floor graph."""
+    s = inputs.settings
     starts = _start_cells(world, inputs, g)
-    reachable = np.isfinite(FloorGraph(g.floor, g.cell_m).distance_lb_m(starts))
+    reachable = np.isfinite(graph.distance_lb_m(starts))
     floor = FloorFrame(reachable, g.corner, g.cell_m)
     sets = SeeingSets(g.layers, g.prisms, floor, g.reach_m, s.sectors, s.sample_step_m)
     res, lo = volume.resolution_m, np.asarray(volume.lo_index)
@@ -132,8 +145,8 @@ def tour_bound_of(world: World, inputs: BoundInputs, volume: ExplorableVolume | 
     first = lo[:2] + step // 2  # the lattice's first column's global index
     columns = np.column_stack([(first[0] + ii * step + 0.5) * res, (first[1] + jj * step + 0.5) * res])
     found = candidates(sets, columns, mask[ii, jj, :])
-    start_xy = np.array([(x, y) for x, y, _ in world.starts[: inputs.robots]], dtype=float)
-    return tour_bound(sets, found, g.z_lo + res / 2.0, start_xy, inputs.robots, inputs.motion, inputs.tour)
+    z_of_layer = g.z_lo + res / 2.0
+    return tour_bound(sets, found, z_of_layer, graph, starts, inputs.robots, inputs.motion, inputs.tour)
 
 
 def lower_bound(world: World, inputs: BoundInputs = BoundInputs()) -> LowerBound:
@@ -143,10 +156,12 @@ def lower_bound(world: World, inputs: BoundInputs = BoundInputs()) -> LowerBound
     A voxel no sample could see (it should not happen: the truth saw it from a reachable pose) gets time 0,
     which keeps the bound a bound, and is counted as unwitnessed."""
     volume = cached_explorable_volume(world, inputs.truth)
-    times = earliest_see_times(world, inputs, volume)[volume.mask]
+    g = _geometry(world, inputs, volume)
+    graph = FloorGraph(g.floor, g.cell_m)  # both bounds walk the same floor
+    times = _earliest_see_times(world, inputs, volume, g, graph)[volume.mask]
     unwitnessed = int(np.count_nonzero(~np.isfinite(times)))
     times = np.where(np.isfinite(times), times, 0.0)
-    tour = tour_bound_of(world, inputs, volume)
+    tour = _tour_bound(world, inputs, volume, g, graph)
     return LowerBound(np.sort(times).astype(np.float32), unwitnessed, tour.time_s, len(tour.voxels_xyz))
 
 

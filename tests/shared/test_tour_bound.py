@@ -9,14 +9,13 @@ import numpy as np
 import pytest
 from scipy.sparse.csgraph import minimum_spanning_tree
 
-from shared.lower_bound import OCTILE_OVERESTIMATE, FloorGraph
+from shared.lower_bound import OCTILE_OVERESTIMATE, FloorGraph, ramp_time_s
 from shared.tour_bound import (
     Candidate,
     FloorFrame,
     TourBoundSettings,
     disjoint_sets,
     longest_path_lb_m,
-    ramp_time_s,
     spanning_tree_m,
 )
 

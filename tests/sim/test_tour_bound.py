@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from shared.geometry import Aabb
-from shared.tour_bound import ramp_time_s
+from shared.lower_bound import ramp_time_s
 from shared.world import Arena, Box, World
 from sim.lower_bound import SIM, BoundInputs, cached_lower_bound, lower_bound, tour_bound_of
 from sim.truth import TruthSettings, cached_explorable_volume, reachable_floor
