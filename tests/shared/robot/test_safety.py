@@ -345,3 +345,15 @@ def test_beside_part_seen_looks_each_column_up_once_with_the_same_answer():
     got = beside_part_seen(vmap, swept, xy, *BAND, res)
     assert expected.any() and not expected.all()
     np.testing.assert_array_equal(got, expected)
+
+
+def test_a_part_seen_neighbour_the_body_swept_is_not_counted():
+    """The ring leaves out a part-seen column that the body has covered: it is free by construction."""
+    vmap = VoxelMap(RES)
+    x, y = 0.525, 0.525  # a column seen only above 0.31 m
+    vmap.insert_scan(np.array([x, y, 1.2]), np.zeros((0, 3)), np.array([[x, y, 0.31]]))
+    beside = np.array([[x + RES, y]])
+    assert beside_part_seen(vmap, _swept(), beside, *BAND, RES).tolist() == [True]
+    swept = SweptArea(RES, 0.0)
+    swept.add(x, y)
+    assert beside_part_seen(vmap, swept, beside, *BAND, RES).tolist() == [False]
