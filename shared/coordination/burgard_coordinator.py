@@ -12,6 +12,13 @@ Two choices where the paper's setting differs from ours, both documented:
   (the paper uses value-iteration path costs scaled alike); β = 1.
 As for the Voronoi coordinator, targets closer to a robot than ``min_goal_distance_m`` rank last for it
 (the depth sensor cannot see the floor that close).
+
+The server runs the assignment every cycle, but Table I assigns a target only to a robot that has none.
+So a robot keeps its target while that target is still a candidate (``keep_goals``), and its discount is
+taken before the others choose. Without that, the pick flips as robots move: the costs are normalised by
+the round's largest distance, and a target comes within ``min_goal_distance_m`` as its robot nears it. On
+workshop-unseen with 2 robots (seed 1) both robots then swapped between two or three targets every few
+seconds for 500 s, reached none, and the fleet never ended (docs/results/unseen/FINDINGS.md, session 19).
 """
 
 from __future__ import annotations
@@ -24,6 +31,7 @@ from shared.coordination.coordinator import Coordinator, register
 from shared.sensor import SensorSpec
 
 CLOSE_PENALTY = 1e6
+KEEP_MATCH_M = 1e-6  # a candidate this close (per coordinate, m) to last round's target is that target
 
 
 def visibility_discount(targets_xy: np.ndarray, chosen: int, sensor_range_m: float) -> np.ndarray:
@@ -38,15 +46,20 @@ def greedy_assignment(
     beta: float,
     sensor_range_m: float,
     min_goal_distance_m: float = 0.0,
+    kept: dict[int, int] | None = None,
 ) -> list[int]:
-    """Return each robot's target index, chosen greedily by utility minus β·normalised travel cost."""
+    """Return each robot's target index, chosen greedily by utility minus β·normalised travel cost;
+    ``kept`` (robot index: target index) are robots that keep a target: theirs are discounted first."""
     d = np.hypot(
         robots_xy[:, None, 0] - targets_xy[None, :, 0], robots_xy[:, None, 1] - targets_xy[None, :, 1]
     )
     cost = d / max(float(d.max()), 1e-9) + np.where(d < min_goal_distance_m, CLOSE_PENALTY, 0.0)
     utility = np.ones(len(targets_xy))
     out = [-1] * len(robots_xy)
-    for _ in range(len(robots_xy)):
+    for i, t in sorted((kept or {}).items()):
+        out[i] = t
+        utility -= visibility_discount(targets_xy, t, sensor_range_m)
+    for _ in range(len(robots_xy) - sum(t >= 0 for t in out)):
         score = utility[None, :] - beta * cost
         score[[i for i, t in enumerate(out) if t >= 0], :] = -np.inf
         i, t = np.unravel_index(int(np.argmax(score)), score.shape)
@@ -62,6 +75,7 @@ class BurgardSettings:
     beta: float = 1.0
     sensor_range_m: float = SensorSpec().max_range_m
     min_goal_distance_m: float = 0.8
+    keep_goals: bool = True  # a robot keeps its target while that target is still a candidate
 
 
 @register
@@ -76,6 +90,8 @@ class BurgardCoordinator(Coordinator):
         self.beta = self.settings.beta
         self.sensor_range_m = self.settings.sensor_range_m
         self.min_goal_distance_m = self.settings.min_goal_distance_m
+        self.keep_goals = self.settings.keep_goals
+        self.current: dict[str, np.ndarray] = {}  # each robot's target of the last round
 
     def assign(
         self, goals: np.ndarray, robots: dict[str, tuple[float, float]]
@@ -83,7 +99,27 @@ class BurgardCoordinator(Coordinator):
         """Return each robot's target (None for all when there is no target)."""
         names = sorted(robots)
         if len(goals) == 0 or not names:
+            self.current = {}
             return {n: None for n in names}
         xy = np.array([robots[n] for n in names], dtype=float)
-        picks = greedy_assignment(goals[:, :2], xy, self.beta, self.sensor_range_m, self.min_goal_distance_m)
-        return {n: goals[t] for n, t in zip(names, picks, strict=True)}
+        kept = self._kept(goals, names)
+        s = self
+        picks = greedy_assignment(goals[:, :2], xy, s.beta, s.sensor_range_m, s.min_goal_distance_m, kept)
+        out = {n: goals[t] for n, t in zip(names, picks, strict=True)}
+        self.current = dict(out)
+        return out
+
+    def _kept(self, goals: np.ndarray, names: list[str]) -> dict[int, int]:
+        """Return (robot index: target index) for the robots whose last target is still a candidate (each
+        target kept by one robot only)."""
+        kept: dict[int, int] = {}
+        if not self.keep_goals:
+            return kept
+        for i, name in enumerate(names):
+            prev = self.current.get(name)
+            if prev is None:
+                continue
+            match = np.flatnonzero(np.all(np.abs(goals - prev) < KEEP_MATCH_M, axis=1))
+            if len(match) and int(match[0]) not in kept.values():
+                kept[i] = int(match[0])
+        return kept

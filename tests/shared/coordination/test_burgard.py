@@ -41,3 +41,48 @@ def test_coordinator_contract() -> None:
     out = c.assign(goals, robots)
     assert set(out) == {"r1", "r2"}
     assert out["r1"].tolist() == [2.0, 0.0, 0.25]
+
+
+def _walk_toward(c, goals: np.ndarray, start: tuple[float, float], other: tuple[float, float]) -> list:
+    """Step robot r1 from ``start`` toward its first target in 0.1 m steps (r2 stays at ``other``); return
+    r1's target at every step."""
+    xy = np.array(start, dtype=float)
+    first = c.assign(goals, {"r1": tuple(xy), "r2": other})["r1"]
+    seen = []
+    for _ in range(40):
+        step = first[:2] - xy
+        if np.hypot(*step) < 0.1:
+            break
+        xy = xy + 0.1 * step / np.hypot(*step)
+        seen.append(c.assign(goals, {"r1": (float(xy[0]), float(xy[1])), "r2": other})["r1"].tolist())
+    return seen
+
+
+def test_a_robot_keeps_its_target_as_it_drives_there() -> None:
+    """Table I gives a target only to a robot without one. Without goal keeping, r1's pick flips as it nears
+    its target: inside ``min_goal_distance_m`` that target ranks last and the robot never arrives."""
+    goals = np.array([[2.0, 0.0, 0.1], [-3.0, 0.0, 0.1], [8.0, 0.0, 0.1]])
+    kept = _walk_toward(make_coordinator("burgard"), goals, (0.0, 0.0), (9.0, 0.0))
+    assert kept and all(g == [2.0, 0.0, 0.1] for g in kept)
+    flips = _walk_toward(make_coordinator("burgard", {"keep_goals": "false"}), goals, (0.0, 0.0), (9.0, 0.0))
+    assert any(g != [2.0, 0.0, 0.1] for g in flips)
+
+
+def test_a_kept_target_is_discounted_before_the_others_choose() -> None:
+    """r1 keeps a target beside r2: r2 is then sent away from it (its neighbour lost utility), though it
+    lies nearest to r2."""
+    targets = np.array([[2.0, 0.0], [2.2, 0.0], [-3.0, 0.0]])
+    robots = np.array([[-2.5, 0.0], [1.5, 0.0]])
+    assert greedy_assignment(targets, robots, 1.0, 3.0) == [2, 0]
+    assert greedy_assignment(targets, robots, 1.0, 3.0, kept={0: 0}) == [0, 2]
+
+
+def test_a_target_that_left_the_candidates_is_not_kept() -> None:
+    """Once a robot's target is gone (reached and reported, or explored), it gets a new one."""
+    c = make_coordinator("burgard")
+    robots = {"r1": (0.0, 0.0), "r2": (9.0, 0.0)}
+    goals = np.array([[2.0, 0.0, 0.1], [-2.0, 0.0, 0.1], [8.0, 0.0, 0.1]])
+    assert c.assign(goals, robots)["r1"].tolist() == [2.0, 0.0, 0.1]
+    assert c.assign(goals[1:], robots)["r1"].tolist() == [-2.0, 0.0, 0.1]
+    assert c.assign(np.zeros((0, 3)), robots) == {"r1": None, "r2": None}
+    assert c.current == {}
