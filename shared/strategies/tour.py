@@ -43,7 +43,7 @@ from shared.exploration.viewpoints import (
 from shared.geometry import Pose2D
 from shared.planning.path_costs import travel_time_matrix
 from shared.planning.planning_module import PlanningModule, PlanningSettings
-from shared.routing.ortools_routing import RoutingSettings, open_tsp_order
+from shared.routing.ortools_routing import RoutingSettings, descent_open_tsp_order, open_tsp_order
 from shared.sensor import SensorSpec
 from shared.strategies.base import ExplorationContext, ExplorationStrategy, register
 
@@ -80,6 +80,9 @@ class TourSettings:
     # stop and turn that any viewpoint costs, so that a near one is not worth infinitely much.
     rate_offset_s: float = 3.0
     exact_pair_clusters: int = 6  # of those, the nearest whose pairwise costs are grid paths (else straight)
+    # A global tour (0: off): after the settled clusters above, up to this many clusters in all join the
+    # TSP (by the same rate), every pair costed on the grid, ordered by a deterministic descent.
+    global_tour_clusters: int = 0
     tsp_time_limit_s: float = 0.02  # OR-Tools' budget per solve, for tours past the exact search
     refine_clusters: int = 3  # clusters along the tour whose viewpoint choice is refined together
     refine_gain_fraction: float = 0.6  # a refined viewpoint keeps this share of its cluster's best gain
@@ -289,15 +292,42 @@ class Tour(ExplorationStrategy):
             ranked = reps[np.argsort(-vps.gain[reps] / (t_robot[reps] + s.rate_offset_s), kind="stable")]
             reps = ranked[: s.max_tour_clusters]
             # Settle the runners-up too (SETTLE_AHEAD times the tour): they are next when a bound falls.
-            stale = _stale_clusters(vps, vps.cluster[ranked[: SETTLE_AHEAD * len(reps)]])
+            ahead = ranked[: SETTLE_AHEAD * len(reps)]
+            if s.global_tour_clusters > len(reps):  # and the nearest: a global tour starts near the robot
+                near = ranked[np.argsort(t_robot[ranked], kind="stable")[: s.refine_clusters * SETTLE_AHEAD]]
+                ahead = np.concatenate([ahead, near])
+            stale = _stale_clusters(vps, vps.cluster[ahead])
             if not np.isin(vps.cluster[reps], stale).any():
-                break
+                if s.global_tour_clusters <= len(reps):
+                    break
+                # The global tour's first clusters must be current too: the goal comes from them.
+                order = self._global_order(vps, ranked[: s.global_tour_clusters], t_robot)
+                stale = _stale_clusters(vps, vps.cluster[order[: s.refine_clusters]])
+                if len(stale) == 0:
+                    return self._plan_of(vps, order, t_robot)
             vps = self.finder.settle(stale)
             if len(vps) == 0:
                 return Plan.empty()
         reps = reps[np.argsort(t_robot[reps], kind="stable")]
         cost = self._tour_costs(vps, reps, t_robot)
         order = [reps[i - 1] for i in open_tsp_order(cost, 0, self.routing)[1:]]
+        return self._plan_of(vps, order, t_robot)
+
+    def _global_order(self, vps: Viewpoints, reps: np.ndarray, t_robot: np.ndarray) -> list[int]:
+        """Return ``reps`` (one viewpoint per cluster) ordered by an open TSP on grid costs for every pair."""
+        reps = reps[np.argsort(t_robot[reps], kind="stable")]
+        n = len(reps)
+        cost = np.zeros((n + 1, n + 1))
+        cost[0, 1:] = t_robot[reps]
+        xy, yaw = vps.xyz[reps, :2], vps.yaw_rad[reps]
+        straight = self._pairs_s(xy, yaw)
+        grid = self._grid_times(xy, yaw, xy, yaw)
+        cost[1:, 1:] = np.where(np.isfinite(grid), np.maximum(grid, straight), straight)
+        np.fill_diagonal(cost, 0.0)
+        return [int(reps[i - 1]) for i in descent_open_tsp_order(cost, 0)[1:]]
+
+    def _plan_of(self, vps: Viewpoints, order: list[int], t_robot: np.ndarray) -> Plan:
+        """Return the plan visiting ``order``, its first clusters' viewpoints refined."""
         head = self._refine(vps, order, t_robot)
         seq = head + order[len(head):]
         goals, yaws = vps.xyz[seq], vps.yaw_rad[seq]

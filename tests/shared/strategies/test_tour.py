@@ -58,6 +58,22 @@ def test_tour_order_is_the_exhaustive_optimum_of_its_cost_matrix(seed):
     assert open_path_cost([0] + [node_of[v] for v in order], cost) == pytest.approx(best, abs=1e-9)
 
 
+def test_a_global_tour_sweeps_every_cluster_where_the_local_one_takes_the_six_best_by_rate():
+    """Twelve clusters along a corridor, the far ones worth more: the local tour takes the six best by
+    gain per second and leaves the small near ones for later; the global tour takes all twelve and visits
+    them in one sweep from the robot, each on the way to the next."""
+    xs = np.linspace(-2.4, 2.6, 12)
+    xy = np.column_stack([xs, np.zeros(12)])
+    vps = Viewpoints(np.column_stack([xy, np.full(12, 0.35)]), np.zeros(12),
+                     np.linspace(60, 600, 12).astype(np.int64), np.arange(12, dtype=np.int64))
+    pose = Pose2D(-2.8, 0.0, 0.0)
+    local = _tour_on_open_floor(TourSettings(refine_clusters=1))._tour(vps, pose)
+    assert len(local.goals) == TourSettings().max_tour_clusters
+    glob = _tour_on_open_floor(TourSettings(refine_clusters=1, global_tour_clusters=24))._tour(vps, pose)
+    assert glob.goals[:, 0].tolist() == pytest.approx(xs.tolist())
+    assert glob.goals[0, 0] < local.goals[0, 0]  # the near small pocket first, on the way
+
+
 def test_refinement_picks_the_cheaper_viewpoint_of_a_cluster():
     tour = _tour_on_open_floor()
     # one cluster, two viewpoints of equal gain: one 1 m ahead of the robot, one 4 m behind it
