@@ -119,6 +119,15 @@ class WaypointFollower:
         self._reverse = reverse
         self._rotation_left_rad = None
 
+    @property
+    def reversing(self) -> bool:
+        """Return True while the path is driven backwards."""
+        return self._reverse and bool(self._waypoints)
+
+    def face_forward(self) -> None:
+        """Drive the rest of the path forwards: the next update turns in place to face it."""
+        self._reverse = False
+
     def follow(self, route: Route) -> None:
         """Follow ``route``; replaces any task."""
         self.set_path(route.waypoints, reverse=route.reverse)

@@ -146,6 +146,7 @@ class RobotSystem:
         self.peer_trail_voxels_forgotten = 0  # and the map's occupied voxels there (made unknown)
         self.stalls = self.peeks = self.boxed_in = self.yields = 0
         self.unseen_drops = 0  # goals given up because the way stayed unknown after a peek (see _look_ahead)
+        self.faced_unseen_way = 0  # reverse drives turned to face a way it had not seen (see _look_ahead)
         self.waiting_on = ""  # the robot that stops this one's look-ahead right now
 
     # --- inputs -------------------------------------------------------------------------------------
@@ -359,6 +360,14 @@ class RobotSystem:
         verdict = self.look_ahead.check(p, direction, waypoint, self.neighbours.live(now_s))
         if verdict.robot is not None:
             self.waiting_on = verdict.robot
+            return True
+        if verdict.state is Corridor.UNKNOWN and direction == -1:
+            # Backing into floor it has not seen (the sensor looks ahead): turn to face that way first. The
+            # disc body turns in place without sweeping new floor, and the look-ahead then guards the way as
+            # any forward drive, peeks included. hostel-unseen, burgard, 2 robots, seed 1: a robot making way
+            # for the other backed 0.6 m at 0.4 m/s into an unknown corridor and hit the wall (session 19).
+            self.follower.face_forward()
+            self.faced_unseen_way += 1
             return True
         if verdict.state is Corridor.UNKNOWN and direction == 1:
             if not self.peek.may_peek(now_s, p):

@@ -96,18 +96,29 @@ def test_robots_beside_or_behind_the_corridor_are_not_in_the_way():
 # ---- on a RobotSystem ------------------------------------------------------------------------------
 
 
-def backing_robot(other_xy: tuple[float, float] | None) -> list[float]:
-    """Return the speeds of a robot at the origin backing toward (-1, 0), with a neighbour at ``other_xy``."""
+def backing_robot(other_xy: tuple[float, float] | None, seen_behind: bool = True) -> list[float]:
+    """Return the speeds of a robot at the origin backing toward (-1, 0), with a neighbour at ``other_xy``;
+    the floor behind it is known free when ``seen_behind``."""
+    return backing_run(other_xy, seen_behind)[1]
+
+
+def backing_run(other_xy: tuple[float, float] | None, seen_behind: bool) -> tuple[RobotSystem, list[float],
+                                                                                  list[float]]:
+    """Return the robot of ``backing_robot``, its speeds and its turn rates."""
     r = RobotSystem(RobotConfig("r1", Pose2D(), Aabb((-3.0, -3.0, 0.0), (3.0, 3.0, 0.5))), Oens())
+    if seen_behind:
+        free_box(r.map, -1.5, 0.5, -0.5, 0.5)
     r.on_odometry(Pose2D())
     r.phase = Phase.BACKOUT
     r.follower.set_path([(-1.0, 0.0)], reverse=True)
-    speeds = []
+    speeds, turns = [], []
     for k in range(40):
         if other_xy is not None:
             r.on_neighbour("r2", Pose2D(), Pose2D(*other_xy), k * DT)
-        speeds.append(r.tick(k * DT, DT)[0])
-    return speeds
+        v, w = r.tick(k * DT, DT)
+        speeds.append(v)
+        turns.append(w)
+    return r, speeds, turns
 
 
 def test_backing_up_goes_on_when_nothing_is_behind():
@@ -118,6 +129,16 @@ def test_a_robot_behind_stops_the_backing_robot():
     speeds = backing_robot((-0.6, 0.0))
     assert speeds[-1] == 0.0
     assert min(speeds) > -0.05  # at most a tick or two of motion before the look-ahead sees it
+
+
+def test_a_robot_does_not_back_into_floor_it_has_not_seen_it_turns_to_face_it():
+    """Nothing known behind (its sensor looks ahead): no backward motion beyond a tick; it turns in place to
+    face the way instead, and drives that path forwards (hostel-unseen, burgard, 2 robots, seed 1)."""
+    r, speeds, turns = backing_run(None, seen_behind=False)
+    assert min(speeds) > -0.05
+    assert max(abs(w) for w in turns) > 0.1
+    assert r.faced_unseen_way >= 1 and not r.follower.reversing
+    assert r.follower.remaining_waypoints == [(-1.0, 0.0)]
 
 
 def test_a_robot_ahead_does_not_stop_backing():
