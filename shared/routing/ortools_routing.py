@@ -88,37 +88,6 @@ def _exact_open_tsp(c: np.ndarray, start: int) -> list[int]:
     return [start, *perms[best].tolist()]
 
 
-def descent_open_tsp_order(cost: np.ndarray, start: int = 0, cap_s: float = 1.0) -> list[int]:
-    """Return an open-path order from ``start`` by OR-Tools' cheapest arc, improved by greedy descent to a
-    local optimum: no time limit decides where it stops (``cap_s`` is only a safety cap), so the order is
-    the same whatever the machine's load. For tours too long for the exact search."""
-    c = _check_square(cost)
-    n = len(c)
-    if not 0 <= start < max(n, 1):
-        raise ValueError(f"start {start} is not a node of a {n}-node matrix")
-    if n <= 2:
-        return [start] + [i for i in range(n) if i != start]
-    if n <= EXACT_TSP_MAX_NODES:
-        return _exact_open_tsp(c, start)
-    ext = np.zeros((n + 1, n + 1))
-    ext[:n, :n] = c
-    manager = pywrapcp.RoutingIndexManager(n + 1, 1, [start], [n])
-    routing = pywrapcp.RoutingModel(manager)
-    routing.SetArcCostEvaluatorOfAllVehicles(routing.RegisterTransitMatrix(_int_costs(ext)))
-    p = pywrapcp.DefaultRoutingSearchParameters()
-    p.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
-    p.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GREEDY_DESCENT
-    p.time_limit.FromMilliseconds(max(1, int(round(cap_s * 1000))))
-    sol = routing.SolveWithParameters(p)
-    if sol is None:
-        return [start] + [i for i in range(n) if i != start]
-    order, idx = [], routing.Start(0)
-    while not routing.IsEnd(idx):
-        order.append(manager.IndexToNode(idx))
-        idx = sol.Value(routing.NextVar(idx))
-    return order
-
-
 def open_tsp_order(cost: np.ndarray, start: int = 0, settings: RoutingSettings | None = None) -> list[int]:
     """Return the order (starting at ``start``) that visits every node once with least open-path cost.
 

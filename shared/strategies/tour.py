@@ -7,10 +7,11 @@ Every planning round (at least once a second, through ``still_useful``):
 2. **Viewpoints** around each cluster: poses (x, y, yaw) on known-free cells the planner reaches, with the
    gain the sensor would see from them by ray casting (shared/exploration/viewpoints.py). None left with
    a gain of at least ``min_gain_voxels``: the area is explored and the robot is done.
-3. **Global order**: an open asymmetric TSP over the best viewpoint of each cluster, from the robot's pose,
-   on travel times (path length on the planning grid over the speed limit plus turns over the turn-rate
-   limit, shared/planning/path_costs.py), solved by OR-Tools under a time limit
-   (shared/routing/ortools_routing.py).
+3. **Global order**: an open asymmetric TSP over the best viewpoint of each of up to
+   ``global_tour_clusters`` clusters, from the robot's pose, on travel times (path length on the planning
+   grid over the speed limit plus turns over the turn-rate limit, shared/planning/path_costs.py), solved by
+   a compiled 2-opt / or-opt descent (shared/routing/local_search.py); with ``global_tour_clusters`` 0, over
+   the ``max_tour_clusters`` best by rate, exactly (shared/routing/ortools_routing.py).
 4. **Local refinement**: along the first ``refine_clusters`` clusters of the order, the combination of
    their viewpoints (each cluster's best few) with the least travel time.
 5. **Goal keeping**: the current viewpoint is kept unless its gain collapsed or the new tour is shorter by
@@ -43,7 +44,8 @@ from shared.exploration.viewpoints import (
 from shared.geometry import Pose2D
 from shared.planning.path_costs import travel_time_matrix
 from shared.planning.planning_module import PlanningModule, PlanningSettings
-from shared.routing.ortools_routing import RoutingSettings, descent_open_tsp_order, open_tsp_order
+from shared.routing.local_search import local_search_open_tsp_order
+from shared.routing.ortools_routing import RoutingSettings, open_tsp_order
 from shared.sensor import SensorSpec
 from shared.strategies.base import ExplorationContext, ExplorationStrategy, register
 
@@ -80,9 +82,12 @@ class TourSettings:
     # stop and turn that any viewpoint costs, so that a near one is not worth infinitely much.
     rate_offset_s: float = 3.0
     exact_pair_clusters: int = 6  # of those, the nearest whose pairwise costs are grid paths (else straight)
-    # A global tour (0: off): after the settled clusters above, up to this many clusters in all join the
-    # TSP (by the same rate), every pair costed on the grid, ordered by a deterministic descent.
-    global_tour_clusters: int = 0
+    # The global tour (0: off, the local tour above only): up to this many clusters (by the same rate) join
+    # the TSP, every pair costed on the grid, ordered by a compiled 2-opt / or-opt descent
+    # (shared/routing/local_search.py: OR-Tools' model alone takes ~5 ms a solve at 24 clusters). A small
+    # pocket next door is then visited on the way rather than left for a trip back; on office it took one
+    # robot 303 s instead of 406 s (docs/results/tour/FINDINGS.md, session 19).
+    global_tour_clusters: int = 24
     tsp_time_limit_s: float = 0.02  # OR-Tools' budget per solve, for tours past the exact search
     refine_clusters: int = 3  # clusters along the tour whose viewpoint choice is refined together
     refine_gain_fraction: float = 0.6  # a refined viewpoint keeps this share of its cluster's best gain
@@ -324,7 +329,7 @@ class Tour(ExplorationStrategy):
         grid = self._grid_times(xy, yaw, xy, yaw)
         cost[1:, 1:] = np.where(np.isfinite(grid), np.maximum(grid, straight), straight)
         np.fill_diagonal(cost, 0.0)
-        return [int(reps[i - 1]) for i in descent_open_tsp_order(cost, 0)[1:]]
+        return [int(reps[i - 1]) for i in local_search_open_tsp_order(cost, 0)[1:]]
 
     def _plan_of(self, vps: Viewpoints, order: list[int], t_robot: np.ndarray) -> Plan:
         """Return the plan visiting ``order``, its first clusters' viewpoints refined."""

@@ -9,7 +9,6 @@ import pytest
 
 from shared.routing.ortools_routing import (
     RoutingSettings,
-    descent_open_tsp_order,
     min_makespan_routes,
     open_path_cost,
     open_tsp_order,
@@ -19,7 +18,6 @@ from shared.routing.ortools_routing import (
 # OR-Tools is given this budget (s) in tests, so that guided local search can finish small instances.
 TEST_LIMIT_S = 0.5
 SOLVER = RoutingSettings(time_limit_s=TEST_LIMIT_S, exact_small=False)
-DESCENT_GAP = 1.05  # a greedy descent's local optimum may miss the best order by this factor
 
 
 def _asymmetric(n: int, seed: int) -> np.ndarray:
@@ -53,34 +51,6 @@ def test_open_tsp_uses_the_asymmetry() -> None:
     c = np.array([[0, 1, 9], [9, 0, 1], [1, 9, 0]], dtype=float)
     assert open_tsp_order(c, 0, SOLVER) == [0, 1, 2]
     assert open_tsp_order(c, 2, SOLVER) == [2, 0, 1]
-
-
-@pytest.mark.parametrize("seed", range(4))
-def test_descent_is_within_a_few_percent_of_exhaustive_search_past_the_exact_size(seed: int) -> None:
-    """Nine nodes (past EXACT_TSP_MAX_NODES): a valid order from the start, and a local optimum close to the
-    best of all 8! orders (random points in a 10 m square with turn noise)."""
-    c = _asymmetric(9, seed)
-    order = descent_open_tsp_order(c, start=3)
-    assert order[0] == 3 and sorted(order) == list(range(9))
-    assert open_path_cost(order, c) <= DESCENT_GAP * _best_open_path(c, 3)
-
-
-def test_descent_is_the_same_on_every_solve() -> None:
-    """No time limit decides where it stops: the same matrix gives the same order, call after call."""
-    c = _asymmetric(24, 5)
-    first = descent_open_tsp_order(c, start=0)
-    assert all(descent_open_tsp_order(c, start=0) == first for _ in range(3))
-
-
-def test_descent_finds_the_sweep_along_a_corridor() -> None:
-    """Stops along a line, the start in the middle: the best open path goes to the nearer end first and
-    sweeps back; the order the stops are listed in does not matter."""
-    xs = np.array([0.0, 1.0, 2.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 3.5])
-    rng = np.random.default_rng(1)
-    perm = np.concatenate([[10], rng.permutation(10)])
-    c = np.abs(xs[perm][:, None] - xs[perm][None, :])
-    order = descent_open_tsp_order(c, start=0)
-    assert xs[perm][order].tolist() == [3.5, 2.0, 1.0, 0.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0]
 
 
 def _brute_makespan(sc: np.ndarray, c: np.ndarray) -> float:

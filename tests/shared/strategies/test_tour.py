@@ -42,7 +42,7 @@ def test_tour_order_is_the_exhaustive_optimum_of_its_cost_matrix(seed):
     k = 6
     xy = rng.uniform(-2.5, 2.5, (k, 2))
     yaw = rng.uniform(-math.pi, math.pi, k)
-    tour = _tour_on_open_floor(TourSettings(refine_clusters=1))
+    tour = _tour_on_open_floor(TourSettings(refine_clusters=1, global_tour_clusters=0))
     vps = _viewpoints(xy, yaw)
     pose = Pose2D(-2.0, -2.0, 0.3)
     plan = tour._tour(vps, pose)
@@ -67,8 +67,8 @@ def test_a_global_tour_sweeps_every_cluster_where_the_local_one_takes_the_six_be
     vps = Viewpoints(np.column_stack([xy, np.full(12, 0.35)]), np.zeros(12),
                      np.linspace(60, 600, 12).astype(np.int64), np.arange(12, dtype=np.int64))
     pose = Pose2D(-2.8, 0.0, 0.0)
-    local = _tour_on_open_floor(TourSettings(refine_clusters=1))._tour(vps, pose)
-    assert len(local.goals) == TourSettings().max_tour_clusters
+    local = _tour_on_open_floor(TourSettings(refine_clusters=1, global_tour_clusters=0))._tour(vps, pose)
+    assert len(local.goals) == TourSettings().max_tour_clusters  # 6
     glob = _tour_on_open_floor(TourSettings(refine_clusters=1, global_tour_clusters=24))._tour(vps, pose)
     assert glob.goals[:, 0].tolist() == pytest.approx(xs.tolist())
     assert glob.goals[0, 0] < local.goals[0, 0]  # the near small pocket first, on the way
