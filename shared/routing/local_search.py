@@ -2,10 +2,13 @@
 
 OR-Tools (shared/routing/ortools_routing.py) builds a model on every solve: about 5 ms for 25 nodes,
 before any search. A global tour is ordered at least once a second, within the robot's 50 ms decision
-budget, so its order comes from this descent instead: cheapest arc from the start, then 2-opt (reverse
-a stretch; the costs are asymmetric, so both directions are summed) and or-opt (move a run of 1-3 stops
-elsewhere) to a local optimum. Each move is priced in O(1) from prefix sums; moves are tried in a fixed
-order and the first that saves more than ``MIN_GAIN`` is taken, so the order is the same on every solve.
+budget, so its order comes from this descent instead. It starts once from every first stop: that stop,
+then cheapest arc, then 2-opt (reverse a stretch; the costs are asymmetric, so both directions are summed)
+and or-opt (move a run of 1-3 stops elsewhere) to a local optimum; the cheapest of these wins. From the
+nearest-neighbour start alone, the first stop (the one the robot drives to) differed from OR-Tools' guided
+search's on 11 % of a real episode's tours, and one start per first stop is about 1 ms at 25 stops. Each
+move is priced in O(1) from prefix sums; moves are tried in a fixed order and the first that saves more
+than ``MIN_GAIN`` is taken, so the order is the same on every solve.
 """
 
 from __future__ import annotations
@@ -20,13 +23,14 @@ MAX_RUN = 3
 
 
 @numba.njit(cache=True)
-def _cheapest_arc(c: np.ndarray, start: int) -> np.ndarray:
-    """Return the nearest-neighbour order from ``start`` (the lowest index on ties)."""
+def _cheapest_arc(c: np.ndarray, start: int, first: int) -> np.ndarray:
+    """Return the nearest-neighbour order from ``start`` through ``first`` (the lowest index on ties)."""
     n = c.shape[0]
     order = np.empty(n, dtype=np.int64)
     used = np.zeros(n, dtype=np.bool_)
     order[0], used[start] = start, True
-    for k in range(1, n):
+    order[1], used[first] = first, True
+    for k in range(2, n):
         last, best, pick = order[k - 1], np.inf, -1
         for j in range(n):
             if not used[j] and c[last, j] < best:
@@ -95,22 +99,46 @@ def _or_opt_step(c: np.ndarray, o: np.ndarray) -> bool:
 
 
 @numba.njit(cache=True)
-def _descent(c: np.ndarray, start: int, max_moves: int) -> np.ndarray:
-    """Return the order from cheapest arc improved by 2-opt and or-opt to a local optimum."""
-    o = _cheapest_arc(c, start)
+def _improve(c: np.ndarray, o: np.ndarray, max_moves: int) -> float:
+    """Improve ``o`` in place by 2-opt and or-opt to a local optimum; return its cost."""
     for _ in range(max_moves):
         if not (_two_opt_step(c, o) or _or_opt_step(c, o)):
             break
-    return o
+    total = 0.0
+    for k in range(1, len(o)):
+        total += c[o[k - 1], o[k]]
+    return total
 
 
-# Moves at most (a cap that a local optimum of a few dozen stops never reaches; it bounds the time).
+@numba.njit(cache=True)
+def _descent(c: np.ndarray, start: int, max_moves: int) -> np.ndarray:
+    """Return the cheapest local optimum over one start per first stop; on ties the nearest-neighbour
+    start's, then the lowest first stop."""
+    n = c.shape[0]
+    nearest = -1
+    for j in range(n):
+        if j != start and (nearest < 0 or c[start, j] < c[start, nearest]):
+            nearest = j
+    best, best_cost = np.empty(0, dtype=np.int64), np.inf
+    for k in range(-1, n):  # the nearest first stop, then every other by index
+        first = nearest if k < 0 else k
+        if first == start or (k >= 0 and first == nearest):
+            continue
+        o = _cheapest_arc(c, start, first)
+        cost = _improve(c, o, max_moves)
+        if best_cost - cost > MIN_GAIN:
+            best, best_cost = o, cost
+    return best
+
+
+# Moves per start at most (a cap that a local optimum of a few dozen stops never reaches; it bounds the time).
 MAX_MOVES = 10_000
 
 
 def local_search_open_tsp_order(cost: np.ndarray, start: int = 0) -> list[int]:
-    """Return an open-path order from ``start`` over every node: a 2-opt / or-opt local optimum of
-    ``cost[i, j]`` (asymmetric travel times; inf for no path is priced as a very long arc)."""
+    """Return an open-path order from ``start`` over every node: the cheapest of the 2-opt / or-opt local
+    optima from each first stop, of ``cost[i, j]`` (asymmetric travel times; inf for no path is priced as
+    a very long arc)."""
     c = np.asarray(cost, dtype=float)
     if c.ndim != 2 or c.shape[0] != c.shape[1]:
         raise ValueError(f"cost must be a square matrix, got shape {c.shape}")

@@ -10,8 +10,9 @@ Every planning round (at least once a second, through ``still_useful``):
 3. **Global order**: an open asymmetric TSP over the best viewpoint of each of up to
    ``global_tour_clusters`` clusters, from the robot's pose, on travel times (path length on the planning
    grid over the speed limit plus turns over the turn-rate limit, shared/planning/path_costs.py), solved by
-   a compiled 2-opt / or-opt descent (shared/routing/local_search.py); with ``global_tour_clusters`` 0, over
-   the ``max_tour_clusters`` best by rate, exactly (shared/routing/ortools_routing.py).
+   a compiled 2-opt / or-opt descent from every first stop (shared/routing/local_search.py); with
+   ``global_tour_clusters`` 0, over the ``max_tour_clusters`` best by rate, exactly
+   (shared/routing/ortools_routing.py).
 4. **Local refinement**: along the first ``refine_clusters`` clusters of the order, the combination of
    their viewpoints (each cluster's best few) with the least travel time.
 5. **Goal keeping**: the current viewpoint is kept unless its gain collapsed or the new tour is shorter by
@@ -85,8 +86,9 @@ class TourSettings:
     # The global tour (0: off, the local tour above only): up to this many clusters (by the same rate) join
     # the TSP, every pair costed on the grid, ordered by a compiled 2-opt / or-opt descent
     # (shared/routing/local_search.py: OR-Tools' model alone takes ~5 ms a solve at 24 clusters). A small
-    # pocket next door is then visited on the way rather than left for a trip back; on office it took one
-    # robot 303 s instead of 406 s (docs/results/tour/FINDINGS.md, session 19).
+    # pocket next door is then visited on the way rather than left for a trip back; one robot explored
+    # office in 335 s instead of 406 s, and 7 worlds in 8 % less time (docs/results/tour/FINDINGS.md,
+    # session 20).
     global_tour_clusters: int = 24
     tsp_time_limit_s: float = 0.02  # OR-Tools' budget per solve, for tours past the exact search
     refine_clusters: int = 3  # clusters along the tour whose viewpoint choice is refined together

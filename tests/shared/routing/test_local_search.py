@@ -1,5 +1,5 @@
-"""The compiled open-path descent: valid orders, near the exhaustive optimum, the same on every solve, and
-no worse than OR-Tools' greedy descent it stands in for."""
+"""The compiled open-path descent: valid orders, the exhaustive optimum on small instances, the same on
+every solve, and within a percent of OR-Tools' guided local search."""
 
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ import pytest
 from shared.routing.local_search import local_search_open_tsp_order
 from shared.routing.ortools_routing import RoutingSettings, open_path_cost, open_tsp_order
 
-# A local optimum may miss the best order by this factor on these instances.
-DESCENT_GAP = 1.05
-GLS_GAP = 1.03  # and OR-Tools' guided local search's tours by this factor (summed over many)
+# Its tours may cost this factor more than OR-Tools' guided local search's, summed over many instances
+# (0.15 % more on the test's; from the nearest-neighbour start alone it was 2.1 %).
+GLS_GAP = 1.01
 
 
 def _asymmetric(n: int, seed: int) -> np.ndarray:
@@ -28,13 +28,14 @@ def _best_open_path(c: np.ndarray, start: int) -> float:
     return min(open_path_cost([start, *p], c) for p in itertools.permutations(rest))
 
 
-@pytest.mark.parametrize("seed", range(4))
-def test_within_a_few_percent_of_exhaustive_search(seed: int) -> None:
-    """Nine nodes: a valid order from the start, close to the best of all 8! orders."""
+@pytest.mark.parametrize("seed", range(12))
+def test_the_exhaustive_optimum_on_nine_nodes(seed: int) -> None:
+    """Nine nodes: a valid order from the start, as cheap as the best of all 8! orders (from the
+    nearest-neighbour start alone, seed 8 came out 2.8 % dearer)."""
     c = _asymmetric(9, seed)
     order = local_search_open_tsp_order(c, start=3)
     assert order[0] == 3 and sorted(order) == list(range(9))
-    assert open_path_cost(order, c) <= DESCENT_GAP * _best_open_path(c, 3)
+    assert open_path_cost(order, c) == pytest.approx(_best_open_path(c, 3), rel=1e-12)
 
 
 def test_the_same_order_on_every_solve() -> None:
@@ -61,7 +62,7 @@ def test_it_uses_the_asymmetry() -> None:
 
 def test_close_to_or_tools_guided_search_on_twenty_instances() -> None:
     """Summed over 20 instances of 9-25 nodes, its tours cost at most GLS_GAP more than OR-Tools' guided
-    local search given 0.2 s a solve (about 2 % more here), at well under a millisecond a solve."""
+    local search given 0.2 s a solve, at about a millisecond a solve."""
     rng = np.random.default_rng(3)
     ours = theirs = 0.0
     gls = RoutingSettings(time_limit_s=0.2, exact_small=False)
