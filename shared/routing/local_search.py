@@ -6,7 +6,7 @@ budget, so its order comes from this descent instead. It starts once from every 
 then cheapest arc, then 2-opt (reverse a stretch; the costs are asymmetric, so both directions are summed)
 and or-opt (move a run of 1-3 stops elsewhere) to a local optimum; the cheapest of these wins. From the
 nearest-neighbour start alone, the first stop (the one the robot drives to) differed from OR-Tools' guided
-search's on 11 % of a real episode's tours, and one start per first stop is about 1 ms at 25 stops. Each
+search's on 12 % of a real episode's tours, and one start per first stop is about 1 ms at 25 stops. Each
 move is priced in O(1) from prefix sums; moves are tried in a fixed order and the first that saves more
 than ``MIN_GAIN`` is taken, so the order is the same on every solve.
 """
