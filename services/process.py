@@ -36,7 +36,7 @@ def setup_logging(level: str = "INFO") -> None:
 
 
 def add_bus_flags(p: argparse.ArgumentParser) -> None:
-    """Add the Zenoh session flags: --connect, --listen, --mode, --lease-s."""
+    """Add the Zenoh session flags: --connect, --listen, --mode, --lease-s, --connect-timeout-s."""
     g = p.add_argument_group("zenoh")
     g.add_argument("--connect", action="append", default=None, metavar="ENDPOINT",
                    help="endpoint to connect to, e.g. tcp/127.0.0.1:7447 (repeatable)")
@@ -44,6 +44,8 @@ def add_bus_flags(p: argparse.ArgumentParser) -> None:
                    help=f"endpoint to listen on (repeatable; default {LOOPBACK_LISTEN}; 'none' for none)")
     g.add_argument("--mode", choices=("peer", "client"), default="peer", help="zenoh mode (default peer)")
     g.add_argument("--lease-s", type=float, default=10.0, help="zenoh link lease in seconds (default 10)")
+    g.add_argument("--connect-timeout-s", type=float, default=60.0,
+                   help="client mode: keep trying the router this long while opening (s, default 60)")
     g.add_argument("--zenoh-user", default=None,
                    help="user for a router with usrpwd authentication ({name}: the robot's name); the "
                    "password is read from OCTOFLEET_ZENOH_PASSWORD_<USER> (upper case, other characters "
@@ -80,7 +82,7 @@ def bus_settings(args: argparse.Namespace, name: str | None = None) -> ZenohBusS
         user, password = zenoh_login(getattr(args, "zenoh_user", None), name)
         return ZenohBusSettings(
             mode=args.mode, listen=tuple(listen), connect=tuple(args.connect or ()), lease_s=args.lease_s,
-            user=user, password=password,
+            connect_timeout_s=args.connect_timeout_s, user=user, password=password,
         )
     except ValueError as exc:
         raise CliError(str(exc)) from None

@@ -53,6 +53,11 @@ def fleet_endpoint(port: int) -> str:
     return f"tcp/127.0.0.1:{int(port)}"
 
 
+# A client's attempts at its router while the session opens: 0.25 s after the first failure, doubling to 2 s.
+CONNECT_RETRY = {"period_init_ms": 250, "period_max_ms": 2000, "period_increase_factor": 2}
+MAX_CONNECT_TIMEOUT_S = 3600.0
+
+
 @dataclass(frozen=True)
 class ZenohBusSettings:
     """How a ZenohBus opens its session."""
@@ -61,6 +66,10 @@ class ZenohBusSettings:
     listen: tuple[str, ...] = (LOOPBACK_LISTEN,)
     connect: tuple[str, ...] = ()
     lease_s: float = 10.0
+    # Client mode: how long opening the session keeps trying its router (s) before it fails. Over a slow,
+    # lossy link one handshake can outlast zenoh's 10 s open timeout; a robot or server that then exited
+    # would be lost to the fleet for a dropped packet. 0: one attempt.
+    connect_timeout_s: float = 60.0
     shm: bool = False
     multicast_scouting: bool = False
     # Credentials for a router with usrpwd authentication (deploy/zenoh-acl); None: no authentication.
@@ -77,6 +86,11 @@ class ZenohBusSettings:
         lease_ok = isinstance(self.lease_s, int | float) and not isinstance(self.lease_s, bool)
         if not (lease_ok and 0.1 <= float(self.lease_s) <= 3600.0):
             raise ValueError(f"lease_s must be within [0.1, 3600] s: {self.lease_s!r}")
+        t = self.connect_timeout_s
+        timeout_ok = isinstance(t, int | float) and not isinstance(t, bool)
+        if not (timeout_ok and 0.0 <= float(t) <= MAX_CONNECT_TIMEOUT_S):
+            raise ValueError(f"connect_timeout_s must be within [0, {MAX_CONNECT_TIMEOUT_S:g}] s: "
+                             f"{self.connect_timeout_s!r}")
 
     @classmethod
     def from_config(cls, config: Mapping[str, Any]) -> ZenohBusSettings:
@@ -98,6 +112,9 @@ class ZenohBusSettings:
             "transport/link/tx/lease": int(round(self.lease_s * 1000.0)),
             "transport/shared_memory/enabled": self.shm,
         }
+        if self.mode == "client":  # peers and routers already retry in the background
+            entries["connect/timeout_ms"] = int(round(self.connect_timeout_s * 1000.0))
+            entries["connect/retry"] = CONNECT_RETRY
         if self.user is not None:
             entries["transport/auth/usrpwd"] = {"user": self.user, "password": self.password}
         for key, value in entries.items():
