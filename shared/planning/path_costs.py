@@ -41,6 +41,8 @@ SQRT2 = math.sqrt(2.0)
 _MOVES = ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1))  # axis steps first
 _STEP_CELLS = np.array([math.hypot(dx, dy) for dx, dy in _MOVES])
 _BUCKETS = 3  # a step adds 1 or sqrt 2 cells, so pushes land at most two buckets ahead of the current one
+# Searches a GridTravelTimes keeps: 64 on a 20 x 20 m grid of 0.1 m cells are 64 x 40,804 x 24 B, 63 MB.
+MAX_KEPT_SEARCHES = 64
 
 
 @dataclass(frozen=True)
@@ -89,9 +91,10 @@ def _dijkstra(
     dist: np.ndarray,
     parent: np.ndarray,
     buckets: np.ndarray,
-) -> None:
+) -> float:
     """Fill ``dist`` (cells) and ``parent`` over the padded flat grid from ``source``; stop once the
-    ``n_targets`` cells flagged in ``is_target`` are settled (n_targets < 0: never stop early).
+    ``n_targets`` cells flagged in ``is_target`` are settled (n_targets < 0: never stop early). Return the
+    distance below which every cell's ``dist`` and ``parent`` are final: inf when the search ran out.
 
     A node sits in at most one entry per bucket (it is pushed again only when its bucket changes), so a
     popped entry whose distance no longer floors to the bucket is stale, and any other is final."""
@@ -114,8 +117,8 @@ def _dijkstra(
                 continue
             if is_target[u]:
                 left -= 1
-                if left == 0:
-                    return
+                if left == 0:  # every cell of distance below k + 1 was reached from a final one: final
+                    return k + 1.0
             bits = moves[u]
             for m in range(8):
                 if not (bits >> m) & 1:
@@ -134,6 +137,7 @@ def _dijkstra(
                     counts[slot] += 1
         counts[b] = 0
         k += 1
+    return np.inf
 
 
 def _offsets(ny: int) -> np.ndarray:
@@ -215,6 +219,57 @@ def _paths_to_targets(
     return length, depart, arrive
 
 
+@numba.njit(cache=True)
+def _walk_paths(dist: np.ndarray, parent: np.ndarray, departure: np.ndarray, src: int, nyp: int,
+                targets: np.ndarray, lookahead_cells: float, length: np.ndarray, depart: np.ndarray,
+                arrive: np.ndarray) -> None:
+    """Fill one source's row of ``_paths_to_targets``'s result (``length``, ``depart``, ``arrive``, each
+    (T,), inf and NaN on entry) from its search ``dist``, ``parent``, final at every target.
+
+    The same cells as ``_paths_to_targets``'s walk back, found with less walking: the arrival point lies a
+    look-ahead back from the goal, and the departure point (the path's first cell at least a look-ahead
+    from the source) is shared by every cell behind it, so ``departure`` (-1: not known yet) keeps it for
+    each cell walked, for the targets whose paths share their start."""
+    for t in range(len(targets)):
+        goal = targets[t]
+        if goal < 0 or dist[goal] == np.inf:
+            continue
+        g_goal = dist[goal]
+        length[t] = g_goal
+        if goal == src:
+            continue
+        arr = src
+        node = goal
+        while node != src:
+            if dist[node] <= g_goal - lookahead_cells:
+                arr = node
+                break
+            node = parent[node]
+        dep = goal
+        if g_goal >= lookahead_cells:
+            dep = _departure_cell(dist, parent, departure, goal, lookahead_cells)
+        depart[t] = _heading(nyp, src, dep)
+        arrive[t] = _heading(nyp, arr, goal)
+
+
+@numba.njit(cache=True)
+def _departure_cell(dist: np.ndarray, parent: np.ndarray, departure: np.ndarray, cell: int,
+                    lookahead_cells: float) -> int:
+    """Return the first cell at least ``lookahead_cells`` from the source on the path to ``cell`` (itself at
+    least that far), and note it in ``departure`` for every cell walked."""
+    node = cell
+    while departure[node] < 0 and dist[parent[node]] >= lookahead_cells:
+        node = parent[node]
+    dep = departure[node] if departure[node] >= 0 else node
+    node = cell
+    while departure[node] < 0:
+        departure[node] = dep
+        if dist[parent[node]] < lookahead_cells:
+            break
+        node = parent[node]
+    return dep
+
+
 def _wrap_abs(a_rad: np.ndarray) -> np.ndarray:
     """Return |a| wrapped to [0, pi]."""
     return np.abs((a_rad + np.pi) % (2.0 * np.pi) - np.pi)
@@ -285,23 +340,40 @@ def travel_time_matrix(
     settings: PathCostSettings = PathCostSettings(),
 ) -> np.ndarray:
     """Return (S, T) seconds from each start pose to each target pose (inf when unreachable)."""
-    if max_speed_mps <= 0.0 or max_yaw_rate_radps <= 0.0:
-        raise ValueError("travel times need a positive max_speed_mps and max_yaw_rate_radps")
-    factor = max(1, int(settings.pool_to_m / resolution_m + 1e-9))
-    free = np.ascontiguousarray(pool_free(np.asarray(free, dtype=bool), factor))
-    resolution_m *= factor
+    _check_limits(max_speed_mps, max_yaw_rate_radps)
+    free, resolution_m = _pooled(free, resolution_m, settings)
     ny = free.shape[1]
     radius_cells = int(settings.snap_radius_m / resolution_m)
     src, src_snap_m = _snap_cells(free, resolution_m, origin_xy, from_xy, radius_cells)
     dst, dst_snap_m = _snap_cells(free, resolution_m, origin_xy, to_xy, radius_cells)
     lookahead = settings.heading_lookahead_m / resolution_m
     args = (move_masks(free), _offsets(ny), _STEP_CELLS, ny + 2)
-    if len(dst) < len(src):
-        # Fewer searches from the targets: the paths are the same ones reversed, and so are the headings.
-        length, depart_rev, arrive_rev = _paths_to_targets(*args, dst, src, lookahead)
-        length, depart, arrive = length.T, arrive_rev.T + np.pi, depart_rev.T + np.pi
-    else:
-        length, depart, arrive = _paths_to_targets(*args, src, dst, lookahead)
+    reverse = len(dst) < len(src)
+    # Fewer searches from the targets: the paths are the same ones reversed, and so are the headings.
+    paths = _paths_to_targets(*args, dst, src, lookahead) if reverse else _paths_to_targets(*args, src, dst,
+                                                                                             lookahead)
+    return _times_of_paths(paths, reverse, resolution_m, src_snap_m, dst_snap_m, from_yaw_rad, to_yaw_rad,
+                           max_speed_mps, max_yaw_rate_radps)
+
+
+def _check_limits(max_speed_mps: float, max_yaw_rate_radps: float) -> None:
+    if max_speed_mps <= 0.0 or max_yaw_rate_radps <= 0.0:
+        raise ValueError("travel times need a positive max_speed_mps and max_yaw_rate_radps")
+
+
+def _pooled(free: np.ndarray, resolution_m: float, settings: PathCostSettings) -> tuple[np.ndarray, float]:
+    """Return (the free mask pooled to ``settings.pool_to_m``, its cell size in metres)."""
+    factor = max(1, int(settings.pool_to_m / resolution_m + 1e-9))
+    return np.ascontiguousarray(pool_free(np.asarray(free, dtype=bool), factor)), resolution_m * factor
+
+
+def _times_of_paths(paths, reverse: bool, resolution_m: float, src_snap_m: np.ndarray, dst_snap_m: np.ndarray,
+                    from_yaw_rad, to_yaw_rad, max_speed_mps: float, max_yaw_rate_radps: float) -> np.ndarray:
+    """Return (S, T) seconds from the paths' (length, departure, arrival), searched from the targets when
+    ``reverse``."""
+    length, depart, arrive = paths
+    if reverse:
+        length, depart, arrive = length.T, arrive.T + np.pi, depart.T + np.pi
     length_m = length * resolution_m + src_snap_m[:, None] + dst_snap_m[None, :]
     turn_rad = np.zeros(length.shape)
     moves = ~np.isnan(depart)  # reachable, and the target lies in another cell
@@ -318,7 +390,9 @@ def travel_time_matrix(
 
 class GridTravelTimes:
     """``travel_time_matrix`` bound to one grid and one robot's limits: call it with start and target poses
-    (the shape of shared/coordination/coordinator.TravelTimes)."""
+    (the shape of shared/coordination/coordinator.TravelTimes). It keeps the pooled grid and the searches it
+    ran (up to ``MAX_KEPT_SEARCHES``), each with how far it is final, so a source asked about again costs
+    only the walks back while its targets lie within that; the times are ``travel_time_matrix``'s."""
 
     def __init__(
         self,
@@ -329,12 +403,17 @@ class GridTravelTimes:
         max_yaw_rate_radps: float,
         settings: PathCostSettings = PathCostSettings(),
     ) -> None:
-        self.free = np.asarray(free, dtype=bool)
-        self.resolution_m = resolution_m
+        _check_limits(max_speed_mps, max_yaw_rate_radps)
+        self.free, self.resolution_m = _pooled(free, resolution_m, settings)  # the grid searched, its cell
         self.origin_xy = (float(origin_xy[0]), float(origin_xy[1]))
         self.max_speed_mps = max_speed_mps
         self.max_yaw_rate_radps = max_yaw_rate_radps
         self.settings = settings
+        self._moves = self._buckets = None  # made at the first search
+        # Padded flat source -> its last search: (dist, parent, the distance below which they are final, each
+        # cell's departure cell or -1, filled by the walks back).
+        self._kept: dict[int, tuple[np.ndarray, np.ndarray, float, np.ndarray]] = {}
+        self.searches = 0  # searches run; every other source asked about was answered from a kept one
 
     def __call__(
         self,
@@ -344,7 +423,51 @@ class GridTravelTimes:
         to_yaw_rad: np.ndarray | None,
     ) -> np.ndarray:
         """Return (S, T) seconds (inf where no path)."""
-        return travel_time_matrix(
-            self.free, self.resolution_m, self.origin_xy, from_xy, from_yaw_rad, to_xy, to_yaw_rad,
-            self.max_speed_mps, self.max_yaw_rate_radps, self.settings,
-        )
+        res, s = self.resolution_m, self.settings
+        radius_cells = int(s.snap_radius_m / res)
+        src, src_snap_m = _snap_cells(self.free, res, self.origin_xy, from_xy, radius_cells)
+        dst, dst_snap_m = _snap_cells(self.free, res, self.origin_xy, to_xy, radius_cells)
+        reverse = len(dst) < len(src)  # as travel_time_matrix: the same paths, the same times
+        a, b = (dst, src) if reverse else (src, dst)
+        paths = self._paths(a, b, s.heading_lookahead_m / res)
+        return _times_of_paths(paths, reverse, res, src_snap_m, dst_snap_m, from_yaw_rad, to_yaw_rad,
+                               self.max_speed_mps, self.max_yaw_rate_radps)
+
+    def _paths(self, sources: np.ndarray, targets: np.ndarray, lookahead_cells: float):
+        """Return ``_paths_to_targets``'s result, from the kept search of a source where it is final at every
+        target, else from a new search (kept in its place)."""
+        shape = (len(sources), len(targets))
+        length, depart, arrive = np.full(shape, np.inf), np.full(shape, np.nan), np.full(shape, np.nan)
+        on_grid = targets[targets >= 0]
+        if len(on_grid) == 0:  # no target on the grid: nothing to search for
+            return length, depart, arrive
+        nyp = self.free.shape[1] + 2
+        for s, src in enumerate(int(c) for c in sources):
+            if src < 0:
+                continue
+            dist, parent, departure = self._search(src, on_grid)
+            _walk_paths(dist, parent, departure, src, nyp, targets, lookahead_cells, length[s], depart[s],
+                        arrive[s])
+        return length, depart, arrive
+
+    def _search(self, src: int, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return (dist, parent, departure cells) from ``src``, final at every cell of ``targets``: kept, or
+        searched anew."""
+        kept = self._kept.get(src)
+        if kept is not None and (kept[2] == np.inf or bool((kept[0][targets] < kept[2]).all())):
+            return kept[0], kept[1], kept[3]
+        if self._moves is None:
+            self._moves = move_masks(self.free)
+            self._buckets = np.empty((_BUCKETS, self._moves.size), dtype=np.int64)
+        n = self._moves.size
+        is_target = np.zeros(n, dtype=bool)
+        is_target[targets] = True
+        dist, parent = np.empty(n), np.empty(n, dtype=np.int64)
+        final_below = _dijkstra(self._moves, _offsets(self.free.shape[1]), _STEP_CELLS, src, is_target,
+                                int(is_target.sum()), dist, parent, self._buckets)
+        if len(self._kept) >= MAX_KEPT_SEARCHES:
+            self._kept = {}
+        departure = np.full(n, -1, dtype=np.int64)
+        self._kept[src] = (dist, parent, final_below, departure)
+        self.searches += 1
+        return dist, parent, departure

@@ -43,7 +43,7 @@ from shared.exploration.viewpoints import (
     stand_grid,
 )
 from shared.geometry import Pose2D
-from shared.planning.path_costs import travel_time_matrix
+from shared.planning.path_costs import GridTravelTimes
 from shared.planning.planning_module import PlanningModule, PlanningSettings
 from shared.routing.local_search import local_search_open_tsp_order
 from shared.routing.ortools_routing import RoutingSettings, open_tsp_order
@@ -195,7 +195,7 @@ class Tour(ExplorationStrategy):
         self.plan = Plan.empty()
         self._plan_s = -math.inf  # the round the plan was made in
         self._stand = None
-        self._cost_grid = None  # (free (nx, ny), origin_xy, resolution_m) of the last round
+        self._times: GridTravelTimes | None = None  # travel times on the last round's cost grid
         self.rounds = 0
 
     # -- the strategy interface ----------------------------------------------------------------------
@@ -275,10 +275,16 @@ class Tour(ExplorationStrategy):
         self.rounds += 1
         grid, blocked = ctx.plan_grid() if ctx.plan_grid is not None else self._own_grid(ctx)
         self._stand = stand_grid(grid, blocked, [(ctx.pose.x, ctx.pose.y)])
-        self._cost_grid = _coarse_free(~blocked, grid.origin_xy, grid.resolution_m)
+        self.set_cost_grid(*_coarse_free(~blocked, grid.origin_xy, grid.resolution_m))
         vps = self.finder.find(ctx.map, ctx.boundary, ctx.unreachable, self._stand, settle=False)
         self.plan = self._tour(vps, ctx.pose) if len(vps) else Plan.empty()
         return self.plan
+
+    def set_cost_grid(self, free: np.ndarray, origin_xy: tuple[float, float], resolution_m: float) -> None:
+        """Price travel on this free mask (until the next round). A round asks from the robot and between the
+        same viewpoints again and again: the travel times keep their searches."""
+        s = self.settings
+        self._times = GridTravelTimes(free, resolution_m, origin_xy, s.max_speed_mps, s.max_yaw_rate_radps)
 
     def _own_grid(self, ctx: ExplorationContext):
         """Return the planner's grid and blocked mask from the map alone (no robot planner at hand)."""
@@ -397,13 +403,9 @@ class Tour(ExplorationStrategy):
 
     def _grid_times(self, from_xy, from_yaw, to_xy, to_yaw) -> np.ndarray:
         """Return (S, T) travel times on this round's cost grid (shared/planning/path_costs.py)."""
-        free, origin, res = self._cost_grid
-        s = self.settings
-        return travel_time_matrix(
-            free, res, origin, np.asarray(from_xy, dtype=float), np.asarray(from_yaw, dtype=float),
-            np.asarray(to_xy, dtype=float), np.asarray(to_yaw, dtype=float), s.max_speed_mps,
-            s.max_yaw_rate_radps,
-        )
+        f = np.asarray
+        return self._times(f(from_xy, dtype=float), f(from_yaw, dtype=float), f(to_xy, dtype=float),
+                           f(to_yaw, dtype=float))
 
     def _pair_s(self, a_xy, a_yaw: float, b_xy, b_yaw: float) -> float:
         """Return the straight-line travel time from pose a to pose b: drive plus the two turns."""

@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 from shared.planning.astar import astar, path_cost
-from shared.planning.path_costs import PathCostSettings, grid_distances_m, travel_time_matrix
+from shared.planning.path_costs import (
+    MAX_KEPT_SEARCHES,
+    GridTravelTimes,
+    PathCostSettings,
+    grid_distances_m,
+    travel_time_matrix,
+)
 
 RES_M = 0.1
 SPEED_MPS = 0.5
@@ -187,3 +193,38 @@ def test_pooling_keeps_a_one_cell_passage_and_the_lengths():
     )
     assert np.isfinite(exact[0, 0])
     assert pooled[0, 0] == pytest.approx(exact[0, 0], abs=4 * 0.1)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_kept_searches_give_the_searchs_times_exactly(seed):
+    """GridTravelTimes answers from whole searches it keeps; every answer equals travel_time_matrix's (which
+    stops each search at its targets), bit for bit, over repeated, overlapping and reversed queries, and
+    past the number of searches it keeps."""
+    rng = np.random.default_rng(seed)
+    free = rng.random((60, 50)) > 0.25
+    free[:, 20] = False  # a wall with one door: far pairs take detours, some cells are cut off
+    free[30, 20] = True
+    kept = GridTravelTimes(free, RES_M, (0.0, 0.0), SPEED_MPS, YAW_RATE_RADPS)
+    pool = rng.uniform(0.0, [6.0, 5.0], size=(MAX_KEPT_SEARCHES // 2, 2))  # some on blocked cells: snapped
+    asked = 0  # sources searched from, over the queries (the smaller side of each)
+    for _ in range(12):
+        a = pool[rng.choice(len(pool), rng.integers(1, 9), replace=False)]
+        b = np.vstack([pool[rng.choice(len(pool), 3)], rng.uniform(0.0, [6.0, 5.0], (rng.integers(1, 40), 2))])
+        ya, yb = rng.uniform(-math.pi, math.pi, len(a)), rng.uniform(-math.pi, math.pi, len(b))
+        for q in ((a, ya, b, yb), (b, yb, a, ya), (a, None, b, yb), (b, yb, a, None)):
+            want = travel_time_matrix(free, RES_M, (0.0, 0.0), *q, SPEED_MPS, YAW_RATE_RADPS)
+            np.testing.assert_array_equal(kept(*q), want)
+            asked += min(len(q[0]), len(q[2]))
+    assert 0 < kept.searches < asked / 4  # it kept what it searched: a source asked again costs no search
+
+
+def test_kept_searches_start_again_when_full():
+    free = np.ones((30, 30), dtype=bool)
+    kept = GridTravelTimes(free, RES_M, (0.0, 0.0), SPEED_MPS, YAW_RATE_RADPS)
+    cells = (np.argwhere(free)[: MAX_KEPT_SEARCHES + 10] + 0.5) * RES_M
+    goal = np.array([[2.95, 2.95]])
+    for chunk in (cells[:MAX_KEPT_SEARCHES], cells[MAX_KEPT_SEARCHES:], cells[:3]):
+        want = travel_time_matrix(free, RES_M, (0.0, 0.0), chunk, None, np.repeat(goal, len(chunk) + 1, 0),
+                                  None, SPEED_MPS, YAW_RATE_RADPS)
+        np.testing.assert_array_equal(kept(chunk, None, np.repeat(goal, len(chunk) + 1, 0), None), want)
+    assert kept.searches == MAX_KEPT_SEARCHES + 10 + 3  # the first 3 were dropped with the rest when full

@@ -26,7 +26,7 @@ AREA = Aabb((-3.0, -3.0, 0.0), (3.0, 3.0, 0.5))
 def _tour_on_open_floor(settings: TourSettings | None = None) -> Tour:
     tour = Tour(settings)
     free = np.ones((60, 60), dtype=bool)  # 6 x 6 m at 10 cm, nothing in the way
-    tour._cost_grid = (free, (-3.0, -3.0), 0.1)
+    tour.set_cost_grid(free, (-3.0, -3.0), 0.1)
     return tour
 
 
