@@ -169,10 +169,11 @@ def bench_tour_decision(decisions: int = 15, seed: int = 0) -> dict[str, float]:
 
 def bench_routing_solve(robot_counts: tuple[int, ...] = (2, 4, 8), viewpoints: int = 40, repeats: int = 5,
                         seed: int = 0) -> dict[str, float]:
-    """Return the median ms of a min-makespan routing solve (shared/routing/ortools_routing.py, its default
-    time limit) for each robot count: ``viewpoints`` seeded viewpoints over 20 x 20 m, travel times as
-    distance over 0.4 m/s plus the turn to face the next one at 1.2 rad/s (asymmetric by the start yaw)."""
-    from shared.routing.ortools_routing import min_makespan_routes
+    """Return the median ms of a min-makespan routing solve (shared/routing/ortools_routing.py: OR-Tools at
+    its default time limit, and the compiled search of the routing coordinator) for each robot count:
+    ``viewpoints`` seeded viewpoints over 20 x 20 m, travel times as distance over 0.4 m/s plus the turn to
+    face the next one at 1.2 rad/s (asymmetric by the start yaw)."""
+    from shared.routing.ortools_routing import RoutingSettings, RoutingSolver, min_makespan_routes
 
     rng = np.random.default_rng(seed)
     xy = rng.uniform(0.0, 20.0, size=(viewpoints, 2))
@@ -183,9 +184,12 @@ def bench_routing_solve(robot_counts: tuple[int, ...] = (2, 4, 8), viewpoints: i
     cost = d / 0.4 + turn / 1.2
     np.fill_diagonal(cost, 0.0)
     out = {}
+    search = RoutingSettings(solver=RoutingSolver.SEARCH)  # the routing coordinator's solver
     for n in robot_counts:
         starts = rng.uniform(0.0, 20.0, size=(n, 2))
         start_cost = np.hypot(starts[:, None, 0] - xy[None, :, 0], starts[:, None, 1] - xy[None, :, 1]) / 0.4
         out[f"routing_solve_{n}_robots_ms"] = median_ms(lambda sc=start_cost: min_makespan_routes(sc, cost),
                                                         repeats)
+        out[f"routing_search_{n}_robots_ms"] = median_ms(
+            lambda sc=start_cost: min_makespan_routes(sc, cost, search), repeats)
     return out

@@ -7,7 +7,9 @@ makespan (the time until the last robot is done), and send each robot to the fir
   length over the speed limit plus turn time over the turn-rate limit, shared/planning/path_costs.py);
   from each robot's current pose and heading to every viewpoint, and between viewpoints with their yaws.
   Without a context (plain ``assign``) straight lines stand in for paths.
-- Solver: ``min_makespan_routes`` (OR-Tools, shared/routing/ortools_routing.py), open routes.
+- Solver: ``min_makespan_routes`` (shared/routing/ortools_routing.py), open routes: exact up to 6
+  viewpoints, past that the compiled search of fixed work (shared/routing/makespan_search.py), so the
+  routes are the same on every machine; ``solver="ortools"`` takes OR-Tools' time-limited search instead.
 - When: again every ``solve_period_s``; at once when a robot joins or drops, or when a robot's goal is no
   longer a viewpoint (it was seen, or found unreachable). Between solves each robot keeps its goal.
 - Hysteresis: each solve also routes with every robot first finishing its current goal (a viewpoint
@@ -35,6 +37,7 @@ from shared.routing.ortools_routing import (
     UNREACHABLE_COST_S,
     Routes,
     RoutingSettings,
+    RoutingSolver,
     min_makespan_routes,
     route_costs,
 )
@@ -57,9 +60,14 @@ class RoutingCoordinatorSettings:
     observe_s: float = 2.0  # ... and a viewpoint still there this long after was seen and is unexplorable
     max_speed_mps: float = _LIMITS.max_speed_mps  # straight-line fallback only (no context)
     max_yaw_rate_radps: float = _LIMITS.max_yaw_rate_radps
-    time_limit_s: float = 0.04  # per solve; a solve with held goals runs two
+    time_limit_s: float = 0.04  # per solve (OR-Tools only); a solve with held goals runs two
+    # "search": the compiled search, the same routes on every machine; "ortools": OR-Tools' guided search
+    # until time_limit_s (what this coordinator used before session 22; its routes depend on the load).
+    solver: str = RoutingSolver.SEARCH.value
 
     def __post_init__(self) -> None:
+        if self.solver not in {v.value for v in RoutingSolver}:
+            raise ValueError(f"solver must be one of {[v.value for v in RoutingSolver]}: {self.solver!r}")
         if self.max_viewpoints < 1 or self.solve_period_s <= 0.0 or not 0.0 <= self.keep_fraction < 1.0:
             raise ValueError("need max_viewpoints >= 1, solve_period_s > 0 and 0 <= keep_fraction < 1")
         if self.keep_s < 0.0 or self.keep_radius_m < 0.0:
@@ -193,7 +201,7 @@ class RoutingCoordinator(Coordinator):
     def __init__(self, settings: RoutingCoordinatorSettings | None = None) -> None:
         super().__init__(settings)
         s = self.settings
-        self.routing = RoutingSettings(time_limit_s=s.time_limit_s)
+        self.routing = RoutingSettings(time_limit_s=s.time_limit_s, solver=RoutingSolver(s.solver))
         self.current: dict[str, _Kept | None] = {}
         self.last_solve_s = -math.inf
         self.solves = 0

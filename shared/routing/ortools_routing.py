@@ -9,6 +9,7 @@ solved exactly instead.
 
 from __future__ import annotations
 
+import enum
 import functools
 import itertools
 import math
@@ -31,12 +32,23 @@ EXACT_VRP_MAX_VIEWPOINTS = 6
 COST_DIGITS = 9
 
 
+class RoutingSolver(enum.Enum):
+    """Who solves instances past the exact sizes: OR-Tools' guided search (until ``time_limit_s``: its
+    result depends on the machine's load), or the compiled search of a fixed amount of work
+    (shared/routing/makespan_search.py; one robot: shared/routing/local_search.py)."""
+
+    ORTOOLS = "ortools"
+    SEARCH = "search"
+
+
 @dataclass(frozen=True)
 class RoutingSettings:
-    """Solver budget: wall time per solve (s) and whether small instances are solved exactly."""
+    """Solver budget: wall time per solve (s), whether small instances are solved exactly, and the solver
+    of the others."""
 
     time_limit_s: float = 0.05
     exact_small: bool = True
+    solver: RoutingSolver = RoutingSolver.ORTOOLS
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.time_limit_s) and self.time_limit_s > 0):
@@ -229,6 +241,11 @@ def min_makespan_routes(
     sc = np.where(np.isfinite(sc), np.minimum(sc, UNREACHABLE_COST_S), UNREACHABLE_COST_S)
     if n_r == 0 or n_v == 0:
         return Routes([[] for _ in range(n_r)], [0.0] * n_r)
+    if s.solver is RoutingSolver.SEARCH and not (s.exact_small and n_v <= EXACT_VRP_MAX_VIEWPOINTS):
+        from shared.routing.makespan_search import search_min_makespan_routes
+
+        routes = search_min_makespan_routes(sc, c)
+        return Routes(routes, route_costs(routes, sc, c))
     if n_r == 1:
         full = np.zeros((n_v + 1, n_v + 1))
         full[0, 1:] = sc[0]

@@ -209,7 +209,8 @@ def test_kept_searches_give_the_searchs_times_exactly(seed):
     asked = 0  # sources searched from, over the queries (the smaller side of each)
     for _ in range(12):
         a = pool[rng.choice(len(pool), rng.integers(1, 9), replace=False)]
-        b = np.vstack([pool[rng.choice(len(pool), 3)], rng.uniform(0.0, [6.0, 5.0], (rng.integers(1, 40), 2))])
+        extra = rng.uniform(0.0, [6.0, 5.0], (rng.integers(1, 40), 2))
+        b = np.vstack([pool[rng.choice(len(pool), 3)], extra])
         ya, yb = rng.uniform(-math.pi, math.pi, len(a)), rng.uniform(-math.pi, math.pi, len(b))
         for q in ((a, ya, b, yb), (b, yb, a, ya), (a, None, b, yb), (b, yb, a, None)):
             want = travel_time_matrix(free, RES_M, (0.0, 0.0), *q, SPEED_MPS, YAW_RATE_RADPS)
