@@ -278,3 +278,23 @@ def test_a_robot_the_makespan_leaves_idle_takes_the_last_stop_it_reaches_first()
     held = Routes([[0], [1, 2], []], route_costs([[0], [1, 2], []], far, cost))
     kept, firsts = give_idle_robots_tails(held, [0, 1, None], far, cost)
     assert kept.routes == [[0], [1, 2], []] and firsts[2] is None
+
+
+def test_the_solver_is_the_fixed_work_search_unless_ortools_is_asked():
+    assert RoutingCoordinator().routing.solver is ortools_routing.RoutingSolver.SEARCH
+    asked = RoutingCoordinator(RoutingCoordinatorSettings(solver="ortools"))
+    assert asked.routing.solver is ortools_routing.RoutingSolver.ORTOOLS
+    with pytest.raises(ValueError, match="solver"):
+        RoutingCoordinatorSettings(solver="lkh")
+
+
+def test_the_same_instance_gets_the_same_goals_on_every_solve():
+    """The fleet's routes must not depend on the machine's load: two coordinators, one instance, past the
+    exact sizes (30 viewpoints, 4 robots), the same goals."""
+    rng = np.random.default_rng(8)
+    goals = np.column_stack([rng.uniform(-9, 9, (30, 2)), np.full(30, 0.3)])
+    robots = {f"r{i}": tuple(p) for i, p in enumerate(rng.uniform(-9, 9, (4, 2)))}
+    plans = [RoutingCoordinator().plan(goals, robots, CoordinationContext(travel_times=euclid_times))
+             for _ in range(2)]
+    first, second = ({n: tuple(g) for n, g in p.goals.items()} for p in plans)
+    assert first == second
