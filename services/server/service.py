@@ -49,6 +49,7 @@ def build_server_core(settings: ServerSettings, clusters: ClusterGoalSettings | 
         goal_source=None if settings.goal_source is None else GoalSource(settings.goal_source),
     )
     coordinator = make_coordinator(settings.coordinator, settings.coordinator_settings)
+    coordinator.warm_up()  # compiles before the first robot waits on a plan, not during its first cycle
     return ServerCore(cfg, coordinator, stopwatch=time.perf_counter)
 
 

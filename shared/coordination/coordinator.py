@@ -94,6 +94,11 @@ class Coordinator(ABC):
         """Return the goals (and goal yaws) for every robot named in ``robots``; by default ``assign``."""
         return Assignment(self.assign(goals, robots))
 
+    def warm_up(self) -> None:
+        """Compile (or load from the cache) what the first plan needs, before any robot waits on it; by
+        default nothing."""
+        return None
+
 
 # Every module of shared/coordination is imported on first use; each registers its classes.
 COORDINATORS: Registry[Coordinator] = Registry("coordinator", "shared.coordination")

@@ -34,6 +34,7 @@ from shared.coordination.coordinator import (
     register,
 )
 from shared.routing.ortools_routing import (
+    EXACT_VRP_MAX_VIEWPOINTS,
     UNREACHABLE_COST_S,
     Routes,
     RoutingSettings,
@@ -43,6 +44,11 @@ from shared.routing.ortools_routing import (
 )
 
 _LIMITS = ControlLimits()
+# The warm-up instance: past the exact sizes, so that the compiled search runs (seeded, s of travel).
+WARM_UP_ROBOTS = 2
+WARM_UP_VIEWPOINTS = EXACT_VRP_MAX_VIEWPOINTS + 2
+WARM_UP_SEED = 0
+WARM_UP_SPAN_S = 10.0
 
 
 @dataclass(frozen=True)
@@ -209,6 +215,17 @@ class RoutingCoordinator(Coordinator):
         self.last_nodes = np.zeros(0, dtype=np.int64)  # goal indices of the last solve's nodes
         self.reached: list[tuple[np.ndarray, float]] = []  # goals robots reached (root xyz, when)
         self._goals = np.zeros((0, 3))  # this call's goals
+
+    def warm_up(self) -> None:
+        """Solve a small seeded instance with the compiled search, so that a server's first real solve does
+        not wait on its compile (about 20 s with no numba cache, longer than a client waits for goals)."""
+        if self.routing.solver is not RoutingSolver.SEARCH:
+            return
+        rng = np.random.default_rng(WARM_UP_SEED)
+        xy = rng.uniform(0.0, WARM_UP_SPAN_S, size=(WARM_UP_VIEWPOINTS, 2))
+        cost = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
+        start_cost = rng.uniform(0.0, WARM_UP_SPAN_S, size=(WARM_UP_ROBOTS, WARM_UP_VIEWPOINTS))
+        min_makespan_routes(start_cost, cost, self.routing)
 
     def assign(
         self, goals: np.ndarray, robots: dict[str, tuple[float, float]]

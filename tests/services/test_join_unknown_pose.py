@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from shared.bus.keys import Keys
-from shared.messages import FramesMsg, StateMsg
+from shared.messages import FramesMsg, StateMsg, TruthMsg
 
 from .fleet_helpers import RTF, GoalWatch
 from .fleet_helpers import alive_event as _alive
@@ -27,7 +27,11 @@ from .fleet_helpers import wait_for as _wait_for
 
 pytestmark = pytest.mark.slow
 
-JOIN_POSE = (1.0, -4.0, 90.0)  # thesis-multi's third start, free with two robots (x, y m, yaw degrees)
+# thesis-multi's four starts (x, y m, yaw degrees). r3 joins at the one farthest from the fleet's robots; a
+# robot may drive onto it before r3's process is up (the sim refuses the overlap), so the next is tried then.
+JOIN_POSES = ((1.0, -4.0, 90.0), (2.0, -4.0, 90.0), (-1.0, -4.0, 90.0), (0.0, -4.0, 90.0))
+ROBOT_OVERLAP = "footprint overlaps robot"  # the sim's reason for a start on another robot
+JOIN_WAIT_S = 60  # wall seconds for r3's liveliness token, or its exit, per pose tried
 WATCH_S = 60  # wall seconds the joiner is watched exploring (60 sim s at rtf 4 is 15 s; a loaded machine)
 
 
@@ -49,6 +53,41 @@ class PoseWatch:
         if self.first is None or self.last is None:
             return 0.0
         return math.hypot(self.last[0] - self.first[0], self.last[1] - self.first[1])
+
+
+class TruthWatch:
+    """Keeps the sim's latest true robot positions (``sim/truth``, world frame)."""
+
+    def __init__(self, bus, fleet: str) -> None:
+        self.xy: dict[str, tuple[float, float]] = {}
+        bus.subscribe(Keys(fleet).sim_truth, self._on)
+
+    def _on(self, sample) -> None:
+        self.xy = {n: (t.x, t.y) for n, t in TruthMsg.decode(sample.payload).robots.items()}
+
+    def clearance_m(self, pose: tuple[float, float, float]) -> float:
+        """Return how far the nearest robot stands from ``pose`` (inf with none heard)."""
+        return min((math.dist(pose[:2], xy) for xy in self.xy.values()), default=math.inf)
+
+
+def _join(bus, fleet: str, endpoint: str, truth: TruthWatch, log_dir: Path, procs: list) -> tuple:
+    """Start r3 at the free start farthest from the robots, the next when one drove onto it; return the
+    pose it joined at."""
+    alive = _alive(bus, Keys(fleet).alive_robot("r3"))
+    left = list(JOIN_POSES)
+    for attempt in range(len(JOIN_POSES)):
+        pose = max(left, key=truth.clearance_m)
+        left.remove(pose)
+        log = log_dir / f"r3-{attempt}"
+        proc = _start(["robot", "--name", "r3", "--fleet", fleet, "--connect", endpoint,
+                       f"--pose={','.join(str(v) for v in pose)}"], log)
+        procs.append(proc)
+        _wait_for("r3 alive or gone", lambda p=proc: alive.is_set() or p.poll() is not None, JOIN_WAIT_S)
+        if alive.is_set():
+            return pose
+        err = log.with_suffix(".err").read_text()
+        assert ROBOT_OVERLAP in err, err[-2000:]
+    pytest.fail(f"every start was taken by a robot when r3 joined: {JOIN_POSES}")
 
 
 class FramesWatch:
@@ -84,7 +123,7 @@ def test_a_robot_joining_at_an_unknown_pose_explores_alone_until_placed(tmp_path
     try:
         endpoint = _endpoint(runs, fleet, up)
         with _bus(endpoint) as bus:
-            goals, frames = GoalWatch(bus, fleet), FramesWatch(bus, fleet)
+            goals, frames, truth = GoalWatch(bus, fleet), FramesWatch(bus, fleet), TruthWatch(bus, fleet)
             # The root is whichever of r1, r2 the server heard first (their processes start together): it
             # gets goals; the other may stay unplaced all run (see docs/results/registration/FINDINGS.md).
             def root_goal():
@@ -96,11 +135,7 @@ def test_a_robot_joining_at_an_unknown_pose_explores_alone_until_placed(tmp_path
                           "--pose=-2.5,-1.5,0"], tmp_path / "r8")  # '=': the value starts with '-'
             procs.append(bad)
             assert bad.wait(90) == 1 and "obstacle" in (tmp_path / "r8.err").read_text()
-            alive = _alive(bus, Keys(fleet).alive_robot("r3"))
-            pose = ",".join(str(v) for v in JOIN_POSE)
-            procs.append(_start(["robot", "--name", "r3", "--fleet", fleet, "--connect", endpoint,
-                                 f"--pose={pose}"], tmp_path / "r3"))
-            assert alive.wait(60), (tmp_path / "r3.err").read_text()[-2000:]
+            joined = _join(bus, fleet, endpoint, truth, tmp_path, procs)
             # The server lists it as unmerged until it places it. In one make-test run the test saw no message
             # with it unmerged (placed by sightings 9 s of wall time after it joined; why no message came
             # between was not found), so the first state seen may be "merged" already, never anything else.
@@ -114,8 +149,8 @@ def test_a_robot_joining_at_an_unknown_pose_explores_alone_until_placed(tmp_path
             assert unplaced_goal is None, unplaced_goal
             if frames.state("r3") == "merged":
                 est = frames.last.starts["r3"]
-                assert math.hypot(est[0] - JOIN_POSE[0], est[1] - JOIN_POSE[1]) <= 0.3, est
-                assert abs(math.degrees(est[2]) - JOIN_POSE[2]) <= 5.0, est
+                assert math.hypot(est[0] - joined[0], est[1] - joined[1]) <= 0.3, est
+                assert abs(math.degrees(est[2]) - joined[2]) <= 5.0, est
         up.send_signal(signal.SIGINT)
         up.wait(60)
         assert up.returncode == 0, (tmp_path / "up.err").read_text()[-3000:]

@@ -298,3 +298,34 @@ def test_the_same_instance_gets_the_same_goals_on_every_solve():
              for _ in range(2)]
     first, second = ({n: tuple(g) for n, g in p.goals.items()} for p in plans)
     assert first == second
+
+
+def test_warm_up_runs_the_compiled_search_once_and_leaves_no_state(monkeypatch):
+    """A server warms its solver before the first robot waits (a cold numba cache compiles for ~20 s)."""
+    from shared.routing import makespan_search
+
+    calls = []
+    real = makespan_search.search_min_makespan_routes
+
+    def recording(start_cost, cost, *args):
+        calls.append(start_cost.shape)
+        return real(start_cost, cost, *args)
+
+    monkeypatch.setattr(makespan_search, "search_min_makespan_routes", recording)
+    coordinator = RoutingCoordinator()
+    coordinator.warm_up()
+    assert len(calls) == 1 and calls[0][1] > ortools_routing.EXACT_VRP_MAX_VIEWPOINTS
+    assert coordinator.solves == 0 and coordinator.last_routes is None and coordinator.current == {}
+    RoutingCoordinator(RoutingCoordinatorSettings(solver="ortools")).warm_up()
+    assert len(calls) == 1  # OR-Tools needs no compile
+
+
+def test_warm_up_does_not_change_the_goals():
+    rng = np.random.default_rng(8)
+    goals = np.column_stack([rng.uniform(-9, 9, (30, 2)), np.full(30, 0.3)])
+    robots = {f"r{i}": tuple(p) for i, p in enumerate(rng.uniform(-9, 9, (4, 2)))}
+    cold, warm = RoutingCoordinator(), RoutingCoordinator()
+    warm.warm_up()
+    plans = [c.plan(goals, robots, CoordinationContext(travel_times=euclid_times)) for c in (cold, warm)]
+    first, second = ({n: tuple(g) for n, g in p.goals.items()} for p in plans)
+    assert first == second
