@@ -16,6 +16,7 @@ import numpy as np
 from shared.mapping import FREE, OCCUPIED, UNKNOWN
 from shared.mapping.octomap_io import states_to_bt_bytes
 from shared.mapping.raycast_kernels import (
+    classify_block_into,
     classify_into,
     integrate_scan,
     project_columns_into,
@@ -278,7 +279,11 @@ class VoxelMap:
     def states_box(self, lo: Box3, hi: Box3) -> tuple[np.ndarray, np.ndarray]:
         """Return int8 states of the voxels whose centres lie in [lo, hi] and voxel [0,0,0]'s lower corner."""
         lo_index, shape = self._index_box(lo, hi)
-        states = self._classify(self._logodds_block(lo_index, shape))
+        states = np.full(tuple(int(s) for s in shape), UNKNOWN, dtype=np.int8)
+        overlap = self._overlap(lo_index, shape)
+        if overlap is not None:  # classified in place from the map (no copy of the box's log-odds)
+            src, dst = overlap
+            classify_block_into(self._logodds[src], self._threshold, UNKNOWN, FREE, OCCUPIED, states[dst])
         return states, lo_index * self.resolution_m
 
     def _index_box(self, lo: Box3, hi: Box3) -> tuple[np.ndarray, np.ndarray]:
@@ -296,9 +301,11 @@ class VoxelMap:
         A column is OCCUPIED if any of its voxels is, FREE if none is occupied and one is free, else UNKNOWN.
         """
         lo_index, shape = self._index_box((lo_xy[0], lo_xy[1], z_lo_m), (hi_xy[0], hi_xy[1], z_hi_m))
-        values = np.ascontiguousarray(self._logodds_block(lo_index, shape), dtype=np.float32)
-        grid = np.empty(values.shape[:2], dtype=np.int8)
-        project_columns_into(values, self._threshold, UNKNOWN, FREE, OCCUPIED, grid)
+        grid = np.full((int(shape[0]), int(shape[1])), UNKNOWN, dtype=np.int8)
+        overlap = self._overlap(lo_index, shape)
+        if overlap is not None:  # voxels off the allocated grid are unknown: they leave a column as it is
+            src, dst = overlap
+            project_columns_into(self._logodds[src], self._threshold, UNKNOWN, FREE, OCCUPIED, grid[dst[:2]])
         return grid, (lo_index * self.resolution_m)[:2]
 
     def known_mask(self, lo_index: tuple[int, int, int], shape: tuple[int, int, int]) -> np.ndarray:
@@ -345,14 +352,23 @@ class VoxelMap:
         classify_into(values.reshape(-1), self._threshold, UNKNOWN, FREE, OCCUPIED, states.reshape(-1))
         return states
 
-    def _logodds_block(self, lo_index: np.ndarray, shape: np.ndarray) -> np.ndarray:
-        """Return log-odds over a global index box, NaN where it lies outside the allocated grid."""
-        block = np.full(tuple(int(s) for s in shape), np.nan, dtype=np.float32)
+    def _overlap(self, lo_index: np.ndarray, shape: np.ndarray) -> tuple[tuple, tuple] | None:
+        """Return (slices into the allocated grid, slices into the box) of where a global index box (lowest
+        index, shape) overlaps the allocated grid, or None when it does not."""
         src_lo = np.maximum(lo_index, self._lo)
         src_hi = np.minimum(lo_index + shape, self._lo + self._logodds.shape)
         if np.any(src_hi <= src_lo):
-            return block
+            return None
         a, b = src_lo - self._lo, src_hi - self._lo
         c, d = src_lo - lo_index, src_hi - lo_index
-        block[c[0] : d[0], c[1] : d[1], c[2] : d[2]] = self._logodds[a[0] : b[0], a[1] : b[1], a[2] : b[2]]
+        return (tuple(slice(int(i), int(j)) for i, j in zip(a, b, strict=True)),
+                tuple(slice(int(i), int(j)) for i, j in zip(c, d, strict=True)))
+
+    def _logodds_block(self, lo_index: np.ndarray, shape: np.ndarray) -> np.ndarray:
+        """Return log-odds over a global index box, NaN where it lies outside the allocated grid."""
+        block = np.full(tuple(int(s) for s in shape), np.nan, dtype=np.float32)
+        overlap = self._overlap(lo_index, shape)
+        if overlap is not None:
+            src, dst = overlap
+            block[dst] = self._logodds[src]
         return block

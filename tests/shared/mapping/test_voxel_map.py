@@ -336,3 +336,29 @@ def test_an_out_of_range_point_in_a_voxel_never_takes_an_in_range_hit_away():
     assert np.linalg.norm(beyond - ORIGIN) > 1.0 > np.linalg.norm(inside - ORIGIN)
     vmap.insert_scan(ORIGIN, np.array([beyond, inside]), NO_POINTS, dedupe_end_voxels=True)
     assert vmap.states_at(end[None])[0] == OCCUPIED
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_states_box_read_in_place_matches_each_voxel_centres_log_odds_on_boxes_across_the_grids_edge(seed):
+    """states_box classifies straight from the map: on boxes partly, wholly or not at all over the allocated
+    grid, each voxel is what its centre's log-odds say (NaN unknown, >= the threshold occupied)."""
+    vmap = VoxelMap(0.05)
+    spec = SensorSpec()
+    vmap.insert_scan(*ranges_to_points(spec, room_ranges(spec, 0.2, -0.1, 1.0), 0.2, -0.1, 1.0))
+    (lo_i, hi_i) = vmap.extent()
+    grid_lo, grid_hi = np.array(lo_i) * 0.05, np.array(hi_i) * 0.05
+    rng = np.random.default_rng(seed)
+    kinds = set()
+    for _ in range(20):
+        lo = rng.uniform(grid_lo - 1.0, grid_hi)
+        hi = lo + rng.uniform(0.0, 1.5, 3)
+        states, corner = vmap.states_box(tuple(lo), tuple(hi))
+        idx = np.indices(states.shape).reshape(3, -1).T
+        centres = corner + (idx + 0.5) * 0.05
+        values = vmap.logodds_at(centres)
+        want = np.where(np.isnan(values), UNKNOWN, np.where(values >= vmap._threshold, OCCUPIED, FREE))
+        assert np.array_equal(states.reshape(-1), want.astype(np.int8))
+        inside = np.all((lo >= grid_lo) & (hi <= grid_hi))
+        apart = np.any((hi < grid_lo) | (lo > grid_hi))
+        kinds.add("inside" if inside else "apart" if apart else "across")
+    assert "across" in kinds
