@@ -12,6 +12,7 @@ from services.robot.settings import RobotSettings
 from shared.bus.base import Bus
 from shared.bus.keys import Keys
 from shared.control.waypoint_follower import ControlLimits
+from shared.exploration.goal_set import ReportReason
 from shared.geometry import Aabb, Pose2D
 from shared.knowledge import WorldKnowledge
 from shared.messages import (
@@ -254,6 +255,7 @@ class RobotService:
                 self._sent.popleft()
 
     def _publish_unreachable(self, now_s: float) -> None:
-        for goal in self.system.take_unreachable_reports():
-            msg = UnreachableMsg(self.settings.name, now_s, tuple(float(v) for v in goal[:3]))
+        for goal, reason in self.system.take_unreachable_reports():
+            said = None if reason is ReportReason.UNREACHABLE else reason.value  # absent: unreachable
+            msg = UnreachableMsg(self.settings.name, now_s, tuple(float(v) for v in goal[:3]), said)
             self.shell.put(self.keys.robot_unreachable(self.settings.name), msg)

@@ -185,7 +185,8 @@ def _charged_services(ep: Episode) -> list:
 
 def goals_dropped(ep: Episode) -> tuple[dict, dict[str, dict]]:
     """Return the goals dropped into the unreachable sets by reason: the fleet's total (robots and server)
-    and each robot's. The server counts the goals its robots report (no path, or reached and scanned)."""
+    and each robot's. The server counts the goals its robots report under the reason they give (a goal
+    reached and looked from counts under none)."""
     per_robot = {r.settings.name: r.system.unreachable.dropped_counts() for r in ep.robots}
     counts = list(per_robot.values()) + ([ep.server.core.unreachable.dropped_counts()] if ep.server else [])
     total = {k: sum(c[k] for c in counts) for k in (counts[0] if counts else {})}

@@ -159,7 +159,8 @@ class ServerService:
             if not core.on_cloud(frame, resent=msg.resent is True):
                 self.shell.rejects.record(self.keys.robot_cloud(msg.robot), "unknown robot")
         elif kind == "unreachable":
-            if not core.on_unreachable(msg.robot, np.asarray(msg.goal, dtype=float)):
+            goal = np.asarray(msg.goal, dtype=float)
+            if not core.on_unreachable(msg.robot, goal, msg.report_reason):
                 self.shell.rejects.record(self.keys.robot_unreachable(msg.robot), "unknown robot")
         elif kind == "boundary":
             if self._boundary_voxels(msg) > MAX_BOUNDARY_VOXELS:  # valid, but its grids would not fit

@@ -18,6 +18,21 @@ class DropReason(StrEnum):
     OTHER = "other"  # given up for another cause (held up too long, reached often without being seen)
 
 
+class ReportReason(StrEnum):
+    """Why a robot tells the server to offer a goal no more (the ``unreachable`` message's ``reason``): a
+    drop reason, or reached (driven to and looked from: done, not given up, so counted under no reason)."""
+
+    UNREACHABLE = DropReason.UNREACHABLE.value
+    OBSERVED_UNEXPLORABLE = DropReason.OBSERVED_UNEXPLORABLE.value
+    OTHER = DropReason.OTHER.value
+    REACHED = "reached"
+
+    @property
+    def drop_reason(self) -> DropReason | None:
+        """Return the reason the goal counts under in ``goals_dropped`` (None: reached, not dropped)."""
+        return None if self is ReportReason.REACHED else DropReason(self.value)
+
+
 class GoalSet:
     """Goals (x, y) or (x, y, z) in metres; two goals match when their planar distance is <= tolerance_m."""
 
@@ -33,14 +48,30 @@ class GoalSet:
     def __len__(self) -> int:
         return len(self._goals)
 
+    @property
+    def default_reason(self) -> DropReason:
+        """Return the reason that ``add`` counts a goal under when it is given none."""
+        return self._default_reason
+
     def add(self, goal: Sequence[float], reason: DropReason | None = None) -> bool:
         """Add a goal unless an equal one (within tolerance) is held; return True when it was added, and
         count it under ``reason`` (None: the current default, UNREACHABLE unless ``dropping_as`` says)."""
+        if not self._hold(goal):
+            return False
+        self.dropped[reason or self._default_reason] += 1
+        return True
+
+    def retire(self, goal: Sequence[float]) -> bool:
+        """Add a goal that is done (reached and looked from) unless an equal one is held: it is offered no
+        more, but counts under no drop reason; return True when it was added."""
+        return self._hold(goal)
+
+    def _hold(self, goal: Sequence[float]) -> bool:
+        """Hold ``goal`` unless an equal one is held; return True when it was added."""
         if self.contains(goal):
             return False
         self._goals.append(tuple(float(v) for v in goal))
         self._xy = np.vstack([self._xy, np.asarray(goal, dtype=np.float64)[:2]])
-        self.dropped[reason or self._default_reason] += 1
         return True
 
     @contextmanager

@@ -13,6 +13,7 @@ from typing import ClassVar
 import numpy as np
 
 from shared.bus.keys import is_valid_name
+from shared.exploration.goal_set import ReportReason
 from shared.geometry import Aabb
 from shared.messages.spec import (
     _NAME,
@@ -155,12 +156,21 @@ class StateMsg(Message):
 
 @dataclass(frozen=True, eq=False)
 class UnreachableMsg(Message):
-    """A robot reports that a goal (in its own frame) cannot be reached."""
+    """A robot reports that the server should offer a goal (in its own frame) no more: it cannot be reached,
+    or was given up, or was reached and looked from (``reason``, a ReportReason value other than
+    unreachable; left off the wire for unreachable, so that such a report keeps the bytes it had before the
+    field existed, and an old server still takes it)."""
 
     KIND: ClassVar[str] = "unreachable"
     robot: str = _f(_NAME)
     stamp_s: float = _f(_STAMP)
     goal: Vec3 = _f(_VEC3)
+    reason: str | None = _f(_Str(tuple(r.value for r in ReportReason)), optional=True)
+
+    @property
+    def report_reason(self) -> ReportReason:
+        """Return why the goal is reported (absent: unreachable)."""
+        return ReportReason(self.reason or ReportReason.UNREACHABLE.value)
 
 
 @dataclass(frozen=True, eq=False)

@@ -11,12 +11,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from shared.control.pose_fusion import PoseFusion
 from shared.control.waypoint_follower import Route
-from shared.exploration.goal_set import DropReason, GoalSet
+from shared.exploration.goal_set import DropReason, GoalSet, ReportReason
 from shared.planning.escape import back_out_move
 from shared.robot.client_module import ClientModule, GoalSource
 from shared.robot.map_planner import MapPlanner
@@ -44,6 +45,13 @@ class ActiveGoal:
     narrow: bool = False  # a route to it needed the narrow margin (PlanningSettings.narrow_margin_m)
 
 
+class GoalReport(NamedTuple):
+    """A server goal the robot will not pursue again, and why (in the robot's own frame)."""
+
+    goal: np.ndarray
+    reason: ReportReason
+
+
 class GoalPursuit:
     """The active goal, its planning and giving up; the goals to report to the server as unreachable."""
 
@@ -67,7 +75,7 @@ class GoalPursuit:
         self.active: ActiveGoal | None = None
         self.last_plan_s = -math.inf
         self._last_reconsider_s = -math.inf
-        self.unreachable_reports: list[np.ndarray] = []
+        self.unreachable_reports: list[GoalReport] = []
         self.finished_goals = 0
         self.routes_kept = 0  # periodic replans that kept the route being followed (route hysteresis)
         self.narrow_routes = 0  # new routes planned with the narrow margin (PlanningSettings.narrow_margin_m)
@@ -134,8 +142,8 @@ class GoalPursuit:
         """Never pursue goal ``a`` again: locally, or by reporting it to the server."""
         if a.source is GoalSource.LOCAL:
             self.strategy.on_unreachable(a.goal, self.context(now_s))
-        else:
-            self._give_up_external(a.goal)
+        else:  # no path, or given up as dropping_as says (held up: other)
+            self._give_up_external(a.goal, ReportReason(self.unreachable.default_reason.value))
 
     def finish(self) -> None:
         """The active goal is reached (and scanned): tell the strategy, or never take it from the server
@@ -147,15 +155,16 @@ class GoalPursuit:
         if a.source is GoalSource.LOCAL:
             self.strategy.on_finished(a.goal, self.context(0.0))  # finishing reads no clock: time 0 s
         else:
-            self._give_up_external(a.goal)  # reached and scanned: the server must not resend it
+            self._give_up_external(a.goal, ReportReason.REACHED)  # the server must not resend it
 
-    def take_unreachable_reports(self) -> list[np.ndarray]:
-        """Return and clear the server goals this robot will not pursue again."""
+    def take_unreachable_reports(self) -> list[GoalReport]:
+        """Return and clear the server goals this robot will not pursue again, each with its reason."""
         out, self.unreachable_reports = self.unreachable_reports, []
         return out
 
-    def _give_up_external(self, goal: np.ndarray) -> None:
-        self.unreachable_reports.append(goal)
+    def _give_up_external(self, goal: np.ndarray, reason: ReportReason) -> None:
+        """Report ``goal`` to the server, and take it from the server no more."""
+        self.unreachable_reports.append(GoalReport(goal, reason))
         self.client.reject(goal)
 
     def _pursue_external(
@@ -171,7 +180,7 @@ class GoalPursuit:
         route = self._route_to_active(now_s)
         if route is not None:
             return route
-        self._give_up_external(self.active.goal)
+        self._give_up_external(self.active.goal, ReportReason.UNREACHABLE)
         self.active = None
         return Phase.WAIT, None
 

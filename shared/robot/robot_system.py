@@ -31,7 +31,7 @@ from shared.mapping.voxel_map import VoxelMap
 from shared.merging import CloudFrame, near_robots, split_robot_hits
 from shared.planning.planning_module import PlanningModule, PlanningSettings
 from shared.robot.client_module import ClientModule, GoalSource
-from shared.robot.goal_pursuit import GoalPursuit, RobotBoxedInError
+from shared.robot.goal_pursuit import GoalPursuit, GoalReport, RobotBoxedInError
 from shared.robot.look_ahead import LookAhead, LookAheadSettings
 from shared.robot.map_planner import MapPlanner
 from shared.robot.neighbours import NeighbourTable
@@ -227,8 +227,8 @@ class RobotSystem:
 
     # --- outputs ------------------------------------------------------------------------------------
 
-    def take_unreachable_reports(self) -> list[np.ndarray]:
-        """Return and clear the server goals this robot will not pursue again."""
+    def take_unreachable_reports(self) -> list[GoalReport]:
+        """Return and clear the server goals this robot will not pursue again, each with its reason."""
         return self.pursuit.take_unreachable_reports()
 
     @property

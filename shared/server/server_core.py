@@ -19,7 +19,7 @@ from shared.body import RobotBody
 from shared.boundary import Boundary
 from shared.coordination.coordinator import CoordinationContext, Coordinator, GoalSource
 from shared.coordination.merged_map_planning import MergedMapPlanning, MergedMapPlanningSettings
-from shared.exploration.goal_set import GoalSet
+from shared.exploration.goal_set import DropReason, GoalSet, ReportReason
 from shared.exploration.incremental_clusters import IncrementalClusters
 from shared.exploration.stale_goals import StaleGoalFilter, StaleGoalSettings
 from shared.exploration.unexplored_clusters import ClusterGoalSettings
@@ -231,8 +231,11 @@ class ServerCore:
         self.pending = deque(f for f in self.pending if id(f) not in frame_ids)
         self.frames_shed += len(frame_ids)
 
-    def on_unreachable(self, name: str, goal_own: np.ndarray) -> bool:
-        """Add a goal reported by robot ``name`` (its own frame) to the unreachable set, forever."""
+    def on_unreachable(
+        self, name: str, goal_own: np.ndarray, reason: ReportReason = ReportReason.UNREACHABLE
+    ) -> bool:
+        """Add a goal reported by robot ``name`` (its own frame) to the unreachable set, forever, counted
+        under ``reason`` (a reached goal under none)."""
         rec = self.robots.get(name)
         if rec is None:
             return False
@@ -241,7 +244,12 @@ class ServerCore:
         if self._manual_reached(name, goal_own):
             del self.manual_root[name]  # a manual goal is done once reached; it is no exploration goal
             return True
-        self.unreachable.add(rec.T_root_robot.transform_points(np.asarray(goal_own, dtype=float)[None, :])[0])
+        goal_root = rec.T_root_robot.transform_points(np.asarray(goal_own, dtype=float)[None, :])[0]
+        drop = reason.drop_reason
+        if drop is None:
+            self.unreachable.retire(goal_root)
+        else:
+            self.unreachable.add(goal_root, drop)
         return True
 
     def on_boundary(self, area_root: Aabb) -> None:
@@ -360,7 +368,7 @@ class ServerCore:
         robots_xy = {n: (p.x, p.y) for n, p in poses.items()}
         plan = self.coordinator.plan(goals, robots_xy, self._context(poses, now_s))
         for g in plan.observed:  # seen from up close and still unexplorable: offered no more
-            self.unreachable.add(np.asarray(g, dtype=float))
+            self.unreachable.add(np.asarray(g, dtype=float), DropReason.OBSERVED_UNEXPLORABLE)
         chosen = plan.goals
         chosen.update({n: g for n, g in self.manual_root.items() if n in self.robots})
         out: dict[str, tuple[float, float, float] | None] = {}

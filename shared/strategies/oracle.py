@@ -31,6 +31,7 @@ that direction) unless it already faces it. No full-circle scan on arrival.
 
 from __future__ import annotations
 
+import enum
 import math
 from collections.abc import Callable
 from dataclasses import astuple, dataclass
@@ -45,7 +46,7 @@ from shared.control.waypoint_follower import TURN_WHILE_DRIVING_RAD
 from shared.geometry import Pose2D, wrap_angle
 from shared.knowledge import WorldKnowledge
 from shared.planning.path_costs import travel_time_matrix
-from shared.routing.ortools_routing import RoutingSettings, min_makespan_routes
+from shared.routing.ortools_routing import Routes, RoutingSettings, RoutingSolver, min_makespan_routes
 from shared.strategies.base import ExplorationContext, ExplorationStrategy, register
 
 TOUR_VERSION = 3
@@ -57,6 +58,16 @@ TURN_IN_PLACE_RAD = 0.35
 LEG_SAMPLES_PER_CELL = 3
 # Start poses are matched to the fleet's starts within this distance (m).
 START_MATCH_M = 0.05
+
+
+class OracleSolver(enum.Enum):
+    """Who routes the oracle's viewpoints: OR-Tools' guided search until ``solver_time_s`` (its routes
+    depend on the machine's load), the compiled search of fixed work (shared/routing/makespan_search.py),
+    or both, keeping the shorter makespan (neither was shorter on every world, session 24)."""
+
+    ORTOOLS = RoutingSolver.ORTOOLS.value
+    SEARCH = RoutingSolver.SEARCH.value
+    BOTH = "both"
 
 
 @dataclass(frozen=True)
@@ -82,7 +93,9 @@ class OracleSettings:
     frame_turn_rad: float = 0.4
     coverage_slack: float = 0.005
     max_rounds: int = 4
-    solver_time_s: float = 1.0
+    solver_time_s: float = 1.0  # OR-Tools only
+    # Who routes the viewpoints (OracleSolver): "both" keeps the shorter makespan of the two below.
+    solver: str = OracleSolver.BOTH.value
     face_m: float = 0.15
     face_tolerance_rad: float = 0.3
     min_rate_m3ps: float = 0.01
@@ -101,6 +114,9 @@ class OracleSettings:
             raise ValueError("oracle: spacing_m, headings, frame_step_m and frame_turn_rad must be positive")
         if self.speed_mps <= 0 or self.yaw_rate_radps <= 0:
             raise ValueError("oracle: speed_mps and yaw_rate_radps must be positive")
+        if self.solver not in {v.value for v in OracleSolver}:
+            known = [v.value for v in OracleSolver]
+            raise ValueError(f"oracle: solver must be one of {known}: {self.solver!r}")
         if not (0.0 <= self.staged_share < 1.0) or self.staged_slack < 0:
             raise ValueError("oracle: staged_share must be in [0, 1) and staged_slack non-negative")
 
@@ -587,8 +603,18 @@ class OraclePlanner:
         start_cost = np.array(
             [[spent[r] + self.hop(ends[r], v).time_s for v in chosen] for r in range(len(routes))]
         ).reshape(len(routes), n)
-        solved = min_makespan_routes(start_cost, cost, RoutingSettings(time_limit_s=self.s.solver_time_s))
+        solved = self._least_makespan(start_cost, cost)
         return [routes[r][: lo[r]] + [chosen[v] for v in tail] for r, tail in enumerate(solved.routes)]
+
+    def _least_makespan(self, start_cost: np.ndarray, cost: np.ndarray) -> Routes:
+        """Return the routes of the solver setting; with both, the shorter makespan (the search's on a tie:
+        it does not depend on the machine's load)."""
+        which = OracleSolver(self.s.solver)
+        solvers = [RoutingSolver.SEARCH, RoutingSolver.ORTOOLS] if which is OracleSolver.BOTH else [
+            RoutingSolver(which.value)]
+        found = [min_makespan_routes(start_cost, cost, RoutingSettings(time_limit_s=self.s.solver_time_s,
+                                                                       solver=v)) for v in solvers]
+        return min(found, key=lambda routes: routes.makespan_s)  # min keeps the first of equals
 
     def plan(self) -> FleetPlan:
         """Return the fastest plan found: the one-stage plan, or the staged one where it reaches 95 %

@@ -10,8 +10,9 @@ import pytest
 
 from shared.bus.base import Sample
 from shared.bus.keys import Keys
+from shared.exploration.goal_set import ReportReason
 from shared.geometry import Pose2D
-from shared.messages import CloudMsg, GoalsMsg, MessageError, RejectCounter, decode_or_count
+from shared.messages import CloudMsg, GoalsMsg, MessageError, RejectCounter, UnreachableMsg, decode_or_count
 from shared.robot.client_module import ClientModule
 
 from .samples import SAMPLES, mutated, pack, raw, reject
@@ -94,3 +95,27 @@ def test_a_live_cloud_keeps_its_bytes_and_a_resent_one_round_trips():
 @pytest.mark.parametrize("flag", ["yes", 1, 0.0])
 def test_a_bad_resent_flag_is_rejected(flag):
     reject(CloudMsg, mutated(_old_cloud(), resent=flag), "resent: not a bool")
+
+
+OLD_UNREACHABLE = next(m for m in SAMPLES if m.KIND == "unreachable")  # a report as it was before reasons
+
+
+def test_an_unreachable_report_without_a_reason_keeps_its_bytes_and_means_unreachable():
+    wire = raw(OLD_UNREACHABLE)
+    assert "reason" not in wire
+    msg = UnreachableMsg.decode(pack(wire))
+    assert msg.reason is None and msg.report_reason is ReportReason.UNREACHABLE and msg == OLD_UNREACHABLE
+
+
+@pytest.mark.parametrize("reason", [r for r in ReportReason if r is not ReportReason.UNREACHABLE])
+def test_an_unreachable_report_with_a_reason_round_trips(reason):
+    msg = UnreachableMsg("r1", 4.0, (1.0, 1.0, 0.0), reason.value)
+    back = UnreachableMsg.decode(msg.encode())
+    assert back == msg and back.report_reason is reason
+
+
+@pytest.mark.parametrize(
+    ("value", "why"), [("lost", "not one of"), (3, "not a string"), ("x" * 500, "too long")]
+)
+def test_a_bad_report_reason_is_rejected(value, why):
+    reject(UnreachableMsg, mutated(OLD_UNREACHABLE, reason=value), why)

@@ -8,7 +8,7 @@ import pytest
 
 from shared.boundary import Boundary
 from shared.control.pose_fusion import PoseFusion
-from shared.exploration.goal_set import GoalSet
+from shared.exploration.goal_set import GoalSet, ReportReason
 from shared.geometry import Aabb, Pose2D
 from shared.mapping.voxel_map import VoxelMap
 from shared.planning.planning_module import PlanningModule, PlanningSettings, PlanResult
@@ -93,7 +93,7 @@ def test_a_server_goal_beats_the_strategys_and_is_reported_when_unreachable():
     p.client.on_goals(0.0, {"r1": BEHIND_THE_WALL}, [], False)
     assert p.step(0.0, following=False) == (Phase.WAIT, None)
     (reported,) = p.take_unreachable_reports()
-    assert reported[0] == BEHIND_THE_WALL[0]
+    assert reported.goal[0] == BEHIND_THE_WALL[0] and reported.reason is ReportReason.UNREACHABLE
     assert s.unreachable_told == []  # the strategy's own goals are untouched
     assert p.take_unreachable_reports() == []
 
@@ -105,7 +105,8 @@ def test_a_reached_server_goal_is_never_taken_again():
     assert phase is Phase.FOLLOW and p.active.source is GoalSource.SERVER
     p.finish()
     assert p.active is None and p.finished_goals == 1
-    assert len(p.take_unreachable_reports()) == 1
+    (reported,) = p.take_unreachable_reports()
+    assert reported.reason is ReportReason.REACHED  # offered no more, but not given up
     assert p.client.multiplex(0.5) == (GoalSource.LOCAL, None)
 
 
@@ -205,3 +206,15 @@ def test_a_server_goal_given_to_another_robot_is_kept_no_longer():
     assert p.step(1.0, following=True) == (Phase.WAIT, None)
     assert p.active is None  # it reports no goal while it waits
     assert p.take_unreachable_reports() == []  # and none is reported unreachable
+
+
+def test_a_server_goal_given_up_while_held_up_is_reported_as_other():
+    """abandon (held up or stalled) reports the server goal under "other", not as unreachable."""
+    p = pursuit(room(), Listed([]))
+    p.client.on_goals(0.0, {"r1": (1.5, 1.0, 0.3)}, [], False)
+    phase, _ = p.step(0.0, following=False)
+    assert phase is Phase.FOLLOW
+    p.abandon(1.0)
+    (reported,) = p.take_unreachable_reports()
+    assert reported.reason is ReportReason.OTHER and p.active is None
+    assert p.unreachable.default_reason.value == ReportReason.UNREACHABLE.value  # the default is back

@@ -10,6 +10,7 @@ import pytest
 
 from shared.coordination.coordinator import Coordinator
 from shared.coordination.voronoi_coordinator import VoronoiCoordinator, VoronoiSettings
+from shared.exploration.goal_set import ReportReason
 from shared.exploration.viewpoints import DONE_CHECK_MIN_GAIN_VOXELS
 from shared.geometry import Aabb, Pose2D
 from shared.mapping import OCCUPIED, UNKNOWN
@@ -278,6 +279,45 @@ def test_unreachable_goals_are_never_handed_out_again_to_anyone():
     cands = s.candidate_goals(s.boundary(), 5.0)
     assert len(cands) > 0
     assert np.hypot(cands[:, 0] - g_root[0], cands[:, 1] - g_root[1]).min() > tol
+
+
+
+def test_a_reached_goal_is_offered_no_more_but_counts_as_no_drop():
+    """A robot's report of a goal it reached and looked from takes the goal out like an unreachable one,
+    but goals_dropped counts only the goals given up, each under its reason."""
+    s = _server()
+    s.on_state("r1", P1, Pose2D(), 0.0)
+    s.on_state("r2", P2, Pose2D(), 0.0)
+    s.on_cloud(_ring_frame())
+    out = s.cycle(0.0)
+    g1, g2 = np.asarray(out.goals["r1"]), np.asarray(out.goals["r2"])
+    assert s.on_unreachable("r1", g1, ReportReason.REACHED)
+    assert s.on_unreachable("r2", g2, ReportReason.OTHER)
+    assert len(s.unreachable) == 2
+    assert s.unreachable.dropped_counts() == {"unreachable": 0, "observed_unexplorable": 0, "other": 1}
+    for g, initial in ((g1, P1), (g2, P2)):
+        root = P1.inverse().transform_point(*_fleet(g, initial))
+        cands = s.candidate_goals(s.boundary(), 5.0)
+        assert np.hypot(cands[:, 0] - root[0], cands[:, 1] - root[1]).min() > s.cfg.unreachable_tolerance_m
+
+
+
+class _SeesItsFirstGoalUnexplorable(VoronoiCoordinator):
+    """Voronoi's assignment, reporting the first goal it is given as seen from up close and unexplorable."""
+
+    def plan(self, goals, robots, context):
+        out = super().plan(goals, robots, context)
+        out.observed = [np.asarray(goals[0], dtype=float)]
+        return out
+
+
+def test_goals_a_coordinator_saw_stay_unexplorable_count_as_observed_unexplorable():
+    s = _server(_SeesItsFirstGoalUnexplorable(VoronoiSettings(min_goal_distance_m=0.0)))
+    s.on_state("r1", P1, Pose2D(), 0.0)
+    s.on_state("r2", P2, Pose2D(), 0.0)
+    s.on_cloud(_ring_frame())
+    s.cycle(0.0)
+    assert s.unreachable.dropped_counts() == {"unreachable": 0, "observed_unexplorable": 1, "other": 0}
 
 
 STARTS = {"r1": Pose2D(-1.5, -1.5, 0.0), "r2": Pose2D(1.5, 1.5, 0.0), "r3": Pose2D(-1.5, 1.5, 0.0)}

@@ -5,6 +5,7 @@ and one small real world through the simulator's truth."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -12,12 +13,14 @@ import pytest
 from shared.evaluation import ExplorableVolume
 from shared.geometry import Pose2D
 from shared.knowledge import WorldKnowledge
+from shared.routing.ortools_routing import RoutingSolver
 from shared.strategies.base import ExplorationContext
 from shared.strategies.oracle import (
     FloorRoads,
     Oracle,
     OraclePlanner,
     OracleSettings,
+    OracleSolver,
     ViewSets,
     grid_graph,
 )
@@ -289,3 +292,45 @@ def test_the_staged_plan_is_kept_only_within_its_makespan_slack() -> None:
 def p_first_x(p: OraclePlanner, plan) -> float:
     """Return the x (m) of the plan's first viewpoint."""
     return float(p.cand[plan.routes[0][0], 0])
+
+
+def _routing_instance(robots: int = 2, viewpoints: int = 12, seed: int = 3) -> tuple[np.ndarray, np.ndarray]:
+    """Return (start cost (R, V), cost (V, V)) in s: seeded points, 10 m square, 0.5 m/s, past exact sizes."""
+    rng = np.random.default_rng(seed)
+    xy = rng.uniform(0.0, 10.0, size=(viewpoints, 2))
+    cost = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)) / 0.5
+    starts = rng.uniform(0.0, 10.0, size=(robots, 2))
+    return np.hypot(*(starts[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)) / 0.5, cost
+
+
+@pytest.mark.parametrize("robots", [1, 2, 3])
+def test_both_solvers_keep_the_shorter_makespan_and_the_search_is_repeatable(robots, monkeypatch) -> None:
+    """With solver "both" the oracle asks OR-Tools and the compiled search and keeps the shorter makespan;
+    the search's routes are the same on every call."""
+    import shared.strategies.oracle as oracle_module
+
+    k = corridor([(0.3, 0.5, 0.0)])
+    start_cost, cost = _routing_instance(robots)
+    asked = []
+    solve = oracle_module.min_makespan_routes
+
+    def recorded(*args, **kwargs):
+        asked.append((args[2].solver, solve(*args, **kwargs)))
+        return asked[-1][1]
+
+    monkeypatch.setattr(oracle_module, "min_makespan_routes", recorded)
+    both = OraclePlanner(k, k.fleet_starts(), replace(SETTINGS, solver=OracleSolver.BOTH.value))
+    asked.clear()
+    got = both._least_makespan(start_cost, cost)
+    assert {v for v, _ in asked} == {RoutingSolver.ORTOOLS, RoutingSolver.SEARCH} and len(asked) == 2
+    assert got.makespan_s == min(r.makespan_s for _, r in asked)
+    assert sorted(v for r in got.routes for v in r) == list(range(cost.shape[0]))
+    search = OraclePlanner(k, k.fleet_starts(), replace(SETTINGS, solver=OracleSolver.SEARCH.value))
+    asked.clear()
+    first, again = search._least_makespan(start_cost, cost), search._least_makespan(start_cost, cost)
+    assert [v for v, _ in asked] == [RoutingSolver.SEARCH] * 2 and first.routes == again.routes
+
+
+def test_an_unknown_solver_is_refused() -> None:
+    with pytest.raises(ValueError, match="solver"):
+        OracleSettings(solver="lkh")
