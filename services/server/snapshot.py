@@ -57,6 +57,7 @@ def capture(core: ServerCore, now_s: float) -> dict[str, Any]:
         "area_root": None if core.area_root is None else [list(core.area_root.lo), list(core.area_root.hi)],
         "manual_root": {n: [float(v) for v in g] for n, g in core.manual_root.items()},
         "unreachable": core.unreachable.to_list(),
+        "unreachable_dropped": core.unreachable.dropped_counts(),  # gained in session 24
         "cycles": core.cycles,
         "robots": [
             {
@@ -113,7 +114,9 @@ def restore(core: ServerCore, data: bytes) -> float:
     area = s["area_root"]
     core.area_root = None if area is None else Aabb(tuple(area[0]), tuple(area[1]))
     core.manual_root = {n: np.asarray(g, dtype=float) for n, g in s["manual_root"].items()}
-    core.unreachable = GoalSet.from_list(s["unreachable"], core.cfg.unreachable_tolerance_m)
+    # Absent in older snapshots: their goals count as unreachable, as they did then.
+    core.unreachable = GoalSet.from_list(s["unreachable"], core.cfg.unreachable_tolerance_m,
+                                         s.get("unreachable_dropped"))
     core.cycles = int(s["cycles"])
     core.robots = {
         r["name"]: RobotRecord(  # by keyword: a positional mode once landed in a newer field, the stamp

@@ -3,7 +3,7 @@ why each was dropped into it (counted for the summary's ``goals_dropped``)."""
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from enum import StrEnum
 
@@ -103,12 +103,22 @@ class GoalSet:
         return [list(g) for g in self._goals]
 
     @classmethod
-    def from_list(cls, goals: Iterable[Sequence[float]], tolerance_m: float) -> GoalSet:
-        """Build a set from plain goal lists."""
+    def from_list(
+        cls, goals: Iterable[Sequence[float]], tolerance_m: float, dropped: Mapping[str, int] | None = None
+    ) -> GoalSet:
+        """Build a set from plain goal lists, with the counts ``dropped`` (``dropped_counts``' form; None:
+        every goal counted as unreachable, as before the counts were kept). Raises ValueError for counts
+        that are not non-negative integers of known reasons."""
         out = cls(tolerance_m)
         for g in goals:
-            out.add(g)
+            if dropped is None:
+                out.add(g)
+            else:
+                out.retire(g)
+        if dropped is not None:
+            out.dropped = _checked_counts(dropped)
         return out
+
 
     def _matched(self, goals: np.ndarray) -> np.ndarray:
         """Return a bool per row: does it match a held goal."""
@@ -116,3 +126,19 @@ class GoalSet:
             return np.zeros(len(goals), dtype=bool)
         d = goals[:, None, :2] - self._xy[None, :, :]
         return np.any(np.einsum("kgi,kgi->kg", d, d) <= self.tolerance_m**2, axis=1)
+
+
+def _checked_counts(dropped: Mapping[str, int]) -> dict[DropReason, int]:
+    """Return ``dropped`` keyed by DropReason (absent reasons 0); raise ValueError for bad counts."""
+    if not isinstance(dropped, Mapping):
+        raise ValueError(f"dropped counts must be a map, got {type(dropped).__name__}")
+    unknown = set(dropped) - {r.value for r in DropReason}
+    if unknown:
+        raise ValueError(f"unknown drop reasons: {sorted(map(str, unknown))}")
+    out = {}
+    for r in DropReason:
+        v = dropped.get(r.value, 0)
+        if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+            raise ValueError(f"dropped count {r.value!r} must be a non-negative integer, got {v!r}")
+        out[r] = v
+    return out

@@ -9,6 +9,7 @@ import pytest
 
 from services.server.snapshot import capture, encode, restore
 from shared.coordination.voronoi_coordinator import VoronoiCoordinator, VoronoiSettings
+from shared.exploration.goal_set import DropReason
 from shared.geometry import Aabb, Pose2D
 from shared.merging import CloudFrame
 from shared.server.server_core import ServerConfig, ServerCore
@@ -79,3 +80,22 @@ def test_re_sent_frames_the_snapshot_holds_are_skipped_and_the_rest_merged():
     assert core.frames_known == 3 and len(core.pending) == 4
     core.merge_pending()
     assert core.robots["r1"].merged_seq == 6
+
+
+def test_the_unreachable_sets_drop_counts_survive_a_restore_and_bad_counts_are_refused():
+    """A reached goal (counted under no reason) stays uncounted after a restart; an older snapshot without
+    the counts counts its goals as unreachable; counts that are not non-negative integers are refused."""
+    before = _running_core()
+    before.unreachable.add((2.0, 2.0, 0.3), DropReason.OTHER)
+    before.unreachable.retire((-2.0, 2.0, 0.3))
+    state = capture(before, 3.0)
+    after = _core()
+    restore(after, encode(state))
+    assert after.unreachable.dropped_counts() == before.unreachable.dropped_counts()
+    assert len(after.unreachable) == len(before.unreachable) and after.unreachable.contains((-2.0, 2.0, 0.3))
+    old = {k: v for k, v in state.items() if k != "unreachable_dropped"}
+    restore(after := _core(), encode(old))
+    assert after.unreachable.dropped_counts()["unreachable"] == len(before.unreachable)
+    for bad in ({"unreachable": -1}, {"lost": 1}, {"other": 1.5}, {"other": True}, [1, 2]):
+        with pytest.raises(ValueError, match="drop"):
+            restore(_core(), encode({**state, "unreachable_dropped": bad}))
