@@ -280,9 +280,8 @@ class VoxelMap:
         """Return int8 states of the voxels whose centres lie in [lo, hi] and voxel [0,0,0]'s lower corner."""
         lo_index, shape = self._index_box(lo, hi)
         states = np.full(tuple(int(s) for s in shape), UNKNOWN, dtype=np.int8)
-        overlap = self._overlap(lo_index, shape)
-        if overlap is not None:  # classified in place from the map (no copy of the box's log-odds)
-            src, dst = overlap
+        if (overlap := _box_overlap(self._lo, self._logodds.shape, lo_index, shape)) is not None:
+            src, dst = overlap  # classified in place from the map (no copy of the box's log-odds)
             classify_block_into(self._logodds[src], self._threshold, UNKNOWN, FREE, OCCUPIED, states[dst])
         return states, lo_index * self.resolution_m
 
@@ -302,9 +301,8 @@ class VoxelMap:
         """
         lo_index, shape = self._index_box((lo_xy[0], lo_xy[1], z_lo_m), (hi_xy[0], hi_xy[1], z_hi_m))
         grid = np.full((int(shape[0]), int(shape[1])), UNKNOWN, dtype=np.int8)
-        overlap = self._overlap(lo_index, shape)
-        if overlap is not None:  # voxels off the allocated grid are unknown: they leave a column as it is
-            src, dst = overlap
+        if (overlap := _box_overlap(self._lo, self._logodds.shape, lo_index, shape)) is not None:
+            src, dst = overlap  # voxels off the allocated grid are unknown: they leave a column as it is
             project_columns_into(self._logodds[src], self._threshold, UNKNOWN, FREE, OCCUPIED, grid[dst[:2]])
         return grid, (lo_index * self.resolution_m)[:2]
 
@@ -352,23 +350,25 @@ class VoxelMap:
         classify_into(values.reshape(-1), self._threshold, UNKNOWN, FREE, OCCUPIED, states.reshape(-1))
         return states
 
-    def _overlap(self, lo_index: np.ndarray, shape: np.ndarray) -> tuple[tuple, tuple] | None:
-        """Return (slices into the allocated grid, slices into the box) of where a global index box (lowest
-        index, shape) overlaps the allocated grid, or None when it does not."""
-        src_lo = np.maximum(lo_index, self._lo)
-        src_hi = np.minimum(lo_index + shape, self._lo + self._logodds.shape)
-        if np.any(src_hi <= src_lo):
-            return None
-        a, b = src_lo - self._lo, src_hi - self._lo
-        c, d = src_lo - lo_index, src_hi - lo_index
-        return (tuple(slice(int(i), int(j)) for i, j in zip(a, b, strict=True)),
-                tuple(slice(int(i), int(j)) for i, j in zip(c, d, strict=True)))
-
     def _logodds_block(self, lo_index: np.ndarray, shape: np.ndarray) -> np.ndarray:
         """Return log-odds over a global index box, NaN where it lies outside the allocated grid."""
         block = np.full(tuple(int(s) for s in shape), np.nan, dtype=np.float32)
-        overlap = self._overlap(lo_index, shape)
-        if overlap is not None:
+        if (overlap := _box_overlap(self._lo, self._logodds.shape, lo_index, shape)) is not None:
             src, dst = overlap
             block[dst] = self._logodds[src]
         return block
+
+
+def _box_overlap(
+    grid_lo: np.ndarray, grid_shape: tuple[int, ...], lo_index: np.ndarray, shape: np.ndarray
+) -> tuple[tuple, tuple] | None:
+    """Return (slices into the allocated grid, slices into the box) of where a global index box (lowest
+    index, shape) overlaps the grid (lowest index ``grid_lo``, ``grid_shape``), or None when it does not."""
+    src_lo = np.maximum(lo_index, grid_lo)
+    src_hi = np.minimum(lo_index + shape, grid_lo + np.asarray(grid_shape))
+    if np.any(src_hi <= src_lo):
+        return None
+    a, b = src_lo - grid_lo, src_hi - grid_lo
+    c, d = src_lo - lo_index, src_hi - lo_index
+    return (tuple(slice(int(i), int(j)) for i, j in zip(a, b, strict=True)),
+            tuple(slice(int(i), int(j)) for i, j in zip(c, d, strict=True)))
