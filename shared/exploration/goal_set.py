@@ -110,15 +110,14 @@ class GoalSet:
         every goal counted as unreachable, as before the counts were kept). Raises ValueError for counts
         that are not non-negative integers of known reasons."""
         out = cls(tolerance_m)
-        for g in goals:
-            if dropped is None:
+        if dropped is None:
+            for g in goals:
                 out.add(g)
-            else:
-                out.retire(g)
-        if dropped is not None:
-            out.dropped = _checked_counts(dropped)
+            return out
+        for g in goals:
+            out.retire(g)
+        out.dropped = _checked_counts(dropped)
         return out
-
 
     def _matched(self, goals: np.ndarray) -> np.ndarray:
         """Return a bool per row: does it match a held goal."""

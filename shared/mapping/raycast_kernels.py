@@ -239,22 +239,6 @@ def classify_into(values, threshold, unknown, free, occupied, out):
 
 
 @numba.njit(cache=True)
-def classify_block_into(values, threshold, unknown, free, occupied, out):
-    """``classify_into`` over a 3D block (any strides, e.g. a view into the map): ``out`` of its shape."""
-    nx, ny, nz = values.shape
-    for i in range(nx):
-        for j in range(ny):
-            for k in range(nz):
-                v = values[i, j, k]
-                if np.isnan(v):
-                    out[i, j, k] = unknown
-                elif v >= threshold:
-                    out[i, j, k] = occupied
-                else:
-                    out[i, j, k] = free
-
-
-@numba.njit(cache=True)
 def project_columns_into(logodds, threshold, unknown, free, occupied, out):
     """Write each (x, y) column's state of ``logodds`` (nx, ny, nz float32) into ``out`` (nx, ny int8):
     occupied if any voxel is (>= threshold), else free if any voxel is known, else unknown."""

@@ -16,7 +16,6 @@ import numpy as np
 from shared.mapping import FREE, OCCUPIED, UNKNOWN
 from shared.mapping.octomap_io import states_to_bt_bytes
 from shared.mapping.raycast_kernels import (
-    classify_block_into,
     classify_into,
     integrate_scan,
     project_columns_into,
@@ -281,8 +280,8 @@ class VoxelMap:
         lo_index, shape = self._index_box(lo, hi)
         states = np.full(tuple(int(s) for s in shape), UNKNOWN, dtype=np.int8)
         if (overlap := _box_overlap(self._lo, self._logodds.shape, lo_index, shape)) is not None:
-            src, dst = overlap  # classified in place from the map (no copy of the box's log-odds)
-            classify_block_into(self._logodds[src], self._threshold, UNKNOWN, FREE, OCCUPIED, states[dst])
+            src, dst = overlap  # only the part on the grid is read; the rest stays unknown
+            states[dst] = self._classify(self._logodds[src])
         return states, lo_index * self.resolution_m
 
     def _index_box(self, lo: Box3, hi: Box3) -> tuple[np.ndarray, np.ndarray]:

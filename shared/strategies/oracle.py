@@ -610,10 +610,13 @@ class OraclePlanner:
         """Return the routes of the solver setting; with both, the shorter makespan (the search's on a tie:
         it does not depend on the machine's load)."""
         which = OracleSolver(self.s.solver)
-        solvers = [RoutingSolver.SEARCH, RoutingSolver.ORTOOLS] if which is OracleSolver.BOTH else [
-            RoutingSolver(which.value)]
-        found = [min_makespan_routes(start_cost, cost, RoutingSettings(time_limit_s=self.s.solver_time_s,
-                                                                       solver=v)) for v in solvers]
+        if which is OracleSolver.BOTH:
+            solvers = [RoutingSolver.SEARCH, RoutingSolver.ORTOOLS]
+        else:
+            solvers = [RoutingSolver(which.value)]
+        budget = self.s.solver_time_s
+        found = [min_makespan_routes(start_cost, cost, RoutingSettings(time_limit_s=budget, solver=v))
+                 for v in solvers]
         return min(found, key=lambda routes: routes.makespan_s)  # min keeps the first of equals
 
     def plan(self) -> FleetPlan:
