@@ -94,6 +94,14 @@ def check_coordinator_settings(coordinator: str, overrides: dict[str, Any]) -> N
         raise CliError(str(exc).strip("'\"")) from None
 
 
+def check_strategy_settings(strategy: str, overrides: dict[str, Any]) -> None:
+    """Raise CliError unless ``strategy`` is known and takes ``overrides``."""
+    try:
+        STRATEGIES.settings(strategy, overrides)
+    except KeyError as exc:
+        raise CliError(str(exc).strip("'\"")) from None
+
+
 def _read_file(path: Path) -> tuple[dict[str, Any], dict[str, Any]]:
     """Return (strategy, coordinator) overrides from a settings file."""
     try:

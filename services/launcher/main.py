@@ -129,9 +129,10 @@ def child_commands(cfg: UpConfig, hub: str) -> list[tuple[str, list[str]]]:
                     "--rtf", str(cfg.rtf), "--wait-robots", str(cfg.robots), *wait,
                     "--wait-timeout-s", str(cfg.start_timeout_s), *poses])]
     if cfg.coordinator:
-        coord = StrategyOverrides(coordinator=cfg.overrides.coordinator).as_flags()
+        # The server takes the strategy's viewpoint search and Algorithm 1 parameters too (with its keys).
+        coord = StrategyOverrides(cfg.overrides.strategy, cfg.overrides.coordinator).as_flags()
         out.append(("server", ["server", *peer, "--world", cfg.world, "--coordinator", cfg.coordinator,
-                               *coord, *poses]))
+                               "--strategy", cfg.strategy, *coord, *poses]))
     out.append(("evaluator", ["evaluator", *peer, "--world", cfg.world]))
     for i in range(cfg.robots):
         name = f"r{i + 1}"

@@ -14,7 +14,7 @@ from services.evaluator.service import EvaluatorService
 from services.evaluator.settings import EvaluatorSettings
 from services.robot.service import RobotService, build_robot_system
 from services.robot.settings import RobotSettings
-from services.server.service import ServerService, build_server_core
+from services.server.service import ServerService, build_server_core, strategy_server_parts
 from services.server.settings import ServerSettings
 from services.sim.service import SimService
 from services.sim.settings import SimServiceSettings
@@ -116,8 +116,8 @@ def build_episode(cfg: EpisodeConfig, truth_report: TruthReport | None = None) -
             initial_poses=cfg.initial_poses,
             goal_source=None if strat.server_goal_source is None else strat.server_goal_source.value,
         )
-        clusters = strategy_settings.clusters() if hasattr(strategy_settings, "clusters") else None
-        server = ServerService(ss, net.endpoint("server"), build_server_core(ss, clusters))
+        core = build_server_core(ss, *strategy_server_parts(strategy_settings))
+        server = ServerService(ss, net.endpoint("server"), core)
     evaluator = EvaluatorService(
         EvaluatorSettings(fleet=FLEET, world=cfg.world.name, stop_at_percent=cfg.stop_at_percent),
         net.endpoint("evaluator"),

@@ -16,7 +16,9 @@ from services.server.snapshot import Snapshotter
 from shared.bus.base import Bus
 from shared.bus.keys import Keys
 from shared.coordination.coordinator import GoalSource, make_coordinator
+from shared.coordination.merged_map_planning import MergedMapPlanningSettings
 from shared.exploration.unexplored_clusters import ClusterGoalSettings
+from shared.exploration.viewpoints import ViewpointSettings
 from shared.geometry import Aabb, Pose2D
 from shared.mapping import OCCUPIED
 from shared.merging import CloudFrame
@@ -35,10 +37,30 @@ from shared.server.server_core import InitialPoses, ServerConfig, ServerCore
 MAX_BOUNDARY_VOXELS = 16_000_000  # an operator boundary spanning more is rejected (63 x 63 x 0.5 m at 5 cm)
 
 
-def build_server_core(settings: ServerSettings, clusters: ClusterGoalSettings | None = None) -> ServerCore:
+ServerParts = tuple[ClusterGoalSettings | None, ViewpointSettings | None]
+
+
+def strategy_server_parts(strategy_settings: object) -> ServerParts:
+    """Return what the server takes from the robots' strategy settings: its Algorithm 1 parameters
+    (``clusters()``, oens) and its viewpoint search (``viewpoints()``, tour: the same sampling, rays and gain
+    threshold on the merged map as on a robot's own, so that a fleet is done by a single robot's rule)."""
+    clusters = strategy_settings.clusters() if hasattr(strategy_settings, "clusters") else None
+    viewpoints = strategy_settings.viewpoints() if hasattr(strategy_settings, "viewpoints") else None
+    return clusters, viewpoints
+
+
+def build_server_core(
+    settings: ServerSettings,
+    clusters: ClusterGoalSettings | None = None,
+    viewpoints: ViewpointSettings | None = None,
+) -> ServerCore:
     """Return the server logic for these settings; ``clusters`` (the strategy's Algorithm 1 parameters)
-    replaces the settings' isotropic cluster size and unknown fraction."""
+    replaces the settings' isotropic cluster size and unknown fraction, ``viewpoints`` (the strategy's
+    viewpoint search) the merged map's default one."""
     c = settings.cluster_size_m
+    planning = MergedMapPlanningSettings()
+    if viewpoints is not None:
+        planning = MergedMapPlanningSettings(viewpoints=viewpoints)
     cfg = ServerConfig(
         area_fleet=Aabb(settings.area_min, settings.area_max),
         root_robot=settings.root_robot,
@@ -47,6 +69,7 @@ def build_server_core(settings: ServerSettings, clusters: ClusterGoalSettings | 
         robot_timeout_s=settings.robot_timeout_s,
         initial_poses=InitialPoses(settings.initial_poses),
         goal_source=None if settings.goal_source is None else GoalSource(settings.goal_source),
+        merged_planning=planning,
     )
     coordinator = make_coordinator(settings.coordinator, settings.coordinator_settings)
     coordinator.warm_up()  # compiles before the first robot waits on a plan, not during its first cycle

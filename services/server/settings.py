@@ -31,3 +31,7 @@ class ServerSettings(ServiceSettings):
     # The goals the coordinator works from on the merged map; None: the coordinator's own (routing:
     # viewpoints; voronoi, burgard: Algorithm 1's clusters). The runner sets the strategy's choice.
     goal_source: Literal["clusters", "viewpoints"] | None = None
+    # The robots' strategy (and its settings, key -> value): the server takes its Algorithm 1 parameters and
+    # its viewpoint search from it (services/server/service.py: strategy_server_parts); None: the defaults.
+    strategy: str | None = None
+    strategy_settings: dict[str, Any] = Field(default_factory=dict)

@@ -143,3 +143,18 @@ def test_up_refuses_coordinator_keys_for_a_strategy_without_one_before_starting_
     assert len(lines) == 1, r.stderr
     assert "explore-lite" in lines[0] and "runs no coordinator" in lines[0] and "'x'" in lines[0]
     assert not runs.exists()  # no fleet was launched: nothing wrote its endpoint
+
+
+@pytest.mark.parametrize(
+    ("args", "says"),
+    [
+        (["--strategy-set", "min_gain_voxels=80"], "need --strategy"),
+        (["--strategy", "tour", "--strategy-set", "nope=1"], "'nope'"),
+        (["--strategy", "no-such-strategy"], "no-such-strategy"),
+    ],
+)
+def test_the_server_refuses_strategy_keys_it_cannot_use_before_opening_a_session(cache_dir, args, says):
+    r = _octofleet(["server", "--fleet", "strategy-set-test", "--coordinator", "routing", *args], cache_dir)
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    lines = _error_lines(r.stderr)
+    assert len(lines) == 1 and says in lines[0], r.stderr

@@ -246,3 +246,22 @@ def test_strategy_and_coordinator_settings_reach_the_robots_and_the_server(cache
         assert ep.server.core.cfg.clusters.unknown_fraction == 0.7  # Algorithm 1 on the merged map too
     finally:
         _close(ep)
+
+
+def test_a_tour_fleet_s_server_searches_viewpoints_as_its_robots_do(cache_dir, world_file):
+    """The merged map's viewpoint search takes the strategy's settings (gain threshold, rays, samples), so
+    a fleet is done by the rule its robots would apply alone, and a --strategy-set reaches it."""
+    from services.runner.episode import _close, build_episode
+    from services.strategy_settings import StrategyOverrides
+    from shared.strategies.tour import TourSettings
+    from shared.world import parse_world
+
+    world = parse_world(world_file.read_text(), str(world_file))
+    overrides = StrategyOverrides(strategy={"min_gain_voxels": "80"})
+    ep = build_episode(EpisodeConfig(world, 2, "tour", 3, overrides=overrides))
+    try:
+        vp = ep.server.core.cfg.merged_planning.viewpoints
+        assert vp == TourSettings(min_gain_voxels=80).viewpoints()
+        assert ep.server.core.merged_planning.finder.settings.min_gain_voxels == 80
+    finally:
+        _close(ep)

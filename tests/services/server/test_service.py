@@ -20,3 +20,42 @@ def test_the_server_core_warms_its_coordinator(monkeypatch):
         core = service.build_server_core(ServerSettings(coordinator=name, input_workers=0))
         assert core.coordinator.name == name
     assert warmed == ["routing", "voronoi"]
+
+
+def test_the_server_takes_its_viewpoint_search_and_algorithm_1_from_the_robots_strategy():
+    from shared.strategies.oens import OensSettings
+    from shared.strategies.tour import TourSettings
+
+    tour = TourSettings(min_gain_voxels=80)
+    clusters, viewpoints = service.strategy_server_parts(tour)
+    assert clusters is None and viewpoints == tour.viewpoints()
+    core = service.build_server_core(ServerSettings(coordinator="routing", input_workers=0), None, viewpoints)
+    assert core.cfg.merged_planning.viewpoints.min_gain_voxels == 80
+    oens = OensSettings(unknown_fraction=0.7)
+    clusters, viewpoints = service.strategy_server_parts(oens)
+    assert viewpoints is None and clusters.unknown_fraction == 0.7
+    default = service.build_server_core(ServerSettings(coordinator="routing", input_workers=0))
+    assert default.cfg.merged_planning.viewpoints != tour.viewpoints()  # no strategy: the defaults
+
+
+def test_the_server_process_reads_the_strategy_and_its_keys_from_its_settings():
+    from services.server.main import server_parts
+
+    assert server_parts(ServerSettings()) == ()
+    settings = ServerSettings(strategy="tour", strategy_settings={"min_gain_voxels": "90"})
+    clusters, viewpoints = server_parts(settings)
+    assert clusters is None and viewpoints.min_gain_voxels == 90
+
+
+def test_up_gives_the_server_the_strategy_and_its_keys():
+    from services.launcher.main import UpConfig, child_commands
+    from services.strategy_settings import StrategyOverrides
+
+    overrides = StrategyOverrides({"min_gain_voxels": 90}, {"max_viewpoints": 30})
+    cfg = UpConfig(world="office", robots=2, strategy="tour", coordinator="routing", overrides=overrides)
+    server = dict(child_commands(cfg, "tcp/127.0.0.1:7447"))["server"]
+    assert server[server.index("--strategy") + 1] == "tour"
+    sets = [server[i + 1] for i, a in enumerate(server) if a == "--strategy-set"]
+    assert sets == ["min_gain_voxels=90", "coordinator.max_viewpoints=30"]
+    robot = dict(child_commands(cfg, "tcp/127.0.0.1:7447"))["r1"]
+    assert "coordinator.max_viewpoints=30" not in robot
