@@ -59,3 +59,20 @@ def test_up_gives_the_server_the_strategy_and_its_keys():
     assert sets == ["min_gain_voxels=90", "coordinator.max_viewpoints=30"]
     robot = dict(child_commands(cfg, "tcp/127.0.0.1:7447"))["r1"]
     assert "coordinator.max_viewpoints=30" not in robot
+
+
+def test_octofleet_server_s_flags_give_it_the_strategy_and_its_keys(monkeypatch):
+    import services.server.main as server_main
+    from services.cli import build_parser
+
+    seen = []
+    monkeypatch.setattr(server_main, "main", lambda config: seen.append(config.settings) or 0)
+    args = build_parser().parse_args(
+        ["server", "--fleet", "t", "--coordinator", "routing", "--strategy", "tour",
+         "--strategy-set", "min_gain_voxels=80", "--strategy-set", "coordinator.max_viewpoints=30"]
+    )
+    assert args.func(args) == 0
+    (settings,) = seen
+    assert settings.strategy == "tour" and settings.strategy_settings == {"min_gain_voxels": "80"}
+    assert settings.coordinator_settings == {"max_viewpoints": "30"}
+    assert server_main.server_parts(settings)[1].min_gain_voxels == 80
