@@ -69,16 +69,6 @@ class MergedMapPlanning:
         self.viewpoints = self.finder.find(vmap, boundary, unreachable, stand)
         return self.viewpoints
 
-    def route(self, start_xy: tuple[float, float], goal_xy: tuple[float, float]) -> np.ndarray | None:
-        """Return the way (N, 2), start first, from ``start_xy`` to ``goal_xy`` on the last grid (A*, pruned,
-        as a robot plans), None without a grid or a path."""
-        if self.travel_times is None:
-            return None
-        result = self.planner.plan_on(self._grid, self._blocked, start_xy, goal_xy)
-        if result.waypoints is None:
-            return None
-        return np.array([start_xy, *result.waypoints], dtype=float)
-
     def context(
         self, robots: Mapping[str, Pose2D], goals_are_viewpoints: bool, now_s: float
     ) -> CoordinationContext:

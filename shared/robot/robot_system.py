@@ -183,11 +183,10 @@ class RobotSystem:
         return CloudFrame(self.cfg.name, seq, stamp_s, origin, hits, ends, p)
 
     def on_goals(
-        self, now_s: float, goals: dict, manual: list[str], done: bool, yaws: dict | None = None,
-        routes: dict | None = None,
+        self, now_s: float, goals: dict, manual: list[str], done: bool, yaws: dict | None = None
     ) -> None:
         """Take the server's goals message; widen the boundary so this robot's goal fits (Fig. 4.15)."""
-        goal = self.client.on_goals(now_s, goals, manual, done, yaws, routes)
+        goal = self.client.on_goals(now_s, goals, manual, done, yaws)
         if goal is not None:
             self.maps.boundary = self.maps.boundary.widened_to(goal[0], goal[1], self.cfg.boundary_margin_m)
 
