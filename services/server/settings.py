@@ -33,5 +33,7 @@ class ServerSettings(ServiceSettings):
     goal_source: Literal["clusters", "viewpoints"] | None = None
     # The robots' strategy (and its settings, key -> value): the server takes its Algorithm 1 parameters and
     # its viewpoint search from it (services/server/service.py: strategy_server_parts); None: the defaults.
-    strategy: str | None = None
+    strategy: str | None = Field(
+        None, description="the robots' strategy: the server takes its viewpoint search and Algorithm 1 settings"
+    )
     strategy_settings: dict[str, Any] = Field(default_factory=dict)
