@@ -34,6 +34,6 @@ class ServerSettings(ServiceSettings):
     # The robots' strategy (and its settings, key -> value): the server takes its Algorithm 1 parameters and
     # its viewpoint search from it (services/server/service.py: strategy_server_parts); None: the defaults.
     strategy: str | None = Field(
-        None, description="the robots' strategy: the server takes its viewpoint search and Algorithm 1 settings"
+        None, description="the robots' strategy, whose viewpoint search and Algorithm 1 settings it takes"
     )
     strategy_settings: dict[str, Any] = Field(default_factory=dict)
