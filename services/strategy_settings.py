@@ -15,7 +15,7 @@ from typing import Any
 
 from services.errors import CliError
 from shared.coordination.coordinator import COORDINATORS
-from shared.registry import SettingsKeyError, settings_dict
+from shared.registry import Registry, SettingsKeyError, settings_dict
 from shared.settings import SettingsError, read_settings_file
 from shared.strategies.base import STRATEGIES
 
@@ -88,16 +88,18 @@ def effective_settings(
 
 def check_coordinator_settings(coordinator: str, overrides: dict[str, Any]) -> None:
     """Raise CliError unless ``coordinator`` is known and takes ``overrides``."""
-    try:
-        COORDINATORS.settings(coordinator, overrides)
-    except KeyError as exc:
-        raise CliError(str(exc).strip("'\"")) from None
+    _check_settings(COORDINATORS, coordinator, overrides)
 
 
 def check_strategy_settings(strategy: str, overrides: dict[str, Any]) -> None:
     """Raise CliError unless ``strategy`` is known and takes ``overrides``."""
+    _check_settings(STRATEGIES, strategy, overrides)
+
+
+def _check_settings(registry: Registry, name: str, overrides: dict[str, Any]) -> None:
+    """Raise CliError unless ``registry`` knows ``name`` and its settings take ``overrides``."""
     try:
-        STRATEGIES.settings(strategy, overrides)
+        registry.settings(name, overrides)
     except KeyError as exc:
         raise CliError(str(exc).strip("'\"")) from None
 

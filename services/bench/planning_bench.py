@@ -13,14 +13,17 @@ from shared.mapping import FREE, OCCUPIED, UNKNOWN
 from shared.planning.astar import astar
 
 
-def median_ms(fn: Callable[[], object], repeats: int) -> float:
-    """Return the median wall time of fn in milliseconds, after one untimed warm-up (numba compile) call."""
+def median_ms(
+    fn: Callable[[], object], repeats: int, clock: Callable[[], float] = time.perf_counter
+) -> float:
+    """Return the median time of fn in milliseconds on ``clock`` (default: wall time), after one untimed
+    warm-up (numba compile) call."""
     fn()
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return 1000.0 * statistics.median(times)
 
 

@@ -58,9 +58,7 @@ def build_server_core(
     replaces the settings' isotropic cluster size and unknown fraction, ``viewpoints`` (the strategy's
     viewpoint search) the merged map's default one."""
     c = settings.cluster_size_m
-    planning = MergedMapPlanningSettings()
-    if viewpoints is not None:
-        planning = MergedMapPlanningSettings(viewpoints=viewpoints)
+    planning = MergedMapPlanningSettings(viewpoints=viewpoints or ViewpointSettings())
     cfg = ServerConfig(
         area_fleet=Aabb(settings.area_min, settings.area_max),
         root_robot=settings.root_robot,

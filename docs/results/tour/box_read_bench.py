@@ -8,6 +8,7 @@ import time
 
 import numpy as np
 
+from services.bench.planning_bench import median_ms as bench_median_ms
 from services.bench.planning_bench import synthetic_partly_explored_map
 from shared.mapping import FREE, OCCUPIED, UNKNOWN
 from shared.mapping.raycast_kernels import project_columns_into
@@ -35,13 +36,7 @@ def copied_projection(m, z_lo, z_hi, lo, hi):
 
 def median_ms(call) -> float:
     """Return the median process time of ``call`` in ms (after one untimed call)."""
-    call()
-    times = []
-    for _ in range(CALLS):
-        t0 = time.process_time()
-        call()
-        times.append(time.process_time() - t0)
-    return 1000.0 * float(np.median(times))
+    return bench_median_ms(call, CALLS, time.process_time)
 
 
 def main() -> None:
