@@ -131,7 +131,9 @@ class ServerService:
         self.export.refresh((id(self.core.map), self.core.map.scan_count, self.core.boundary()), now_s)
         self.seq += 1
         yaws = out.yaws or None  # left off the wire when no goal has a yaw
-        self.last_goals = GoalsMsg(self.seq, now_s, out.goals, out.manual, out.done, goal_yaw_rad=yaws)
+        routes = out.routes or None  # ... or a way
+        self.last_goals = GoalsMsg(self.seq, now_s, out.goals, out.manual, out.done, goal_yaw_rad=yaws,
+                                   goal_route=routes)
         self.shell.put(self.keys.server_goals, self.last_goals)
         self._publish_boundary()
         self._publish_frames(now_s)

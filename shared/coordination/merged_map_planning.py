@@ -7,7 +7,7 @@ incrementally), and the travel times on it that a ``uses_context`` coordinator a
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -17,10 +17,19 @@ from shared.coordination.coordinator import CoordinationContext
 from shared.exploration.goal_set import GoalSet
 from shared.exploration.viewpoints import ViewpointFinder, Viewpoints, ViewpointSettings, stand_grid
 from shared.geometry import Pose2D
+from shared.mapping import UNKNOWN
 from shared.mapping.voxel_map import VoxelMap
+from shared.planning.grid import INFLATE_TOLERANCE_M, inflated_mask
 from shared.planning.path_costs import GridTravelTimes, PathCostSettings
-from shared.planning.planning_module import PlanningModule, PlanningSettings
+from shared.planning.planning_module import PlanningModule, PlanningSettings, mark_discs
 from shared.sensor import SensorSpec
+
+# A goal's way (``route``) keeps the body's radius plus this (m) from any cell the merged map does not know,
+# so a robot's look-ahead may take the way as seen (its corridor is the radius + 2 cm wide, safety.py's
+# CorridorSettings; the rest is a voxel of rasterisation and a little slack).
+ROUTE_SEEN_MARGIN_M = 0.1
+# ... and may end this far (m) from its goal, which lies at a frontier: the robot sees the rest itself.
+ROUTE_SNAP_M = 1.0
 
 
 @dataclass(frozen=True)
@@ -41,6 +50,8 @@ class MergedMapPlanning:
     def __init__(self, settings: MergedMapPlanningSettings = MergedMapPlanningSettings()) -> None:
         self.settings = settings
         self.planner = PlanningModule(settings.planning)
+        # A goal's way may end this far from the goal (see route): the goal lies at a frontier.
+        self._route_planner = PlanningModule(replace(settings.planning, goal_snap_radius_m=ROUTE_SNAP_M))
         self.finder = ViewpointFinder(settings.sensor, settings.viewpoints)
         self._finder_map: VoxelMap | None = None  # the map the finder's memory belongs to
         self.travel_times: GridTravelTimes | None = None
@@ -51,6 +62,7 @@ class MergedMapPlanning:
         grid = self.planner.grid(vmap, boundary, robots_xy)
         blocked = self.planner.blocked(grid, [])
         self._grid, self._blocked = grid, blocked
+        self._unknown_near: np.ndarray | None = None  # see seen_blocked
         lim = self.settings.limits
         self.travel_times = GridTravelTimes(
             ~blocked, grid.resolution_m, tuple(grid.origin_xy), lim.max_speed_mps, lim.max_yaw_rate_radps,
@@ -68,6 +80,29 @@ class MergedMapPlanning:
         stand = stand_grid(self._grid, self._blocked, robots_xy)
         self.viewpoints = self.finder.find(vmap, boundary, unreachable, stand)
         return self.viewpoints
+
+    def route(self, start_xy: tuple[float, float], goal_xy: tuple[float, float]) -> np.ndarray | None:
+        """Return the way (N, 2), start first, from ``start_xy`` toward ``goal_xy`` over floor the merged map
+        knows (A*, pruned, as a robot plans; see ``seen_blocked``), ending within ``ROUTE_SNAP_M`` of the
+        goal; None without a grid or such a way."""
+        if self.travel_times is None:
+            return None
+        result = self._route_planner.plan_on(self._grid, self.seen_blocked(start_xy), start_xy, goal_xy)
+        if result.waypoints is None:
+            return None
+        return np.array([start_xy, *result.waypoints], dtype=float)
+
+    def seen_blocked(self, start_xy: tuple[float, float]) -> np.ndarray:
+        """Return the last grid's blocked mask with every cell within the body's radius plus
+        ``ROUTE_SEEN_MARGIN_M`` of an unknown one blocked too, but for as much round ``start_xy`` (the robot
+        stands there, maybe at a frontier)."""
+        grid = self._grid
+        reach_m = self.settings.planning.body.radius_m + ROUTE_SEEN_MARGIN_M
+        if self._unknown_near is None:  # once per grid
+            unknown = grid.cells == UNKNOWN
+            self._unknown_near = inflated_mask(unknown, reach_m + INFLATE_TOLERANCE_M, grid.resolution_m)
+        footprint = mark_discs(np.zeros_like(self._blocked), grid, [start_xy], reach_m)
+        return self._blocked | (self._unknown_near & ~footprint)
 
     def context(
         self, robots: Mapping[str, Pose2D], goals_are_viewpoints: bool, now_s: float

@@ -26,6 +26,7 @@ from shared.messages.spec import (
     MAX_DEPTH_PIXELS,
     MAX_DEPTH_SIDE_PX,
     MAX_METRICS_CHARS,
+    MAX_ROUTE_POINTS,
     MODES,
     Message,
     MessageError,
@@ -185,13 +186,24 @@ class GoalsMsg(Message):
     done: bool = _f(_Bool(), default=False)
     # Optional: the yaw (rad, the robot's own frame) to face at the goal, for robots whose goal has one.
     goal_yaw_rad: dict[str, float] | None = _f(_NameMap(_NUM), optional=True)
+    # Optional: a way toward the goal over floor the merged map knows, (N, 2) points (m, the robot's own
+    # frame) from where the robot stood, N <= MAX_ROUTE_POINTS: what the fleet has seen, which its own map
+    # lacks. The robot's look-ahead takes that floor as seen (shared/robot/safety.py's SeenWay).
+    goal_route: dict[str, np.ndarray] | None = _f(
+        _NameMap(_Array(2, cols=2, max_side=MAX_ROUTE_POINTS)), optional=True
+    )
 
     def _validate(self) -> None:
-        """Manual robots must be among the goals; a goal yaw belongs to a robot with a goal."""
+        """Manual robots must be among the goals; a goal yaw or route belongs to a robot with a goal."""
         if not set(self.manual) <= set(self.goals):
             raise MessageError("goals.manual: robot without a goal entry")
         if self.goal_yaw_rad is not None and any(self.goals.get(n) is None for n in self.goal_yaw_rad):
             raise MessageError("goals.goal_yaw_rad: robot without a goal")
+        if self.goal_route is not None:
+            if any(self.goals.get(n) is None for n in self.goal_route):
+                raise MessageError("goals.goal_route: robot without a goal")
+            if any(len(r) < 2 for r in self.goal_route.values()):
+                raise MessageError("goals.goal_route: fewer than 2 points")
 
 
 @dataclass(frozen=True, eq=False)

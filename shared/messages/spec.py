@@ -38,6 +38,7 @@ MAX_DEPTH_PIXELS = 2_000_000
 MAX_ROBOTS = 64
 MAX_TEXT_CHARS = 256
 MAX_METRICS_CHARS = 1_000_000
+MAX_ROUTE_POINTS = 256  # points of a goal's route (a pruned path has a few dozen at most)
 MAX_INT = 2**63 - 1
 MODES = ("server", "local", "manual", "idle", "done")
 

@@ -105,6 +105,7 @@ class PlanResult:
     blocked_by_robots: bool = False
     kept: bool = False  # the route being followed, kept (see PlanningSettings.route_keep_slack_m)
     narrow: bool = False  # planned with the narrow margin: no path keeps the full one
+    hinted: bool = False  # along the route hint (the server's way on the merged map), not this map's A*
 
     @property
     def reason(self) -> str:
@@ -118,6 +119,8 @@ class PlanResult:
 
 
 # The full margin's failures after which the narrow margin is tried (a goal inside an obstacle is not).
+# A hint's last point this near (m) the target is the target (two cells: the grids' rounding).
+HINT_END_SAME_M = 0.1
 NARROW_RETRY = frozenset({PlanFailure.NO_PATH, PlanFailure.START_BLOCKED, PlanFailure.START_BOXED_IN})
 
 
@@ -162,19 +165,49 @@ class PlanningModule:
         memory: ObstacleMemory | None = None,
         swept: SweptArea | None = None,
         current: list[tuple[float, float]] | None = None,
+        hint: np.ndarray | None = None,
     ) -> PlanResult:
         """Plan from ``start_xy`` to the free cell nearest ``goal_xy`` (Algorithm 5, lines 5-15); given the
         ``current`` route's remaining waypoints to the same goal, keep it when only another robot's disc
-        closes it, by less than ``route_keep_slack_m``, and the new route is not shorter (``kept``)."""
+        closes it, by less than ``route_keep_slack_m``, and the new route is not shorter (``kept``). Given a
+        ``hint`` (N, 2), the way to the goal on a map that knows more (the server's), follow it from its
+        segment nearest the start while it is clear on this map (``hinted``)."""
         grid = self.grid(vmap, boundary, [start_xy, goal_xy], memory, swept)
         static, others = self.blocked(grid, []), list(neighbours)
         result = self._plan_on(grid, static, start_xy, goal_xy, others)
+        if hint is not None and result.waypoints is not None:
+            result = self._hinted(grid, static, start_xy, result, hint, others)
         keep = current and result.waypoints is not None
         if keep and self._keeps(grid, static, start_xy, current, result, others):
             return PlanResult(list(current), target=result.target, kept=True)
         if result.failure in NARROW_RETRY and self.settings.narrows:
             return self._plan_narrow(grid, start_xy, goal_xy, others, current, result)
         return result
+
+    def plan_on(self, grid: OccupancyGrid2D, static: np.ndarray, start_xy, goal_xy) -> PlanResult:
+        """Plan on a given projected grid and blocked mask (the server's merged map), with no robots."""
+        return self._plan_on(grid, static, start_xy, goal_xy, [])
+
+    def _hinted(self, grid, static, start_xy, own: PlanResult, hint: np.ndarray, neighbours) -> PlanResult:
+        """Return the way along ``hint`` from the end of its segment nearest the start to ``own``'s target,
+        when this map and the other robots' discs leave it clear; else ``own``."""
+        s = self.settings
+        pts = np.asarray(hint, dtype=float).reshape(-1, 2)
+        if len(pts) < 2 or not np.isfinite(pts).all():
+            return own
+        way = [(float(x), float(y)) for x, y in pts[nearest_segment_end(pts, start_xy) :]]
+        if math.dist(way[-1], own.target) <= HINT_END_SAME_M:
+            way[-1] = own.target
+        else:  # the hint ends short of the goal (over floor the fleet has seen): the last leg is this map's
+            way.append(own.target)
+        cells = route_cells(grid, start_xy, way)
+        if cells is None:
+            return own
+        mask = mark_discs(static.copy(), grid, neighbours, s.neighbour_radius_m + s.body.radius_m)
+        mask[cells[0]] = False  # the robot stands where it stands
+        if not cells_clear(mask, cells):
+            return own
+        return PlanResult(way, target=own.target, blocked_by_robots=own.blocked_by_robots, hinted=True)
 
     def _plan_narrow(self, grid, start_xy, goal_xy, neighbours, current, full: PlanResult) -> PlanResult:
         """Plan again with the narrow margin after the full one found no path, or found the start inside
@@ -265,6 +298,16 @@ class PlanningModule:
             by_robots = cells is not None and bool(neighbours)
         clearance = d_static if mask is static else distance_to_mask_m(mask, grid.resolution_m)
         return cells, mask, clearance, by_robots
+
+
+def nearest_segment_end(points: np.ndarray, xy) -> int:
+    """Return the index of the end of the polyline segment of ``points`` (N >= 2, (N, 2)) nearest ``xy``."""
+    a, b = points[:-1], points[1:]
+    ab = b - a
+    length2 = np.maximum((ab * ab).sum(axis=1), 1e-12)
+    t = np.clip(((np.asarray(xy, dtype=float) - a) * ab).sum(axis=1) / length2, 0.0, 1.0)
+    d = np.hypot(*(a + t[:, None] * ab - np.asarray(xy, dtype=float)).T)
+    return int(np.argmin(d)) + 1
 
 
 def route_cells(grid: OccupancyGrid2D, start_xy, route) -> list[tuple[int, int]] | None:

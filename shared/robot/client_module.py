@@ -33,6 +33,7 @@ class ClientModule:
         self.server_timeout_s = server_timeout_s
         self.server_goal: np.ndarray | None = None
         self.server_goal_yaw_rad: float | None = None  # the yaw to face at the server goal (own frame)
+        self.server_goal_route: np.ndarray | None = None  # the server's way to it, (N, 2) m (own frame)
         self.goal_is_manual = False
         self.server_done = False
         self.last_goals_s: float | None = None
@@ -40,10 +41,11 @@ class ClientModule:
         self._rejected = GoalSet(0.05)
 
     def on_goals(
-        self, now_s: float, goals: dict, manual: list[str], done: bool, yaws: dict | None = None
+        self, now_s: float, goals: dict, manual: list[str], done: bool, yaws: dict | None = None,
+        routes: dict | None = None,
     ) -> np.ndarray | None:
-        """Take a goals message (``yaws``: the optional goal yaws by robot); return this robot's goal (own
-        frame) or None."""
+        """Take a goals message (``yaws``, ``routes``: the optional goal yaws and ways by robot); return this
+        robot's goal (own frame) or None."""
         self.last_goals_s = now_s
         self.goals_received += 1
         self.server_done = bool(done)
@@ -54,6 +56,8 @@ class ClientModule:
         else:
             self.server_goal = np.asarray(g, dtype=float)
         self.server_goal_yaw_rad = None if self.server_goal is None else (yaws or {}).get(self.name)
+        route = None if self.server_goal is None else (routes or {}).get(self.name)
+        self.server_goal_route = None if route is None else np.asarray(route, dtype=float).reshape(-1, 2)
         return self.server_goal
 
     def server_alive(self, now_s: float) -> bool:

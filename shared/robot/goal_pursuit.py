@@ -43,6 +43,7 @@ class ActiveGoal:
     target: tuple[float, float] | None = None
     yaw_rad: float | None = None  # the yaw to turn to at the end of the path (None: none)
     narrow: bool = False  # a route to it needed the narrow margin (PlanningSettings.narrow_margin_m)
+    hint: np.ndarray | None = None  # the server's way to it on the merged map, (N, 2) m (own frame)
 
 
 class GoalReport(NamedTuple):
@@ -79,6 +80,7 @@ class GoalPursuit:
         self.finished_goals = 0
         self.routes_kept = 0  # periodic replans that kept the route being followed (route hysteresis)
         self.narrow_routes = 0  # new routes planned with the narrow margin (PlanningSettings.narrow_margin_m)
+        self.hinted_routes = 0  # plans that took the server's way to its goal (PlanResult.hinted)
 
     def context(self, now_s: float) -> ExplorationContext:
         """Return what the strategy may look at now."""
@@ -175,8 +177,10 @@ class GoalPursuit:
         a = self.active
         if a is not None and a.source is source and np.allclose(a.goal, goal) and following:
             return self.replan(now_s, current)
-        yaw = self.client.server_goal_yaw_rad if source is GoalSource.SERVER else None
-        self.active = ActiveGoal(source, np.asarray(goal, dtype=float), yaw_rad=yaw)
+        server = source is GoalSource.SERVER
+        yaw = self.client.server_goal_yaw_rad if server else None
+        hint = self.client.server_goal_route if server else None
+        self.active = ActiveGoal(source, np.asarray(goal, dtype=float), yaw_rad=yaw, hint=hint)
         route = self._route_to_active(now_s)
         if route is not None:
             return route
@@ -214,7 +218,8 @@ class GoalPursuit:
         fault of the goal, which must not be marked unreachable."""
         p = self.fusion.fused()
         goal = (self.active.goal[0], self.active.goal[1])
-        result = self.maps.plan((p.x, p.y), goal, self.neighbours.xy(now_s), current)
+        result = self.maps.plan((p.x, p.y), goal, self.neighbours.xy(now_s), current, self.active.hint)
+        self.hinted_routes += result.hinted
         if result.kept:
             self.routes_kept += 1
             self.active.narrow |= result.narrow

@@ -44,9 +44,11 @@ class MapPlanner:
         goal_xy: tuple[float, float],
         others_xy: list[tuple[float, float]],
         current: list[tuple[float, float]] | None = None,
+        hint: np.ndarray | None = None,
     ) -> PlanResult:
         """Plan from ``start_xy`` to ``goal_xy`` around the other robots (Algorithm 5, lines 5-15), keeping
-        the ``current`` route to it while that is still good (PlanningModule.plan)."""
+        the ``current`` route to it while that is still good, along the server's ``hint`` while it is clear
+        (PlanningModule.plan)."""
         return self.planner.plan(
-            self.vmap, self.boundary, start_xy, goal_xy, others_xy, self.memory, self.swept, current
+            self.vmap, self.boundary, start_xy, goal_xy, others_xy, self.memory, self.swept, current, hint
         )

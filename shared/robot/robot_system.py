@@ -183,10 +183,11 @@ class RobotSystem:
         return CloudFrame(self.cfg.name, seq, stamp_s, origin, hits, ends, p)
 
     def on_goals(
-        self, now_s: float, goals: dict, manual: list[str], done: bool, yaws: dict | None = None
+        self, now_s: float, goals: dict, manual: list[str], done: bool, yaws: dict | None = None,
+        routes: dict | None = None,
     ) -> None:
         """Take the server's goals message; widen the boundary so this robot's goal fits (Fig. 4.15)."""
-        goal = self.client.on_goals(now_s, goals, manual, done, yaws)
+        goal = self.client.on_goals(now_s, goals, manual, done, yaws, routes)
         if goal is not None:
             self.maps.boundary = self.maps.boundary.widened_to(goal[0], goal[1], self.cfg.boundary_margin_m)
 
@@ -353,6 +354,8 @@ class RobotSystem:
         if self.phase not in MOVING or direction == 0:
             return False
         p = self.pose
+        active = self.pursuit.active
+        self.look_ahead.probe.see_way(None if active is None else active.hint)  # floor the fleet has seen
         # The waypoint it drives toward, not one it stands on: a fresh plan begins at the robot's own cell,
         # which shrank the corridor to nothing for the plan's first tick and restarted the stuck watch at
         # every replan (a robot faced a blocked waypoint for 60 s: see the registration FINDINGS, session 12).

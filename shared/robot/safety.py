@@ -102,16 +102,20 @@ def check_corridor(
     z_hi_m: float,
     unknown_tolerance: float = 0.0,
     face_ring_m: float = 0.0,
+    seen_way: SeenWay | None = None,
 ) -> Corridor:
     """Classify the corridor: BLOCKED if any column is occupied (now or remembered), UNKNOWN if more than
-    ``unknown_tolerance`` of it is neither known free nor swept, else CLEAR. A known-free column with a
-    part-seen one ``face_ring_m`` away (see ``beside_part_seen``) counts as unknown."""
+    ``unknown_tolerance`` of it is neither known free nor swept (nor on the fleet's ``seen_way``), else
+    CLEAR. A known-free column with a part-seen one ``face_ring_m`` away (see ``beside_part_seen``) counts
+    as unknown."""
     if len(pts) == 0:
         return Corridor.CLEAR
     occupied, free = column_states(vmap, pts, z_lo_m, z_hi_m)
     if occupied.any() or memory.obstacle_at(pts).any():
         return Corridor.BLOCKED
     swept_in = swept.contains(pts)
+    if seen_way is not None:
+        swept_in |= seen_way.contains(pts)  # the fleet has seen it free: as good as floor the body covered
     seen = free & ~swept_in  # known free from the map alone
     if face_ring_m > 0.0 and seen.any():
         free[seen] = ~beside_part_seen(vmap, swept, pts[seen], z_lo_m, z_hi_m, face_ring_m)
@@ -200,9 +204,37 @@ class CorridorSettings:
     face_ring_voxels: int = 1
 
 
+class SeenWay:
+    """A way (polyline, (N, 2) m) that the fleet's merged map knows free to ``half_width_m`` either side:
+    the server plans a goal's way over floor that some robot has seen (shared/coordination/goal_routes.py).
+    The robot's own map may not know that floor; the look-ahead takes it as seen."""
+
+    def __init__(self, points: np.ndarray, half_width_m: float) -> None:
+        self.points = np.asarray(points, dtype=float).reshape(-1, 2)
+        self.half_width_m = half_width_m
+
+    def contains(self, xy: np.ndarray) -> np.ndarray:
+        """Return a bool mask of which (M, 2) points lie within the half-width of the way."""
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        if len(self.points) == 0 or len(xy) == 0:
+            return np.zeros(len(xy), dtype=bool)
+        if len(self.points) == 1:
+            return np.hypot(*(xy - self.points[0]).T) <= self.half_width_m
+        a, ab = self.points[:-1], np.diff(self.points, axis=0)
+        length2 = np.maximum((ab * ab).sum(axis=1), MIN_SEGMENT_M2)
+        rel = xy[:, None, :] - a[None, :, :]  # (M, S, 2)
+        t = np.clip((rel * ab[None]).sum(axis=2) / length2[None], 0.0, 1.0)
+        d2 = ((rel - t[..., None] * ab[None]) ** 2).sum(axis=2)
+        return d2.min(axis=1) <= self.half_width_m**2
+
+
+MIN_SEGMENT_M2 = 1e-12  # a segment's squared length floor (m^2): a repeated point is a segment of none
+
+
 class CorridorProbe:
     """The corridor ahead of (or behind) a body of ``radius_m``, sampled and classified on the robot's
-    voxel map, swept floor and obstacle memory within the height band ``band_m`` (lo, hi)."""
+    voxel map, swept floor and obstacle memory within the height band ``band_m`` (lo, hi), and on the way
+    the fleet has seen free to the goal being followed (``seen_way``), if there is one."""
 
     def __init__(
         self,
@@ -217,6 +249,12 @@ class CorridorProbe:
         self.band_m = band_m
         self.radius_m = radius_m
         self.settings = settings
+        self.seen_way: SeenWay | None = None
+
+    def see_way(self, points: np.ndarray | None) -> None:
+        """Take ``points`` (N, 2) as the way the fleet has seen free, as wide as the corridor; None: none."""
+        half = self.radius_m + self.settings.side_margin_m
+        self.seen_way = None if points is None else SeenWay(points, half)
 
     def points(self, pose: Pose2D, direction: int, length_m: float) -> np.ndarray:
         """Return sample points of the corridor out to ``length_m`` from the body's centre."""
@@ -227,7 +265,8 @@ class CorridorProbe:
         """Classify the corridor sampled by ``pts``."""
         ring_m = self.settings.face_ring_voxels * self.vmap.resolution_m
         return check_corridor(
-            self.vmap, self.swept, self.memory, pts, self.band_m[0], self.band_m[1], face_ring_m=ring_m
+            self.vmap, self.swept, self.memory, pts, self.band_m[0], self.band_m[1], face_ring_m=ring_m,
+            seen_way=self.seen_way,
         )
 
     def is_clear(self, pose: Pose2D, direction: int, travel_m: float) -> bool:

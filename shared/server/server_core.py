@@ -18,6 +18,7 @@ import numpy as np
 from shared.body import RobotBody
 from shared.boundary import Boundary
 from shared.coordination.coordinator import CoordinationContext, Coordinator, GoalSource
+from shared.coordination.goal_routes import GoalRoutes
 from shared.coordination.merged_map_planning import MergedMapPlanning, MergedMapPlanningSettings
 from shared.exploration.goal_set import DropReason, GoalSet, ReportReason
 from shared.exploration.incremental_clusters import IncrementalClusters
@@ -70,6 +71,11 @@ class ServerConfig:
     # would see at least this many unknown voxels are the goals (as oens's robots check their own maps);
     # None: done as soon as Algorithm 1 has no goal (the thesis's rule).
     done_check_min_gain_voxels: int | None = DONE_CHECK_MIN_GAIN_VOXELS
+    # Send each viewpoint goal's way on the merged map with it (shared/coordination/goal_routes.py); ways of
+    # more points are not sent (the wire's limit, shared/messages MAX_ROUTE_POINTS). Cluster goals (voronoi,
+    # burgard: the thesis's robots and their baseline) go without, as before.
+    goal_routes: bool = True
+    goal_route_max_points: int = 256
 
 
 @dataclass
@@ -117,6 +123,7 @@ class GoalsOut:
     done: bool
     candidates: int
     yaws: dict[str, float] = field(default_factory=dict)  # goal yaw (rad, own frame) where there is one
+    routes: dict[str, np.ndarray] = field(default_factory=dict)  # the way to the goal, (N, 2) m, own frame
 
 
 def no_stopwatch() -> float:
@@ -165,6 +172,7 @@ class ServerCore:
         wants_grid = (coordinator.uses_context or self.goal_source is GoalSource.VIEWPOINTS
                       or cfg.done_check_min_gain_voxels is not None)
         self.merged_planning = MergedMapPlanning(cfg.merged_planning) if wants_grid else None
+        self.goal_routes = GoalRoutes(max_points=cfg.goal_route_max_points)
 
     # --- inputs ---------------------------------------------------------------------------------------
 
@@ -388,7 +396,24 @@ class ServerCore:
             for n, y in plan.yaw_rad.items()
             if out.get(n) is not None and n not in self.manual_root
         }
-        return GoalsOut(out, sorted(n for n in self.manual_root if n in self.robots), done, len(goals), yaws)
+        routes = self._routes(chosen, out, poses)
+        manual = sorted(n for n in self.manual_root if n in self.robots)
+        return GoalsOut(out, manual, done, len(goals), yaws, routes)
+
+    def _routes(self, chosen: dict, out: dict, poses: dict[str, Pose2D]) -> dict[str, np.ndarray]:
+        """Return each coordinated robot's way to its viewpoint goal on the merged map (own frame)."""
+        routes: dict[str, np.ndarray] = {}
+        wanted = self.cfg.goal_routes and self.goal_source is GoalSource.VIEWPOINTS
+        for n in self.robots:
+            if not wanted or out.get(n) is None or n in self.manual_root or n not in poses:
+                self.goal_routes.forget(n)
+                continue
+            p, goal = poses[n], np.asarray(chosen[n], dtype=float)
+            way = self.goal_routes.route(n, (p.x, p.y), goal, self.merged_planning)
+            if way is not None:
+                xyz = np.column_stack([way, np.zeros(len(way))])
+                routes[n] = self.robots[n].T_root_robot.inverse().transform_points(xyz)[:, :2]
+        return routes
 
     def _context(self, poses: dict[str, Pose2D], now_s: float) -> CoordinationContext:
         """Return the coordinator's context: empty unless it uses one, else the merged map's travel times

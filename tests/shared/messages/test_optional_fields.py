@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
+import numpy as np
 import pytest
 
 from shared.bus.base import Sample
@@ -119,3 +120,45 @@ def test_an_unreachable_report_with_a_reason_round_trips(reason):
 )
 def test_a_bad_report_reason_is_rejected(value, why):
     reject(UnreachableMsg, mutated(OLD_UNREACHABLE, reason=value), why)
+
+
+def _route_wire(points) -> dict:
+    """The wire form of an (N, 2) route."""
+    arr = np.asarray(points, dtype="<f4")
+    return {"shape": list(arr.shape), "data": arr.tobytes()}
+
+
+def test_goals_without_a_route_keep_their_bytes_and_one_with_a_route_round_trips():
+    assert "goal_route" not in raw(OLD_GOALS) and GoalsMsg.decode(pack(raw(OLD_GOALS))).goal_route is None
+    way = np.array([[0.0, 0.0], [0.5, 1.5], [1.0, 2.0]])
+    msg = GoalsMsg(4, 6.0, {"r1": (1.0, 2.0, 0.3), "r2": None}, goal_route={"r1": way})
+    back = GoalsMsg.decode(msg.encode())
+    assert set(back.goal_route) == {"r1"} and np.allclose(back.goal_route["r1"], way)
+
+
+@pytest.mark.parametrize(
+    ("route", "reason"),
+    [
+        ({"r1": _route_wire([[0.0, math.nan], [1.0, 2.0]])}, "not finite"),
+        ({"r1": _route_wire([[0.0, 0.0, 0.0], [1.0, 2.0, 0.0]])}, "wrong array shape"),
+        ({"r1": _route_wire([[1.0, 2.0]])}, "fewer than 2 points"),
+        ({"r1": _route_wire(np.zeros((257, 2)))}, "array too large"),
+        ({"r1": {"shape": [2, 2], "data": b"\x00" * 12}}, "does not match shape"),  # truncated
+        ({"r2": _route_wire([[0.0, 0.0], [1.0, 2.0]])}, "robot without a goal"),  # r2's goal is None
+        ({"r9": _route_wire([[0.0, 0.0], [1.0, 2.0]])}, "robot without a goal"),
+        ([[0.0, 0.0]], "not a map"),
+    ],
+)
+def test_a_bad_route_is_rejected(route, reason):
+    reject(GoalsMsg, mutated(OLD_GOALS, goal_route=route), reason)
+
+
+def test_the_robot_client_keeps_its_goal_s_route_and_drops_it_with_the_goal():
+    client = ClientModule("r1", Pose2D(), server_timeout_s=5.0)
+    way = np.array([[0.0, 0.0], [1.0, 0.0]])
+    client.on_goals(1.0, {"r1": (1.0, 0.0, 0.3)}, [], False, None, {"r1": way})
+    assert np.array_equal(client.server_goal_route, way)
+    client.on_goals(2.0, {"r1": None}, [], False, None, {"r1": way})
+    assert client.server_goal_route is None
+    client.on_goals(3.0, {"r1": (1.0, 0.0, 0.3)}, [], False)
+    assert client.server_goal_route is None

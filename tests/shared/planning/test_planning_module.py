@@ -305,3 +305,48 @@ def test_a_grazed_route_is_replaced_when_the_new_one_is_shorter():
     longer = [(0.2, 1.2), *grazed]  # the same way past the robot, after a detour
     assert pm.plan(vmap, ROOM, start, goal, [AT_THE_WALLS_END], current=grazed).kept
     assert not pm.plan(vmap, ROOM, start, goal, [AT_THE_WALLS_END], current=longer).kept
+
+
+# --- the server's route hint ---------------------------------------------------------------------------
+
+HINT_AROUND = np.array([[0.5, 0.0], [2.0, 1.0], [3.5, 0.0]])  # a detour the open room does not need
+
+
+def test_a_clear_hint_is_followed_from_its_segment_nearest_the_robot():
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 4.5, -1.5, 1.5)
+    own = PlanningModule().plan(vmap, ROOM, (0.5, 0.0), (3.5, 0.0))
+    assert len(own.waypoints) == 1 and not own.hinted  # the map alone: straight
+    r = PlanningModule().plan(vmap, ROOM, (0.5, 0.0), (3.5, 0.0), hint=HINT_AROUND)
+    assert r.hinted and r.waypoints == [(2.0, 1.0), own.target]
+    later = PlanningModule().plan(vmap, ROOM, (2.3, 0.75), (3.5, 0.0), hint=HINT_AROUND)
+    assert later.hinted and later.waypoints == [later.target]  # past the middle point: its last leg
+
+
+def test_a_hint_through_what_this_map_knows_is_a_wall_or_a_robot_is_not_followed():
+    vmap = room_with_wall()
+    through = np.array([[1.0, 0.0], [2.0, 0.0], [3.0, 0.0]])  # the wall at x = 2 is in the way
+    r = PlanningModule().plan(vmap, ROOM, (1.0, 0.0), (3.0, 0.0), hint=through)
+    assert r.waypoints is not None and not r.hinted
+    open_room = VoxelMap(RES)
+    free_box(open_room, -0.5, 4.5, -1.5, 1.5)
+    r = PlanningModule().plan(open_room, ROOM, (0.5, 0.0), (3.5, 0.0), [(2.0, 1.0)], hint=HINT_AROUND)
+    assert r.waypoints is not None and not r.hinted  # another robot stands on the hint's corner
+
+
+@pytest.mark.parametrize("hint", [np.zeros((1, 2)), np.array([[0.5, 0.0], [np.nan, 1.0]]), np.zeros((0, 2))])
+def test_a_hint_of_no_use_leaves_the_map_s_plan(hint):
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 4.5, -1.5, 1.5)
+    r = PlanningModule().plan(vmap, ROOM, (0.5, 0.0), (3.5, 0.0), hint=hint)
+    assert r.waypoints is not None and not r.hinted
+
+
+def test_the_nearest_segment_end_of_a_polyline():
+    from shared.planning.planning_module import nearest_segment_end
+
+    pts = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]])
+    assert nearest_segment_end(pts, (-1.0, -0.5)) == 1  # before the start: the first segment
+    assert nearest_segment_end(pts, (1.0, 0.1)) == 1
+    assert nearest_segment_end(pts, (2.2, 1.0)) == 2
+    assert nearest_segment_end(pts, (0.2, 2.5)) == 3

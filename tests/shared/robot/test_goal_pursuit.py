@@ -183,7 +183,7 @@ def test_a_periodic_replan_offers_the_route_being_followed_and_the_stuck_watchs_
     offered = []
     real_plan = p.maps.plan
 
-    def plan(start, goal, others, current=None):  # the planner keeps whatever it is offered
+    def plan(start, goal, others, current=None, hint=None):  # the planner keeps whatever it is offered
         offered.append(current)
         r = real_plan(start, goal, others)
         return PlanResult(current, target=r.target, kept=True) if current else r
@@ -218,3 +218,24 @@ def test_a_server_goal_given_up_while_held_up_is_reported_as_other():
     (reported,) = p.take_unreachable_reports()
     assert reported.reason is ReportReason.OTHER and p.active is None
     assert p.unreachable.default_reason.value == ReportReason.UNREACHABLE.value  # the default is back
+
+
+def test_a_server_goal_s_way_is_followed_where_this_robot_s_map_allows_it():
+    p = pursuit(room(wall=False), Listed([]))
+    way = np.array([[0.5, 0.0], [1.5, 1.0], [3.0, 0.0]])  # the server's way around what it knows
+    p.client.on_goals(0.0, {"r1": (3.0, 0.0, 0.3)}, [], False, None, {"r1": way})
+    phase, route = p.step(0.0, following=False)
+    assert phase is Phase.FOLLOW and p.hinted_routes == 1
+    assert route.waypoints[0] == pytest.approx((1.5, 1.0))
+    p.client.on_goals(1.0, {"r1": (3.0, 0.0, 0.3)}, [], False)  # the same goal, its way not sent again
+    phase, route = p.step(1.0, following=True, current=route.waypoints)
+    assert p.hinted_routes == 2  # the goal's way stays with it
+
+
+def test_a_server_way_through_a_wall_this_robot_has_seen_is_not_followed():
+    p = pursuit(room(), Listed([]))
+    through = np.array([[0.5, 0.0], [3.0, 0.5], [1.5, 1.0]])  # crosses the wall at x = 2 twice
+    p.client.on_goals(0.0, {"r1": (1.5, 1.0, 0.3)}, [], False, None, {"r1": through})
+    phase, route = p.step(0.0, following=False)
+    assert phase is Phase.FOLLOW and p.hinted_routes == 0  # its own plan, on this side of the wall
+    assert all(x < 2.0 for x, _ in route.waypoints)

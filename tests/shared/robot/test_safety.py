@@ -13,6 +13,7 @@ from shared.mapping.voxel_map import VoxelMap
 from shared.robot.obstacle_memory import ObstacleMemory
 from shared.robot.safety import (
     Corridor,
+    SeenWay,
     SweptArea,
     beside_part_seen,
     check_corridor,
@@ -164,6 +165,34 @@ def test_swept_floor_counts_as_free_when_unseen():
         swept.add(float(x), 0.0)
     pts = corridor_points(Pose2D(), 1, 0.15, 0.13, 0.8)
     assert check_corridor(VoxelMap(RES), swept, _memory(), pts, *BAND) is Corridor.CLEAR
+
+
+def test_a_way_the_fleet_has_seen_counts_as_free_where_this_map_knows_nothing():
+    pts = corridor_points(Pose2D(), 1, 0.15, 0.13, 0.8)
+    on_way = SeenWay(np.array([(0.0, 0.0), (0.5, 0.0), (1.5, 0.0)]), 0.2)
+    assert check_corridor(VoxelMap(RES), _swept(), _memory(), pts, *BAND, seen_way=on_way) is Corridor.CLEAR
+    short = SeenWay(np.array([(0.0, 0.0), (0.4, 0.0)]), 0.2)  # ends before the corridor does
+    assert check_corridor(VoxelMap(RES), _swept(), _memory(), pts, *BAND, seen_way=short) is Corridor.UNKNOWN
+    vmap = VoxelMap(RES)  # what this robot sees occupied still blocks
+    free_box(vmap, -0.5, 2.0, -0.5, 0.5)
+    wall_x(vmap, 0.6, -0.5, 0.5, from_x=-0.5)
+    assert check_corridor(vmap, _swept(), _memory(), pts, *BAND, seen_way=on_way) is Corridor.BLOCKED
+
+
+def test_seen_way_contains_points_within_its_half_width_of_any_segment():
+    way = SeenWay(np.array([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0)]), 0.1)
+    pts = np.array([(0.5, 0.09), (0.5, 0.11), (1.09, 0.5), (1.11, 0.5), (1.0, 1.09), (1.0, 1.11), (-0.09, 0)])
+    assert way.contains(pts).tolist() == [True, False, True, False, True, False, True]
+    assert SeenWay(np.array([(0.0, 0.0)]), 0.1).contains(pts[:1]).tolist() == [False]
+    brute = [min(_segment_distance(p, a, b) for a, b in zip(way.points[:-1], way.points[1:], strict=True))
+             <= 0.1 for p in np.random.default_rng(3).uniform(-0.5, 1.5, (200, 2))]
+    assert way.contains(np.random.default_rng(3).uniform(-0.5, 1.5, (200, 2))).tolist() == brute
+
+
+def _segment_distance(p, a, b) -> float:
+    """Distance from p to the segment ab, by sampling it densely (the brute force)."""
+    ts = np.linspace(0.0, 1.0, 20001)
+    return float(np.hypot(*(a + ts[:, None] * (b - a) - p).T).min())
 
 
 def test_unknown_tolerance_allows_a_small_unknown_share():

@@ -100,3 +100,19 @@ def test_after_a_peek_it_goes_on_in_the_dead_zone_round_its_start():
     assert s.tick(NOW_S, DT_S)[0] > 0.0
     away = _following_into_the_unknown(OneGoal())  # the same outside the dead zone: it waits
     assert away.tick(NOW_S, DT_S)[0] == pytest.approx(0.0)
+
+
+def test_on_a_way_the_fleet_has_seen_it_drives_on_where_its_own_map_knows_nothing():
+    """campus, 8 robots, seed 3 (session 25): a robot dropped goal after goal whose way crossed floor only
+    the others had seen. The server's way (ActiveGoal.hint) is planned over floor the merged map knows."""
+    s = _following_into_the_unknown(OneGoalDropping())
+    s.pursuit.active.hint = np.array([(AT.x, AT.y), GOAL[:2]])
+    assert s.tick(NOW_S, DT_S)[0] > 0.0
+    assert s.unseen_drops == 0 and s.pursuit.active is not None and s.phase is Phase.FOLLOW
+
+
+def test_a_way_the_fleet_has_seen_elsewhere_does_not_clear_the_floor_ahead():
+    s = _following_into_the_unknown(OneGoalDropping())
+    s.pursuit.active.hint = np.array([(AT.x, AT.y + 1.0), (GOAL[0], GOAL[1] + 1.0)])  # 1 m to the side
+    assert s.tick(NOW_S, DT_S)[0] == pytest.approx(0.0)
+    assert s.unseen_drops == 1

@@ -8,7 +8,9 @@ import math
 import numpy as np
 import pytest
 
+from shared.body import RobotBody
 from shared.coordination.coordinator import Coordinator
+from shared.coordination.merged_map_planning import ROUTE_SEEN_MARGIN_M, ROUTE_SNAP_M
 from shared.coordination.voronoi_coordinator import VoronoiCoordinator, VoronoiSettings
 from shared.exploration.goal_set import ReportReason
 from shared.exploration.viewpoints import DONE_CHECK_MIN_GAIN_VOXELS
@@ -521,3 +523,54 @@ def test_the_merge_walks_one_ray_per_end_voxel_only_when_configured(dedupe):
     # One dense frame loses a tenth of its free voxels near the wall; overlapping frames win them back
     # (0.6 % over a wandering fleet's 40 s: docs/cost-at-scale.md).
     assert (lost > 0) == dedupe and lost < 0.2 * np.count_nonzero(want != UNKNOWN)
+
+
+def test_viewpoint_goals_go_out_with_their_way_on_the_merged_map_in_each_robot_s_frame():
+    from shared.coordination.routing_coordinator import RoutingCoordinator
+
+    s = _patch_server(RoutingCoordinator())
+    out = s.cycle(1.0)
+    with_goal = [n for n, g in out.goals.items() if g is not None]
+    assert with_goal and set(out.routes) == set(with_goal)
+    for n in with_goal:
+        way = out.routes[n]
+        start, goal = STARTS[n], out.goals[n]
+        assert way.shape[1] == 2 and len(way) >= 2
+        assert way[0] == pytest.approx((0.0, 0.0), abs=1e-6)  # from where the robot stands (own frame)
+        assert math.dist(way[-1], goal[:2]) <= ROUTE_SNAP_M + RES  # toward its goal, over known floor
+        # In the fleet frame, off the robot's start, the way keeps its distance from the unknown patch.
+        fleet = np.array([start.transform_point(*p) for p in _sampled(way)])
+        reach_m = RobotBody().radius_m + ROUTE_SEEN_MARGIN_M
+        off_start = np.hypot(*(fleet - (start.x, start.y)).T) > reach_m + RES
+        assert not any(_within_of_patch(p, reach_m - RES) for p in fleet[off_start])
+    planned = s.goal_routes.planned
+    s.cycle(2.0)  # the same goals: their ways are kept, not planned again
+    assert s.goal_routes.planned == planned
+
+
+def _sampled(way: np.ndarray, step_m: float = 0.02) -> list[tuple[float, float]]:
+    """Points every ``step_m`` along the polyline ``way``."""
+    pts = []
+    for a, b in zip(way[:-1], way[1:], strict=True):
+        n = max(1, int(math.dist(a, b) / step_m))
+        pts += [tuple(a + (b - a) * k / n) for k in range(n + 1)]
+    return pts
+
+
+def _within_of_patch(p, d_m: float) -> bool:
+    """Return True when ``p`` (fleet frame) is within ``d_m`` of the unknown HOLE (x >= 1, 1 <= y < 1.5)."""
+    dx = max(HOLE[0] - p[0], 0.0)
+    dy = max(HOLE[1] - p[1], p[1] - HOLE[2], 0.0)
+    return math.hypot(dx, dy) < d_m
+
+
+def test_cluster_goals_and_a_server_told_not_to_go_without_a_way():
+    from shared.coordination.routing_coordinator import RoutingCoordinator
+
+    assert _patch_server(VoronoiCoordinator(VoronoiSettings(min_goal_distance_m=0.0))).cycle(1.0).routes == {}
+    s = ServerCore(ServerConfig(area_fleet=AREA, root_robot="r1", goal_routes=False), RoutingCoordinator())
+    for name, start in STARTS.items():
+        s.on_state(name, start, Pose2D(), 0.0)
+    _merge_all(s, [f.transformed(STARTS["r1"].inverse()) for f in _known_area_frames("r1", HOLE)])
+    out = s.cycle(1.0)
+    assert any(g is not None for g in out.goals.values()) and out.routes == {}
