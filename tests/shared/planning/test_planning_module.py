@@ -323,6 +323,17 @@ def test_a_clear_hint_is_followed_from_its_segment_nearest_the_robot():
     assert later.hinted and later.waypoints == [later.target]  # past the middle point: its last leg
 
 
+def test_a_hint_that_ends_short_of_the_goal_is_followed_then_the_last_leg_is_this_map_s():
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 4.5, -1.5, 1.5)
+    short = np.array([[0.5, 0.0], [2.0, 1.0], [2.8, 0.5]])  # over known floor: 0.8 m short
+    r = PlanningModule().plan(vmap, ROOM, (0.5, 0.0), (3.5, 0.0), hint=short)
+    assert r.hinted and r.waypoints[:2] == [(2.0, 1.0), (2.8, 0.5)] and r.waypoints[-1] == r.target
+    near = np.array([[0.5, 0.0], [2.0, 1.0], [r.target[0] - 0.05, r.target[1]]])  # within a grid's rounding
+    assert PlanningModule().plan(vmap, ROOM, (0.5, 0.0), (3.5, 0.0), hint=near).waypoints == [(2.0, 1.0),
+                                                                                             r.target]
+
+
 def test_a_hint_through_what_this_map_knows_is_a_wall_or_a_robot_is_not_followed():
     vmap = room_with_wall()
     through = np.array([[1.0, 0.0], [2.0, 0.0], [3.0, 0.0]])  # the wall at x = 2 is in the way
