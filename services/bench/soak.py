@@ -149,6 +149,7 @@ def robot_events(robot_service) -> dict:
         "recoveries": getattr(s, "recoveries", 0),
         "unseen_drops": getattr(s, "unseen_drops", 0),
         "faced_unseen_way": getattr(s, "faced_unseen_way", 0),
+        "aligned_for_unseen_way": getattr(s, "aligned_for_unseen_way", 0),
         "peer_trail_cells_cleared": getattr(s, "peer_trail_cells_cleared", 0),
         "peer_trail_voxels_forgotten": getattr(s, "peer_trail_voxels_forgotten", 0),
         "routes_kept": s.pursuit.routes_kept,

@@ -81,6 +81,7 @@ class WaypointFollower:
         self._reverse = False
         self._rotation_left_rad: float | None = None
         self._last_yaw: float | None = None
+        self._align = False  # turn in place to face the next waypoint exactly before driving on (align)
         self._mode = Mode.IDLE
         self._v = 0.0
         self._w = 0.0
@@ -118,11 +119,26 @@ class WaypointFollower:
         self._waypoints = [(float(x), float(y)) for x, y in waypoints]
         self._reverse = reverse
         self._rotation_left_rad = None
+        self._align = False
 
     @property
     def reversing(self) -> bool:
         """Return True while the path is driven backwards."""
         return self._reverse and bool(self._waypoints)
+
+    def aligned(self, pose: Pose2D) -> bool:
+        """Return True when ``pose`` faces the next waypoint within twice the rotation tolerance (``align``
+        turns to within it once; driving may drift a little off) or there is no waypoint."""
+        w = self.next_waypoint(pose)
+        if w is None:
+            return True
+        facing = pose.yaw + (math.pi if self._reverse else 0.0)
+        error = wrap_angle(math.atan2(w[1] - pose.y, w[0] - pose.x) - facing)
+        return abs(error) <= 2.0 * self.ROTATION_TOLERANCE_RAD
+
+    def align(self) -> None:
+        """Turn in place to face the next waypoint within the rotation tolerance, then drive the path on."""
+        self._align = True
 
     def face_forward(self) -> None:
         """Drive the rest of the path forwards: the next update turns in place to face it."""
@@ -137,11 +153,13 @@ class WaypointFollower:
         self._waypoints = []
         self._rotation_left_rad = float(angle_rad)
         self._last_yaw = None
+        self._align = False
 
     def clear(self) -> None:
         """Drop the task; later updates brake to a stop."""
         self._waypoints = []
         self._rotation_left_rad = None
+        self._align = False
 
     def update(
         self, pose: Pose2D, dt_s: float, blocked_ahead: bool = False, blocked_behind: bool = False
@@ -199,9 +217,12 @@ class WaypointFollower:
         error = wrap_angle(math.atan2(ty - pose.y, tx - pose.x) - facing)
         # Hysteresis: once turning in place, keep turning until the error is half the tolerance.
         tolerance = self.heading_tolerance_rad * (0.5 if self._mode == Mode.ROTATE else 1.0)
+        if self._align:
+            tolerance = self.ROTATION_TOLERANCE_RAD
         if abs(error) > tolerance:
             self._mode = Mode.ROTATE
             return 0.0, self._turn_rate(error)
+        self._align = False
         self._mode = Mode.BACKWARD if self._reverse else Mode.FORWARD
         speed = self._approach_speed(self._stop_distance_m(pose)) * math.cos(error)
         w_max = self.limits.max_yaw_rate_radps

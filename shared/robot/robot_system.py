@@ -147,6 +147,7 @@ class RobotSystem:
         self.stalls = self.peeks = self.boxed_in = self.yields = 0
         self.unseen_drops = 0  # goals given up because the way stayed unknown after a peek (see _look_ahead)
         self.faced_unseen_way = 0  # reverse drives turned to face a way it had not seen (see _look_ahead)
+        self.aligned_for_unseen_way = 0  # turns to face the way squarely before giving it up (_look_ahead)
         self.waiting_on = ""  # the robot that stops this one's look-ahead right now
 
     # --- inputs -------------------------------------------------------------------------------------
@@ -380,6 +381,13 @@ class RobotSystem:
                 if self._in_start_dead_zone(p):
                     return False
                 if self.strategy.drops_unseen_way_at_once and self.pursuit.active is not None:
+                    if not self.follower.aligned(p):
+                        # Driving on at an angle to the way, the corridor along its heading reaches floor
+                        # beside the way: face the way first (campus, 8 robots, seed 5: a robot in a doorway
+                        # gave up goal after goal for 45 s over floor beside its way, session 26).
+                        self.follower.align()
+                        self.aligned_for_unseen_way += 1
+                        return True
                     self._drop_unseen_way(now_s)
                 return True  # looked from here just now: wait; the stuck watch replans or gives up
             # Step back to look. With no known-free way to step to, it goes on only in the sensor's dead zone

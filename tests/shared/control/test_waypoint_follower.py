@@ -172,3 +172,21 @@ def test_the_next_waypoint_is_the_first_beyond_the_tolerance():
     assert f.next_waypoint(Pose2D(1.0, 0.05, 0.0)) == (2.0, 0.0)
     f.set_path([(2.0, 0.0)])
     assert f.next_waypoint(Pose2D(2.0, 0.0, 0.0)) is None
+
+
+def test_align_turns_in_place_to_face_the_next_waypoint_exactly_then_drives_on():
+    f = WaypointFollower()
+    f.set_path([(2.0, 0.0)])
+    pose = Pose2D(0.0, 0.0, 0.3)  # within the heading tolerance: it would drive on at an angle
+    assert f.update(pose, 0.05)[0] > 0.0 and f.mode is Mode.FORWARD and not f.aligned(pose)
+    f.align()
+    yaw = 0.3
+    for _ in range(200):
+        v, w = f.update(Pose2D(0.0, 0.0, yaw), 0.05)
+        if f.mode is not Mode.ROTATE:
+            break
+        yaw += w * 0.05
+    assert abs(yaw) <= WaypointFollower.ROTATION_TOLERANCE_RAD + 0.05 and f.aligned(Pose2D(0.0, 0.0, yaw))
+    assert f.mode is Mode.FORWARD
+    f.set_path([(0.0, 2.0)])  # a new path drops the request
+    assert not f._align

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from shared.control.waypoint_follower import Route
+from shared.control.waypoint_follower import Route, WaypointFollower
 from shared.geometry import Aabb, Pose2D
 from shared.robot.client_module import GoalSource
 from shared.robot.goal_pursuit import ActiveGoal
@@ -116,3 +116,23 @@ def test_a_way_the_fleet_has_seen_elsewhere_does_not_clear_the_floor_ahead():
     s.pursuit.active.hint = np.array([(AT.x, AT.y + 1.0), (GOAL[0], GOAL[1] + 1.0)])  # 1 m to the side
     assert s.tick(NOW_S, DT_S)[0] == pytest.approx(0.0)
     assert s.unseen_drops == 1
+
+
+def test_at_an_angle_to_its_way_it_first_turns_to_face_it_then_gives_the_goal_up():
+    """Its heading's corridor reaches floor beside the way: it turns in place to face the way squarely
+    first (campus, 8 robots, seed 5, session 26), and only then gives the goal up."""
+    s = _following_into_the_unknown(OneGoalDropping())
+    s.fusion.on_odometry(Pose2D(AT.x, AT.y, 0.3))
+    v, w = s.tick(NOW_S, DT_S)
+    assert v == pytest.approx(0.0) and s.aligned_for_unseen_way == 1 and s.unseen_drops == 0
+    assert s.pursuit.active is not None
+    yaw, t = 0.3, NOW_S
+    while s.unseen_drops == 0 and t < NOW_S + 3.0:  # turn as commanded, in place, until it gives up
+        t += DT_S
+        yaw += w * DT_S
+        s.fusion.on_odometry(Pose2D(AT.x, AT.y, yaw))
+        v, w = s.tick(t, DT_S)
+        # At most one control period's creep as the turn ends (the look-ahead acts from the next tick, as
+        # after any turn in place), never driving on.
+        assert v <= WaypointFollower.MIN_SPEED_MPS
+    assert s.unseen_drops == 1 and abs(yaw) < 0.1 and s.aligned_for_unseen_way == 1
