@@ -150,6 +150,7 @@ def robot_events(robot_service) -> dict:
         "unseen_drops": getattr(s, "unseen_drops", 0),
         "faced_unseen_way": getattr(s, "faced_unseen_way", 0),
         "aligned_for_unseen_way": getattr(s, "aligned_for_unseen_way", 0),
+        "hints_left": getattr(s, "hints_left", 0),
         "peer_trail_cells_cleared": getattr(s, "peer_trail_cells_cleared", 0),
         "peer_trail_voxels_forgotten": getattr(s, "peer_trail_voxels_forgotten", 0),
         "routes_kept": s.pursuit.routes_kept,

@@ -148,6 +148,7 @@ class RobotSystem:
         self.unseen_drops = 0  # goals given up because the way stayed unknown after a peek (see _look_ahead)
         self.faced_unseen_way = 0  # reverse drives turned to face a way it had not seen (see _look_ahead)
         self.aligned_for_unseen_way = 0  # turns to face the way squarely before giving it up (_look_ahead)
+        self.hints_left = 0  # server's ways given up for the own map's plan, held up by a robot on them
         self.waiting_on = ""  # the robot that stops this one's look-ahead right now
 
     # --- inputs -------------------------------------------------------------------------------------
@@ -415,6 +416,15 @@ class RobotSystem:
         self.yielder.end()
         self._enter(Phase.SELECT)
 
+    def _leave_hint_for_robot(self) -> None:
+        """Held up by another robot on the server's way: plan on this robot's own map from now on for this
+        goal. The robot it waits on made way for the path it predicts from its own map, not for the server's
+        way (thesis-multi, 2 robots, seed 4: one waited on the other for 34 s, session 26)."""
+        active = self.pursuit.active
+        if self.waiting_on and active is not None and active.hint is not None:
+            active.hint = None
+            self.hints_left += 1
+
     def _watch_stall(self, now_s: float, cmd: tuple[float, float]) -> None:
         """Pushing without moving (an unseen obstacle): back off and drop the goal (a yielding robot keeps
         it, and stops yielding)."""
@@ -455,6 +465,8 @@ class RobotSystem:
         action = self.stuck_watch.update(
             now_s, held, bool(self.waiting_on), goal, self.pursuit.last_plan_s, turning=turning
         )
+        if self.waiting_on and self.stuck_watch.held_for_s(now_s) >= self.cfg.stuck_replan_s:
+            self._leave_hint_for_robot()  # the next planning round plans on the own map
         if action is StuckAction.ABANDON:
             self.pursuit.abandon(now_s)
             self._enter(Phase.SELECT)

@@ -65,6 +65,10 @@ class StuckWatch:
             return StuckAction.REPLAN
         return StuckAction.NONE
 
+    def held_for_s(self, now_s: float) -> float:
+        """Return how long the robot has been held up without a break, 0 when it is not."""
+        return 0.0 if self._since_s is None else now_s - self._since_s
+
 
 @dataclass(frozen=True)
 class ProgressSettings:

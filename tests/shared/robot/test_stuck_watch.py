@@ -170,3 +170,13 @@ def test_replans_that_start_at_the_robot_do_not_restart_the_watch():
         t += DT_S
     assert r.pursuit.active is None  # given up ...
     assert t <= ABANDON_S + 0.5  # ... abandon_s after the hold began
+
+
+def test_held_for_counts_from_the_first_held_step_and_a_free_step_resets_it():
+    w = StuckWatch(2.0, 8.0, 30.0)
+    assert w.held_for_s(0.0) == 0.0
+    w.update(1.0, True, True, True, 0.0)
+    w.update(2.5, True, True, True, 0.0)
+    assert w.held_for_s(3.0) == 2.0
+    w.update(3.5, False, False, True, 0.0)
+    assert w.held_for_s(4.0) == 0.0
