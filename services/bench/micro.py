@@ -17,11 +17,12 @@ def bench_sim_rtf(world: World, robot_counts: tuple[int, ...] = (1, 3)) -> list[
 def bench_robot() -> dict[str, float]:
     """Return the robot floors' medians in ms: frame integration, Algorithm 1, A* 200² and 800²; the
     ``tour`` decision's median and p95 on a partly explored 20 x 20 m map at 5 cm (when tour exists); the
-    min-makespan routing solve for 2, 4 and 8 robots."""
+    min-makespan routing solve for 2, 4 and 8 robots; the server's way to a goal over known floor."""
     from services.bench.mapping_bench import bench_integrate
     from services.bench.planning_bench import (
         bench_astar,
         bench_cluster_goals,
+        bench_goal_route,
         bench_routing_solve,
         bench_tour_decision,
     )
@@ -31,6 +32,7 @@ def bench_robot() -> dict[str, float]:
     out.update(bench_astar())
     out.update(bench_tour_decision())
     out.update(bench_routing_solve())
+    out.update(bench_goal_route())
     return out
 
 

@@ -196,3 +196,30 @@ def bench_routing_solve(robot_counts: tuple[int, ...] = (2, 4, 8), viewpoints: i
         out[f"routing_search_{n}_robots_ms"] = median_ms(
             lambda sc=start_cost: min_makespan_routes(sc, cost, search), repeats)
     return out
+
+
+def bench_goal_route(routes: int = 9, seed: int = 0) -> dict[str, float]:
+    """Return the median and max ms of the server's way to a goal over known floor
+    (MergedMapPlanning.route, with the grid's unknown-near mask made afresh each time, as at the first way of
+    a cycle) on the synthetic 20 x 20 m map at 5 cm, from scan poses in the west to others across it."""
+    from shared.boundary import Boundary
+    from shared.coordination.merged_map_planning import MergedMapPlanning
+    from shared.geometry import Aabb, Pose2D
+
+    vmap, _, poses = synthetic_partly_explored_map(seed=seed)
+    boundary = Boundary(Aabb((0.0, 0.0, 0.0), (20.0, 20.0, 0.5)), Pose2D())
+    planning = MergedMapPlanning()
+    planning.update_grid(vmap, boundary, [poses[0]])
+    rng = np.random.default_rng(seed)
+    pairs = [(poses[i], poses[j]) for i, j in rng.integers(0, len(poses), size=(routes + 1, 2))]
+    times, found = [], 0
+    for k, (a, b) in enumerate(pairs):
+        planning._unknown_near = None  # as at a cycle's first way: the mask is made once per grid
+        t0 = time.perf_counter()
+        way = planning.route(a, b)
+        if k:  # the first call compiles: not timed
+            times.append(time.perf_counter() - t0)
+            found += way is not None
+    ms = 1000.0 * np.asarray(times)
+    return {"goal_route_median_ms": float(np.median(ms)), "goal_route_max_ms": float(ms.max()),
+            "goal_route_found": float(found)}
