@@ -61,6 +61,10 @@ class RoutingCoordinatorSettings:
     keep_fraction: float = 0.25  # a robot's current goal costs it this fraction less ...
     keep_s: float = 2.0  # ... and this many seconds less
     keep_radius_m: float = 0.5  # a viewpoint this close to a robot's goal is that goal, moved a little
+    # Two robots cannot both stand at goals nearer than this (m): two 0.18 m bodies, the look-ahead's 0.15 m
+    # bubble beyond them, and slack. Of viewpoints this close the best is routed, and a goal two robots
+    # kept goes to one (office, 2 robots, seed 3: both were sent to one spot and stood there 60 s).
+    min_goal_separation_m: float = 0.6
     arrived_m: float = 0.35  # a robot this close to its goal, facing its yaw, has reached it ...
     facing_rad: float = 0.35
     observe_s: float = 2.0  # ... and a viewpoint still there this long after was seen and is unexplorable
@@ -76,8 +80,8 @@ class RoutingCoordinatorSettings:
             raise ValueError(f"solver must be one of {[v.value for v in RoutingSolver]}: {self.solver!r}")
         if self.max_viewpoints < 1 or self.solve_period_s <= 0.0 or not 0.0 <= self.keep_fraction < 1.0:
             raise ValueError("need max_viewpoints >= 1, solve_period_s > 0 and 0 <= keep_fraction < 1")
-        if self.keep_s < 0.0 or self.keep_radius_m < 0.0:
-            raise ValueError("keep_s and keep_radius_m must be >= 0")
+        if self.keep_s < 0.0 or self.keep_radius_m < 0.0 or self.min_goal_separation_m < 0.0:
+            raise ValueError("keep_s, keep_radius_m and min_goal_separation_m must be >= 0")
 
 
 def straight_travel_times(
@@ -184,6 +188,17 @@ def give_idle_robots_tails(
     if lists == routes.routes:
         return routes, firsts
     return Routes(lists, route_costs(lists, start_cost, cost)), firsts
+
+
+def apart(xy: np.ndarray, order: np.ndarray, anchors: list[int], min_m: float) -> list[int]:
+    """Return the indices of ``order`` (best first) kept greedily at least ``min_m`` from every index kept
+    before them and from each of ``anchors`` (the robots' kept goals, which are routed anyway)."""
+    chosen: list[int] = []
+    for k in order.tolist():
+        near = [j for j in (*anchors, *chosen) if j != k]
+        if not near or float(np.hypot(*(xy[near] - xy[k]).T).min()) >= min_m:
+            chosen.append(k)
+    return chosen
 
 
 @dataclass(frozen=True)
@@ -380,23 +395,32 @@ class RoutingCoordinator(Coordinator):
             fresh &= np.hypot(goals[:, 0] - xyz[0], goals[:, 1] - xyz[1]) > self.settings.keep_radius_m
         order = order[fresh[order]]
         _, first = np.unique(cluster[order], return_index=True)
-        best = order[np.sort(first)][: self.settings.max_viewpoints]
         kept = [k for k in matches.values() if k is not None]
-        return np.array(sorted(set(best.tolist()) | set(kept)), dtype=np.int64)
+        best = apart(goals[:, :2], order[np.sort(first)], kept, self.settings.min_goal_separation_m)
+        return np.array(sorted(set(best[: self.settings.max_viewpoints]) | set(kept)), dtype=np.int64)
 
     # --- goal keeping ----------------------------------------------------------------------------------
 
     def _match_kept(self, goals: np.ndarray, names: list[str]) -> dict[str, int | None]:
-        """Return per robot the index of the goal that is its current one (nearest within keep_radius_m)."""
-        out: dict[str, int | None] = {}
+        """Return per robot the index of the goal that is its current one (nearest within keep_radius_m);
+        a goal that matches two robots' goals is the nearer one's, and a kept goal within
+        ``min_goal_separation_m`` of another robot's is let go (the solve gives that robot another)."""
+        s = self.settings
+        found: list[tuple[float, str, int]] = []
         for n in names:
             kept = self.current.get(n)
             if kept is None:
-                out[n] = None
                 continue
             d = np.hypot(goals[:, 0] - kept.xyz[0], goals[:, 1] - kept.xyz[1])
             k = int(np.argmin(d))
-            out[n] = k if d[k] <= self.settings.keep_radius_m + 1e-9 else None
+            if d[k] <= s.keep_radius_m + 1e-9:
+                found.append((float(d[k]), n, k))
+        out: dict[str, int | None] = dict.fromkeys(names)
+        taken: list[int] = []
+        for _, n, k in sorted(found):  # the nearest match first; names break ties
+            if all(math.dist(goals[k, :2], goals[j, :2]) >= s.min_goal_separation_m for j in taken):
+                out[n] = k
+                taken.append(k)
         return out
 
     def _follow(self, goals: np.ndarray, ctx: CoordinationContext, matches: dict[str, int | None]) -> None:

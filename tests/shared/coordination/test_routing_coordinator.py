@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from shared.coordination.coordinator import Assignment, CoordinationContext, GoalSource, make_coordinator
-from shared.coordination.routing_coordinator import RoutingCoordinator, RoutingCoordinatorSettings
+from shared.coordination.routing_coordinator import RoutingCoordinator, RoutingCoordinatorSettings, _Kept
 from shared.geometry import Aabb, Pose2D
 from shared.merging import CloudFrame
 from shared.messages import GoalsMsg
@@ -60,7 +60,9 @@ def test_makespan_matches_brute_force_for_3_robots_and_6_viewpoints(seed):
     rng = np.random.default_rng(seed)
     robots_xy = rng.uniform(-4, 4, (3, 2))
     goals = np.column_stack([rng.uniform(-4, 4, (6, 2)), np.full(6, 0.3)])
-    coord = RoutingCoordinator()
+    # Every viewpoint routed, however near another (seeds 0 and 2 have pairs 0.41 and 0.30 m apart): this
+    # checks the solve; the separation of goals is checked below.
+    coord = RoutingCoordinator(RoutingCoordinatorSettings(min_goal_separation_m=0.0))
     robots = {f"r{i}": tuple(p) for i, p in enumerate(robots_xy)}
     out = coord.plan(goals, robots, CoordinationContext(travel_times=euclid_times))
     assert coord.last_routes is not None
@@ -74,6 +76,35 @@ def test_makespan_matches_brute_force_for_3_robots_and_6_viewpoints(seed):
         assert (out.goals[name] is None) == (want is None)
         if want is not None:
             np.testing.assert_array_equal(out.goals[name], want)
+
+
+def test_of_viewpoints_nearer_than_the_goal_separation_only_the_best_is_routed():
+    # Two clusters seen from one spot (0.2 m apart), the second better; a third viewpoint far off.
+    goals = np.array([[2.0, 0.0, 0.3], [2.2, 0.0, 0.3], [-3.0, 0.0, 0.3]])
+    ctx = CoordinationContext(travel_times=euclid_times, goal_gain=np.array([100.0, 200.0, 50.0]))
+    out = RoutingCoordinator().plan(goals, {"r1": (0.0, 0.0), "r2": (0.5, 0.0)}, ctx)
+    chosen = [tuple(g) for g in out.goals.values() if g is not None]
+    assert (2.0, 0.0, 0.3) not in chosen and (2.2, 0.0, 0.3) in chosen and len(chosen) == 2
+    pair = CoordinationContext(travel_times=euclid_times, goal_gain=np.array([100.0, 200.0]))
+    beside = {"r1": (1.9, 0.0), "r2": (2.3, 0.0)}
+    apart = RoutingCoordinator().plan(goals[:2], beside, pair).goals
+    assert [tuple(g) for g in apart.values() if g is not None] == [(2.2, 0.0, 0.3)]
+    both = RoutingCoordinator(RoutingCoordinatorSettings(min_goal_separation_m=0.0))  # the test can fail
+    assert all(g is not None for g in both.plan(goals[:2], beside, pair).goals.values())
+
+
+def test_a_goal_two_robots_kept_goes_to_the_nearer_one_and_the_other_gets_another():
+    goals = np.array([[2.0, 0.0, 0.3], [-3.0, 0.0, 0.3]])
+    coord = RoutingCoordinator()
+    ctx = CoordinationContext(travel_times=euclid_times, now_s=0.0)
+    robots = {"r1": (1.0, 0.0), "r2": (3.0, 0.0)}
+    coord.plan(goals, robots, ctx)
+    # Both robots' goals sit by the first viewpoint now (as after two solves that saw it move).
+    coord.current = {n: _Kept(np.array([x, 0.0, 0.3]), None) for n, x in (("r1", 2.1), ("r2", 2.3))}
+    ctx.now_s = 5.0
+    out = coord.plan(goals, robots, ctx)
+    assert tuple(out.goals["r1"]) == (2.0, 0.0, 0.3)  # 0.1 m from its goal, against r2's 0.3 m
+    assert out.goals["r2"] is None or tuple(out.goals["r2"]) == (-3.0, 0.0, 0.3)
 
 
 def test_two_equal_goals_do_not_flap():
