@@ -361,3 +361,9 @@ def test_the_nearest_segment_end_of_a_polyline():
     assert nearest_segment_end(pts, (1.0, 0.1)) == 1
     assert nearest_segment_end(pts, (2.2, 1.0)) == 2
     assert nearest_segment_end(pts, (0.2, 2.5)) == 3
+    # By a vertex, just past it or not yet quite there, the robot goes on along the next segment ...
+    assert nearest_segment_end(pts, (2.05, 0.1)) == 2 and nearest_segment_end(pts, (1.9, -0.05)) == 2
+    assert nearest_segment_end(pts, (1.9, -0.05), slack_m=0.0) == 1  # (the nearest alone turned it back)
+    # ... but not on one of a later leg that passes nearer than the slack (a way that doubles back).
+    back = np.array([[0.0, 0.0], [3.0, 0.0], [3.0, 0.5], [0.0, 0.5]])
+    assert nearest_segment_end(back, (1.0, 0.05)) == 1
