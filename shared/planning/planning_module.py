@@ -197,8 +197,11 @@ class PlanningModule:
         pts = np.asarray(hint, dtype=float).reshape(-1, 2)
         if len(pts) < 2 or not np.isfinite(pts).all():
             return own
-        way = [(float(x), float(y)) for x, y in pts[nearest_segment_end(pts, start_xy) :]]
-        if math.dist(way[-1], own.target) <= HINT_END_SAME_M:
+        ahead = pts[nearest_segment_end(pts, start_xy) :]
+        if len(ahead):  # up to its point nearest the target: its end may lie past the target (snapped)
+            ahead = ahead[: int(np.argmin(np.hypot(*(ahead - np.asarray(own.target)).T))) + 1]
+        way = [(float(x), float(y)) for x, y in ahead]
+        if way and math.dist(way[-1], own.target) <= HINT_END_SAME_M:
             way[-1] = own.target
         else:  # the hint ends short of the goal (over floor the fleet has seen): the last leg is this map's
             way.append(own.target)
@@ -303,8 +306,9 @@ class PlanningModule:
 
 
 def nearest_segment_end(points: np.ndarray, xy, slack_m: float = HINT_PROGRESS_SLACK_M) -> int:
-    """Return the index of the end of the polyline segment of ``points`` (N >= 2, (N, 2)) nearest ``xy``; of
-    the segments within ``slack_m`` of the nearest distance, the one furthest along (near a vertex both of
+    """Return the index of the end of the polyline segment of ``points`` (N >= 2, (N, 2)) nearest ``xy`` (the
+    next index when ``xy`` lies past that end; N past the last); of the segments within ``slack_m`` of the
+    nearest distance, the one furthest along (near a vertex both of
     its segments are about as near, and taking the earlier one turned a robot back to the vertex it had
     just passed, again and again: office, 2 robots, seed 1, session 26)."""
     a, b = points[:-1], points[1:]
@@ -312,7 +316,8 @@ def nearest_segment_end(points: np.ndarray, xy, slack_m: float = HINT_PROGRESS_S
     length2 = np.maximum((ab * ab).sum(axis=1), 1e-12)
     t = np.clip(((np.asarray(xy, dtype=float) - a) * ab).sum(axis=1) / length2, 0.0, 1.0)
     d = np.hypot(*(a + t[:, None] * ab - np.asarray(xy, dtype=float)).T)
-    return int(np.flatnonzero(d <= d.min() + slack_m)[-1]) + 1
+    k = int(np.flatnonzero(d <= d.min() + slack_m)[-1])
+    return k + 2 if t[k] >= 1.0 else k + 1  # past the segment's end: that end is behind
 
 
 def route_cells(grid: OccupancyGrid2D, start_xy, route) -> list[tuple[int, int]] | None:

@@ -334,6 +334,15 @@ def test_a_hint_that_ends_short_of_the_goal_is_followed_then_the_last_leg_is_thi
                                                                                              r.target]
 
 
+def test_a_hint_that_ends_past_the_goal_is_cut_at_its_point_nearest_the_goal():
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 4.5, -1.5, 1.5)
+    # The server snapped the way's end 0.6 m past the goal: the robot must not drive there and back.
+    past = np.array([[0.5, 0.0], [2.0, 1.0], [3.4, 0.1], [3.5, -0.5]])
+    r = PlanningModule().plan(vmap, ROOM, (0.5, 0.0), (3.5, 0.0), hint=past)
+    assert r.hinted and r.waypoints == [(2.0, 1.0), (3.4, 0.1), r.target]  # not on to (3.5, -0.5)
+
+
 def test_a_hint_through_what_this_map_knows_is_a_wall_or_a_robot_is_not_followed():
     vmap = room_with_wall()
     through = np.array([[1.0, 0.0], [2.0, 0.0], [3.0, 0.0]])  # the wall at x = 2 is in the way
@@ -367,3 +376,4 @@ def test_the_nearest_segment_end_of_a_polyline():
     # ... but not on one of a later leg that passes nearer than the slack (a way that doubles back).
     back = np.array([[0.0, 0.0], [3.0, 0.0], [3.0, 0.5], [0.0, 0.5]])
     assert nearest_segment_end(back, (1.0, 0.05)) == 1
+    assert nearest_segment_end(pts, (-0.5, 2.1)) == 4  # past the last point: nothing of it is ahead
