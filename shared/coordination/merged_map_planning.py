@@ -54,13 +54,23 @@ class MergedMapPlanning:
         self._route_planner = PlanningModule(replace(settings.planning, goal_snap_radius_m=ROUTE_SNAP_M))
         self.finder = ViewpointFinder(settings.sensor, settings.viewpoints)
         self._finder_map: VoxelMap | None = None  # the map the finder's memory belongs to
+        self._narrow_finder: ViewpointFinder | None = None  # the same at the narrow margin (find_viewpoints)
+        self._narrow_map: VoxelMap | None = None
+        self.narrow_finds = 0  # cycles whose viewpoints were searched again at the narrow margin
         self.travel_times: GridTravelTimes | None = None
         self.viewpoints: Viewpoints = Viewpoints.empty()
 
-    def update_grid(self, vmap: VoxelMap, boundary: Boundary, robots_xy: list[tuple[float, float]]) -> None:
-        """Project and inflate the merged map (holding every robot) and bind the travel times to it."""
+    def update_grid(
+        self,
+        vmap: VoxelMap,
+        boundary: Boundary,
+        robots_xy: list[tuple[float, float]],
+        margin_m: float | None = None,
+    ) -> None:
+        """Project and inflate the merged map (holding every robot) by the body and ``margin_m`` (default:
+        the full inflation margin), and bind the travel times to it."""
         grid = self.planner.grid(vmap, boundary, robots_xy)
-        blocked = self.planner.blocked(grid, [])
+        blocked = self.planner.blocked(grid, [], margin_m)
         self._grid, self._blocked = grid, blocked
         self._unknown_near: np.ndarray | None = None  # see seen_blocked
         lim = self.settings.limits
@@ -72,13 +82,26 @@ class MergedMapPlanning:
     def find_viewpoints(
         self, vmap: VoxelMap, boundary: Boundary, unreachable: GoalSet, robots_xy: list[tuple[float, float]]
     ) -> Viewpoints:
-        """Update the grid and return the viewpoints that some robot can reach (root frame)."""
+        """Update the grid and return the viewpoints that some robot can reach (root frame). With none
+        reachable at the full margin, the search is made again at the planner's narrow one, on which the
+        grid and travel times then stay for this cycle: a robot's planner falls back to it too, and the
+        fleet was done at 94 % while a robot drove through a 0.65 m gap into a room (clinic-unseen, 2 robots,
+        seed 1, session 26)."""
         self.update_grid(vmap, boundary, robots_xy)
         if vmap is not self._finder_map:  # a rebuilt map starts the finder's memory afresh
             self.finder = ViewpointFinder(self.settings.sensor, self.settings.viewpoints)
             self._finder_map = vmap
         stand = stand_grid(self._grid, self._blocked, robots_xy)
         self.viewpoints = self.finder.find(vmap, boundary, unreachable, stand)
+        planning = self.settings.planning
+        if len(self.viewpoints) == 0 and planning.narrows:
+            self.narrow_finds += 1
+            self.update_grid(vmap, boundary, robots_xy, planning.narrow_margin_m)
+            if vmap is not self._narrow_map:
+                self._narrow_finder = ViewpointFinder(self.settings.sensor, self.settings.viewpoints)
+                self._narrow_map = vmap
+            stand = stand_grid(self._grid, self._blocked, robots_xy)
+            self.viewpoints = self._narrow_finder.find(vmap, boundary, unreachable, stand)
         return self.viewpoints
 
     def route(self, start_xy: tuple[float, float], goal_xy: tuple[float, float]) -> np.ndarray | None:
