@@ -106,3 +106,16 @@ class Aabb:
     def size(self) -> tuple[float, float, float]:
         """Return the edge lengths in metres."""
         return tuple(h - lo for lo, h in zip(self.lo, self.hi, strict=True))  # type: ignore[return-value]
+
+
+MIN_SEGMENT_M2 = 1e-12  # a segment's squared length floor (m^2): a repeated point is a segment of none
+
+
+def polyline_projections(points: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return, for (M, 2) points ``xy`` and the segments of the (N >= 2, 2) polyline ``points``, the
+    parameter t in [0, 1] of each point's projection on each segment and its distance there, both (M, N-1)."""
+    a, ab = points[:-1], np.diff(points, axis=0)
+    length2 = np.maximum((ab * ab).sum(axis=1), MIN_SEGMENT_M2)
+    rel = np.asarray(xy, dtype=float).reshape(-1, 2)[:, None, :] - a[None, :, :]
+    t = np.clip((rel * ab[None]).sum(axis=2) / length2[None], 0.0, 1.0)
+    return t, np.sqrt(((rel - t[..., None] * ab[None]) ** 2).sum(axis=2))

@@ -87,22 +87,28 @@ class MergedMapPlanning:
         grid and travel times then stay for this cycle: a robot's planner falls back to it too, and the
         fleet was done at 94 % while a robot drove through a 0.65 m gap into a room (clinic-unseen, 2 robots,
         seed 1, session 26)."""
-        self.update_grid(vmap, boundary, robots_xy)
-        if vmap is not self._finder_map:  # a rebuilt map starts the finder's memory afresh
-            self.finder = ViewpointFinder(self.settings.sensor, self.settings.viewpoints)
-            self._finder_map = vmap
-        stand = stand_grid(self._grid, self._blocked, robots_xy)
-        self.viewpoints = self.finder.find(vmap, boundary, unreachable, stand)
-        planning = self.settings.planning
-        if len(self.viewpoints) == 0 and planning.narrows:
+        self.viewpoints = self._search(vmap, boundary, unreachable, robots_xy, narrow=False)
+        if len(self.viewpoints) == 0 and self.settings.planning.narrows:
             self.narrow_finds += 1
-            self.update_grid(vmap, boundary, robots_xy, planning.narrow_margin_m)
-            if vmap is not self._narrow_map:
-                self._narrow_finder = ViewpointFinder(self.settings.sensor, self.settings.viewpoints)
-                self._narrow_map = vmap
-            stand = stand_grid(self._grid, self._blocked, robots_xy)
-            self.viewpoints = self._narrow_finder.find(vmap, boundary, unreachable, stand)
+            self.viewpoints = self._search(vmap, boundary, unreachable, robots_xy, narrow=True)
         return self.viewpoints
+
+    def _search(
+        self, vmap: VoxelMap, boundary: Boundary, unreachable: GoalSet, robots_xy: list[tuple[float, float]],
+        narrow: bool,
+    ) -> Viewpoints:
+        """Update the grid at the full (or narrow) margin and search it with that margin's finder, whose
+        memory a rebuilt map starts afresh."""
+        planning = self.settings.planning
+        self.update_grid(vmap, boundary, robots_xy, planning.narrow_margin_m if narrow else None)
+        if vmap is not (self._narrow_map if narrow else self._finder_map):
+            finder = ViewpointFinder(self.settings.sensor, self.settings.viewpoints)
+            if narrow:
+                self._narrow_finder, self._narrow_map = finder, vmap
+            else:
+                self.finder, self._finder_map = finder, vmap
+        finder = self._narrow_finder if narrow else self.finder
+        return finder.find(vmap, boundary, unreachable, stand_grid(self._grid, self._blocked, robots_xy))
 
     def route(self, start_xy: tuple[float, float], goal_xy: tuple[float, float]) -> np.ndarray | None:
         """Return the way (N, 2), start first, from ``start_xy`` toward ``goal_xy`` over floor the merged map

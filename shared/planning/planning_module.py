@@ -14,6 +14,7 @@ import numpy as np
 
 from shared.body import RobotBody
 from shared.boundary import Boundary
+from shared.geometry import polyline_projections
 from shared.mapping.voxel_map import VoxelMap
 from shared.planning.astar import astar
 from shared.planning.escape import escape_cell
@@ -118,11 +119,11 @@ class PlanResult:
         return self.failure in (PlanFailure.START_BLOCKED, PlanFailure.START_BOXED_IN)
 
 
-# The full margin's failures after which the narrow margin is tried (a goal inside an obstacle is not).
 # A hint's last point this near (m) the target is the target (two cells: the grids' rounding).
 HINT_END_SAME_M = 0.1
 # A robot this much nearer (m) one segment of a hint than a later one still goes on from the later one.
 HINT_PROGRESS_SLACK_M = 0.2
+# The full margin's failures after which the narrow margin is tried (a goal inside an obstacle is not).
 NARROW_RETRY = frozenset({PlanFailure.NO_PATH, PlanFailure.START_BLOCKED, PlanFailure.START_BOXED_IN})
 
 
@@ -308,14 +309,10 @@ class PlanningModule:
 def nearest_segment_end(points: np.ndarray, xy, slack_m: float = HINT_PROGRESS_SLACK_M) -> int:
     """Return the index of the end of the polyline segment of ``points`` (N >= 2, (N, 2)) nearest ``xy`` (the
     next index when ``xy`` lies past that end; N past the last); of the segments within ``slack_m`` of the
-    nearest distance, the one furthest along (near a vertex both of
-    its segments are about as near, and taking the earlier one turned a robot back to the vertex it had
-    just passed, again and again: office, 2 robots, seed 1, session 26)."""
-    a, b = points[:-1], points[1:]
-    ab = b - a
-    length2 = np.maximum((ab * ab).sum(axis=1), 1e-12)
-    t = np.clip(((np.asarray(xy, dtype=float) - a) * ab).sum(axis=1) / length2, 0.0, 1.0)
-    d = np.hypot(*(a + t[:, None] * ab - np.asarray(xy, dtype=float)).T)
+    nearest distance, the one furthest along (near a vertex both of its segments are about as near, and
+    taking the earlier one turned a robot back to the vertex it had just passed, again and again: office,
+    2 robots, seed 1, session 26)."""
+    t, d = (v[0] for v in polyline_projections(points, xy))
     k = int(np.flatnonzero(d <= d.min() + slack_m)[-1])
     return k + 2 if t[k] >= 1.0 else k + 1  # past the segment's end: that end is behind
 

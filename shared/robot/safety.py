@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from shared.geometry import Pose2D
+from shared.geometry import Pose2D, polyline_projections
 from shared.mapping import FREE, OCCUPIED
 from shared.mapping.voxel_map import VoxelMap
 from shared.planning.count_grid import CountGrid
@@ -220,15 +220,7 @@ class SeenWay:
             return np.zeros(len(xy), dtype=bool)
         if len(self.points) == 1:
             return np.hypot(*(xy - self.points[0]).T) <= self.half_width_m
-        a, ab = self.points[:-1], np.diff(self.points, axis=0)
-        length2 = np.maximum((ab * ab).sum(axis=1), MIN_SEGMENT_M2)
-        rel = xy[:, None, :] - a[None, :, :]  # (M, S, 2)
-        t = np.clip((rel * ab[None]).sum(axis=2) / length2[None], 0.0, 1.0)
-        d2 = ((rel - t[..., None] * ab[None]) ** 2).sum(axis=2)
-        return d2.min(axis=1) <= self.half_width_m**2
-
-
-MIN_SEGMENT_M2 = 1e-12  # a segment's squared length floor (m^2): a repeated point is a segment of none
+        return polyline_projections(self.points, xy)[1].min(axis=1) <= self.half_width_m
 
 
 class CorridorProbe:

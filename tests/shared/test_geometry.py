@@ -87,3 +87,13 @@ def test_aabb_transformed_by_a_quarter_turn():
     b = Aabb((0.0, 0.0, 0.0), (2.0, 1.0, 0.5)).transformed(Pose2D(1.0, 1.0, math.pi / 2))
     assert b.lo == pytest.approx((0.0, 1.0, 0.0), abs=1e-9)
     assert b.hi == pytest.approx((1.0, 3.0, 0.5), abs=1e-9)
+
+
+def test_polyline_projections_give_each_point_s_parameter_and_distance_per_segment():
+    from shared.geometry import polyline_projections
+
+    pts = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0]])
+    t, d = polyline_projections(pts, np.array([[1.0, 0.5], [3.0, 3.0]]))
+    assert t.shape == d.shape == (2, 2)
+    np.testing.assert_allclose(t, [[0.5, 0.25], [1.0, 1.0]])  # past a segment's end: clipped to it
+    np.testing.assert_allclose(d, [[0.5, 1.0], [np.hypot(1.0, 3.0), np.hypot(1.0, 1.0)]])
