@@ -352,6 +352,7 @@ class RobotSystem:
         """Return True when the robot must not drive on: the corridor it moves into is blocked, or unknown
         and the robot backs up to look at it first."""
         self.waiting_on = ""
+        self.peek.track(self.pose)
         direction = self.follower.mode.direction
         if self.phase not in MOVING or direction == 0:
             return False

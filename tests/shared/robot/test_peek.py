@@ -56,7 +56,25 @@ def test_it_peeks_again_only_later_and_elsewhere():
     peek = peek_on(vmap)
     assert peek.may_peek(0.0, Pose2D())
     assert peek.move(0.0, Pose2D()) is not None
+    peek.track(Pose2D(-BACK_M, 0.0, 0.0))  # it drove the peek
     moved = Pose2D(0.2, 0.0, 0.0)  # more than the 0.15 m minimum away
     assert not peek.may_peek(INTERVAL_S - 0.1, moved)  # too soon
     assert not peek.may_peek(INTERVAL_S + 1.0, Pose2D(0.1, 0.0, 0.0))  # too near
     assert peek.may_peek(INTERVAL_S, moved)
+
+
+def test_a_peek_cut_short_lets_it_peek_again_from_the_same_place():
+    """Another robot stopped the peek 0.1 m on (a third of its way): the floor it meant to see may never
+    have come into view, so after the interval it may peek again from where it peeked."""
+    vmap = VoxelMap(RES)
+    free_box(vmap, -1.0, 0.3, -0.5, 0.5)
+    peek = peek_on(vmap)
+    assert peek.move(0.0, Pose2D()) is not None
+    peek.track(Pose2D(-0.1, 0.0, 0.0))
+    peek.track(Pose2D(0.0, 0.0, 0.0))  # back where it peeked
+    assert not peek.may_peek(INTERVAL_S - 0.1, Pose2D())  # the interval still holds
+    assert peek.may_peek(INTERVAL_S, Pose2D())
+    peek.move(INTERVAL_S, Pose2D())
+    peek.track(Pose2D(-0.2, 0.0, 0.0))  # this one got two thirds of the way
+    assert not peek.may_peek(2.0 * INTERVAL_S + 1.0, Pose2D())
+
