@@ -87,9 +87,9 @@ class GoalPursuit:
         m = self.maps
         pose = self.fusion.fused()
 
-        def plan_grid():
+        def plan_grid(narrow: bool = False):
             grid = m.grid([(pose.x, pose.y)])
-            return grid, m.blocked(grid, [])
+            return grid, m.blocked(grid, [], narrow)
 
         return ExplorationContext(m.vmap, pose, m.boundary, self.unreachable, now_s, self.rng, plan_grid)
 

@@ -34,9 +34,13 @@ class MapPlanner:
         """Return the projected grid over the boundary, grown to hold ``extra_xy``."""
         return self.planner.grid(self.vmap, self.boundary, extra_xy, self.memory, self.swept)
 
-    def blocked(self, grid: OccupancyGrid2D, others_xy: list[tuple[float, float]]) -> np.ndarray:
-        """Return the grid's inflated blocked mask with the other robots' discs."""
-        return self.planner.blocked(grid, others_xy)
+    def blocked(
+        self, grid: OccupancyGrid2D, others_xy: list[tuple[float, float]], narrow: bool = False
+    ) -> np.ndarray:
+        """Return the grid's inflated blocked mask with the other robots' discs (``narrow``: inflated by
+        the planner's narrow margin, not the full one)."""
+        s = self.planner.settings
+        return self.planner.blocked(grid, others_xy, s.narrow_margin_m if narrow and s.narrows else None)
 
     def plan(
         self,

@@ -28,8 +28,9 @@ class ExplorationContext:
     now_s: float
     rng: np.random.Generator
     # The robot planner's grid and its inflated blocked mask over the robot's maps (obstacle memory and
-    # swept floor included), built on call; None where no planner is at hand (the strategy projects itself).
-    plan_grid: Callable[[], tuple[Any, np.ndarray]] | None = None
+    # swept floor included), built on call, at the planner's narrow margin when called with True; None where
+    # no planner is at hand (the strategy projects itself).
+    plan_grid: Callable[..., tuple[Any, np.ndarray]] | None = None
 
 
 class ExplorationStrategy(ABC):

@@ -189,6 +189,12 @@ class Tour(ExplorationStrategy):
         s = self.settings
         self.sensor = sensor or SensorSpec()
         self.finder = ViewpointFinder(self.sensor, s.viewpoints())
+        # The same search at the planner's narrow margin, made when nothing is planned at the full one (as
+        # the server does: MergedMapPlanning.find_viewpoints); its own, since a finder samples its clusters'
+        # poses on the standing cells of its first search.
+        self.narrow_finder: ViewpointFinder | None = None
+        self.narrow = False  # the last round was planned at the narrow margin
+        self.narrow_rounds = 0
         self.routing = RoutingSettings(time_limit_s=s.tsp_time_limit_s)
         self.projection = PlanningModule(planning or PlanningSettings())
         self.keeper = GoalKeeper(s.hysteresis_s, s.collapse_fraction)
@@ -226,7 +232,7 @@ class Tour(ExplorationStrategy):
             return False
         if not self._stand.contains(goal[None, :2])[0]:
             return False
-        gain = self.finder.gain_at(float(goal[0]), float(goal[1]), k.yaw_rad)
+        gain = self._finder().gain_at(float(goal[0]), float(goal[1]), k.yaw_rad)
         kept = self.kept_plan(ctx.pose, goal, k.yaw_rad, gain, plan)
         if not k.choose(plan.cost_s, kept.cost_s, gain, self.settings.min_gain_voxels):
             return False
@@ -258,9 +264,10 @@ class Tour(ExplorationStrategy):
         self.keeper.clear()
         k = self._index_of(goal)
         yaw = float(self.plan.yaws[k]) if k is not None else 0.0
-        self.finder.refresh(ctx.map, ctx.boundary)
-        if self.finder.gain_at(float(goal[0]), float(goal[1]), yaw) >= self.settings.min_gain_voxels:
-            self.finder.give_up_seen(float(goal[0]), float(goal[1]), yaw)
+        finder = self._finder()
+        finder.refresh(ctx.map, ctx.boundary)
+        if finder.gain_at(float(goal[0]), float(goal[1]), yaw) >= self.settings.min_gain_voxels:
+            finder.give_up_seen(float(goal[0]), float(goal[1]), yaw)
             with ctx.unreachable.dropping_as(DropReason.OBSERVED_UNEXPLORABLE):
                 ctx.unreachable.add(goal)
         self._plan_s = -math.inf  # plan afresh for the next goal
@@ -273,12 +280,29 @@ class Tour(ExplorationStrategy):
             return self.plan
         self._plan_s = ctx.now_s
         self.rounds += 1
-        grid, blocked = ctx.plan_grid() if ctx.plan_grid is not None else self._own_grid(ctx)
+        self.plan = self._plan_at(ctx, narrow=False)
+        if len(self.plan.goals) == 0 and self.projection.settings.narrows:
+            # Nothing at the full margin: a room behind a gap only the narrow margin opens is not explored
+            # (the robot's planner falls back to that margin too).
+            self.narrow_rounds += 1
+            self.plan = self._plan_at(ctx, narrow=True)
+        return self.plan
+
+    def _plan_at(self, ctx: ExplorationContext, narrow: bool) -> Plan:
+        """Return the plan on the planner's grid at the full (or narrow) margin, searched with that margin's
+        finder; its standing cells and travel times stay for the round."""
+        self.narrow = narrow
+        grid, blocked = ctx.plan_grid(narrow) if ctx.plan_grid is not None else self._own_grid(ctx, narrow)
         self._stand = stand_grid(grid, blocked, [(ctx.pose.x, ctx.pose.y)])
         self.set_cost_grid(*_coarse_free(~blocked, grid.origin_xy, grid.resolution_m))
-        vps = self.finder.find(ctx.map, ctx.boundary, ctx.unreachable, self._stand, settle=False)
-        self.plan = self._tour(vps, ctx.pose) if len(vps) else Plan.empty()
-        return self.plan
+        if narrow and self.narrow_finder is None:
+            self.narrow_finder = ViewpointFinder(self.sensor, self.settings.viewpoints())
+        vps = self._finder().find(ctx.map, ctx.boundary, ctx.unreachable, self._stand, settle=False)
+        return self._tour(vps, ctx.pose) if len(vps) else Plan.empty()
+
+    def _finder(self) -> ViewpointFinder:
+        """Return the finder of the last round's margin."""
+        return self.narrow_finder if self.narrow else self.finder
 
     def set_cost_grid(self, free: np.ndarray, origin_xy: tuple[float, float], resolution_m: float) -> None:
         """Price travel on this free mask (until the next round). A round asks from the robot and between the
@@ -286,10 +310,12 @@ class Tour(ExplorationStrategy):
         s = self.settings
         self._times = GridTravelTimes(free, resolution_m, origin_xy, s.max_speed_mps, s.max_yaw_rate_radps)
 
-    def _own_grid(self, ctx: ExplorationContext):
-        """Return the planner's grid and blocked mask from the map alone (no robot planner at hand)."""
+    def _own_grid(self, ctx: ExplorationContext, narrow: bool = False):
+        """Return the planner's grid and blocked mask (at the full or narrow margin) from the map alone (no
+        robot planner at hand)."""
         grid = self.projection.grid(ctx.map, ctx.boundary, [(ctx.pose.x, ctx.pose.y)])
-        return grid, self.projection.blocked(grid, [])
+        margin_m = self.projection.settings.narrow_margin_m if narrow else None
+        return grid, self.projection.blocked(grid, [], margin_m)
 
     def _tour(self, vps: Viewpoints, pose: Pose2D) -> Plan:
         """Order one viewpoint per cluster by an open TSP from the robot, then refine the first few."""
@@ -318,7 +344,7 @@ class Tour(ExplorationStrategy):
                 stale = _stale_clusters(vps, vps.cluster[order[: s.refine_clusters]])
                 if len(stale) == 0:
                     return self._plan_of(vps, order, t_robot)
-            vps = self.finder.settle(stale)
+            vps = self._finder().settle(stale)
             if len(vps) == 0:
                 return Plan.empty()
         reps = reps[np.argsort(t_robot[reps], kind="stable")]

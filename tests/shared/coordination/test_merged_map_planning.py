@@ -12,23 +12,10 @@ from shared.exploration.goal_set import GoalSet
 from shared.geometry import Aabb, Pose2D
 from shared.mapping.voxel_map import VoxelMap
 from shared.planning.planning_module import PlanningSettings
-from tests.shared.robot.map_builders import RES, free_box, wall_x
+from tests.shared.robot.map_builders import room_behind_a_gap
 
 AREA = Aabb((0.0, -2.0, 0.0), (5.5, 2.0, 0.5))
 ROBOT_XY = (0.6, 0.0)
-
-
-def _room_behind_a_gap(gap_m: float) -> VoxelMap:
-    """Floor known free up to x = 4 but an unknown room beyond; a wall at x = 2 with a gap of ``gap_m``
-    about y = 0 (0.5 m: narrower than the full margin lets a 0.18 m body through, wider than the narrow),
-    and a screen behind it."""
-    vmap = VoxelMap(RES)
-    free_box(vmap, 0.0, 4.0, -2.0, 2.0)
-    wall_x(vmap, 2.0, -2.0, -gap_m / 2, from_x=0.0)
-    wall_x(vmap, 2.0, gap_m / 2, 2.0, from_x=0.0)
-    wall_x(vmap, 2.8, -0.8, 0.8, from_x=2.1)  # a screen behind the gap: no look into the room through it
-    wall_x(vmap, 5.5, -2.0, 2.0, from_x=5.4)  # the room's far wall, seen from inside once
-    return vmap
 
 
 def _find(vmap: VoxelMap, narrow_margin_m: float | None) -> tuple[MergedMapPlanning, int]:
@@ -38,7 +25,7 @@ def _find(vmap: VoxelMap, narrow_margin_m: float | None) -> tuple[MergedMapPlann
 
 
 def test_a_room_behind_a_gap_only_the_narrow_margin_passes_keeps_its_viewpoints():
-    vmap = _room_behind_a_gap(0.5)
+    vmap = room_behind_a_gap(0.5)
     planning, found = _find(vmap, PlanningSettings().narrow_margin_m)
     assert found > 0 and planning.narrow_finds == 1
     assert (planning.viewpoints.xyz[:, 0] > 2.0).any()  # beyond the gap
@@ -49,5 +36,5 @@ def test_a_room_behind_a_gap_only_the_narrow_margin_passes_keeps_its_viewpoints(
 
 
 def test_a_wide_gap_needs_no_second_search():
-    planning, found = _find(_room_behind_a_gap(1.0), PlanningSettings().narrow_margin_m)
+    planning, found = _find(room_behind_a_gap(1.0), PlanningSettings().narrow_margin_m)
     assert found > 0 and planning.narrow_finds == 0

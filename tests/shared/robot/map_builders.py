@@ -46,6 +46,19 @@ BAND_M = (0.08, 0.55)  # the planner's default height band
 RADIUS_M = 0.18
 
 
+def room_behind_a_gap(gap_m: float) -> VoxelMap:
+    """Floor known free up to x = 4 but an unknown room beyond; a wall at x = 2 with a gap of ``gap_m``
+    about y = 0 (0.5 m: narrower than the full margin lets a 0.18 m body through, wider than the narrow),
+    and a screen behind it."""
+    vmap = VoxelMap(RES)
+    free_box(vmap, 0.0, 4.0, -2.0, 2.0)
+    wall_x(vmap, 2.0, -2.0, -gap_m / 2, from_x=0.0)
+    wall_x(vmap, 2.0, gap_m / 2, 2.0, from_x=0.0)
+    wall_x(vmap, 2.8, -0.8, 0.8, from_x=2.1)  # a screen behind the gap: no look into the room through it
+    wall_x(vmap, 5.5, -2.0, 2.0, from_x=5.4)  # the room's far wall, seen from inside once
+    return vmap
+
+
 def corridor_probe(
     vmap: VoxelMap, swept: SweptArea | None = None, memory: ObstacleMemory | None = None
 ) -> CorridorProbe:

@@ -155,6 +155,13 @@ def test_a_goal_behind_a_narrow_gap_is_followed_with_the_narrow_margin():
     assert pursuit(room_with_gap(), Listed([(3.0, 0.0, 0.3)]), planner=off).step(0.0, False)[0] is Phase.DONE
 
 
+def test_the_strategy_may_ask_for_the_planner_grid_at_the_narrow_margin():
+    p = pursuit(room_with_gap(), Listed([]))
+    plan_grid = p.context(0.0).plan_grid
+    full, narrow = plan_grid()[1], plan_grid(True)[1]
+    assert (full >= narrow).all() and full.sum() > narrow.sum()  # the narrow mask blocks less, no more
+
+
 def test_a_robot_held_in_the_narrow_gap_gives_the_goal_up_instead_of_backing_out():
     s = Listed([(3.0, 0.0, 0.3)])
     p = pursuit(room_with_gap(), s)
