@@ -209,24 +209,11 @@ class PlanningModule:
         cells = route_cells(grid, start_xy, way)
         if cells is None:
             return own
-        narrow = not self._clear_way(grid, static, cells, neighbours)
-        if narrow and not (s.narrows and self._clear_way(grid, self.blocked(grid, [], s.narrow_margin_m),
-                                                         cells, neighbours)):
-            return own
-        # A way clear only with the narrow margin is taken as a narrow route of this map's would be: the
-        # server plans its ways at the narrow margin when nothing is reachable at the full one. Checked at the
-        # full margin alone, the way through a 0.55 m gap was refused as the robot neared the gap, and its
-        # own plan led it round the other side through unseen floor, twice (depot-unseen-20x20, 8 robots,
-        # seed 3: 70 s at the end while seven robots stood idle, session 27).
-        return PlanResult(way, target=own.target, blocked_by_robots=own.blocked_by_robots, hinted=True,
-                          narrow=narrow)
-
-    def _clear_way(self, grid, static: np.ndarray, cells, neighbours) -> bool:
-        """Return True when ``cells`` (the first: the robot's own) are clear of ``static`` and the robots."""
-        s = self.settings
         mask = mark_discs(static.copy(), grid, neighbours, s.neighbour_radius_m + s.body.radius_m)
         mask[cells[0]] = False  # the robot stands where it stands
-        return cells_clear(mask, cells)
+        if not cells_clear(mask, cells):
+            return own
+        return PlanResult(way, target=own.target, blocked_by_robots=own.blocked_by_robots, hinted=True)
 
     def _plan_narrow(self, grid, start_xy, goal_xy, neighbours, current, full: PlanResult) -> PlanResult:
         """Plan again with the narrow margin after the full one found no path, or found the start inside
