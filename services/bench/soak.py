@@ -155,6 +155,8 @@ def robot_events(robot_service) -> dict:
         "peer_trail_voxels_forgotten": getattr(s, "peer_trail_voxels_forgotten", 0),
         "routes_kept": s.pursuit.routes_kept,
         "narrow_routes": s.pursuit.narrow_routes,
+        "hinted_routes": s.pursuit.hinted_routes,
+        "narrow_hinted_routes": s.pursuit.narrow_hinted_routes,
         "narrow_rounds": getattr(s.pursuit.strategy, "narrow_rounds", 0),  # tour: rounds at the narrow margin
         "yields_past": s.yielder.spots_past,
         "yield_spots_given_up": s.yielder.spots_given_up,

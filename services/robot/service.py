@@ -155,7 +155,8 @@ class RobotService:
         elif kind == "goals":
             if self._own_start() is None:  # not placed by the server yet: it explores alone (stage 1)
                 return
-            s.on_goals(self.now_s, msg.goals, list(msg.manual), msg.done, msg.goal_yaw_rad, msg.goal_route)
+            s.on_goals(self.now_s, msg.goals, list(msg.manual), msg.done, msg.goal_yaw_rad, msg.goal_route,
+                       msg.goal_route_narrow or ())
         elif kind == "peer" and msg.robot != self.settings.name:
             self._on_peer(msg)
         elif kind == "frames":

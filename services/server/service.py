@@ -133,7 +133,8 @@ class ServerService:
         yaws = out.yaws or None  # left off the wire when no goal has a yaw
         routes = out.routes or None  # ... or a way
         self.last_goals = GoalsMsg(self.seq, now_s, out.goals, out.manual, out.done, goal_yaw_rad=yaws,
-                                   goal_route=routes)
+                                   goal_route=routes,
+                                   goal_route_narrow=tuple(out.narrow_routes) or None)  # ... or a narrow way
         self.shell.put(self.keys.server_goals, self.last_goals)
         self._publish_boundary()
         self._publish_frames(now_s)

@@ -23,12 +23,13 @@ SAME_GOAL_M = 0.5
 
 
 class GoalRoutes:
-    """Per robot: the goal (root frame) whose way was planned, and that way ((N, 2), or None: no path)."""
+    """Per robot: the goal (root frame) whose way was planned, that way ((N, 2), or None: no path), and
+    whether it was planned at the planner's narrow margin."""
 
     def __init__(self, same_goal_m: float = SAME_GOAL_M, max_points: int | None = None) -> None:
         self.same_goal_m = same_goal_m
         self.max_points = max_points  # a longer way is not sent (the wire's limit)
-        self._kept: dict[str, tuple[np.ndarray, np.ndarray | None]] = {}
+        self._kept: dict[str, tuple[np.ndarray, np.ndarray | None, bool]] = {}
         self.planned = 0  # ways planned (one A* on the merged grid each)
 
     def route(
@@ -43,9 +44,15 @@ class GoalRoutes:
         way = planning.route(start_xy, (float(goal[0]), float(goal[1])))
         if way is not None and self.max_points is not None and len(way) > self.max_points:
             way = None
-        self._kept[name] = (goal.copy(), way)
+        self._kept[name] = (goal.copy(), way, way is not None and planning.narrow)
         self.planned += 1
         return way
+
+    def narrow(self, name: str) -> bool:
+        """Return True when ``name``'s kept way was planned at the narrow margin (nothing was reachable at
+        the full one that cycle)."""
+        kept = self._kept.get(name)
+        return kept is not None and kept[2]
 
     def forget(self, name: str) -> None:
         """Drop a robot's way (it has no goal now)."""

@@ -57,6 +57,7 @@ class MergedMapPlanning:
         self._narrow_finder: ViewpointFinder | None = None  # the same at the narrow margin (find_viewpoints)
         self._narrow_map: VoxelMap | None = None
         self.narrow_finds = 0  # cycles whose viewpoints were searched again at the narrow margin
+        self.narrow = False  # the last grid was inflated by the narrow margin (find_viewpoints)
         self.travel_times: GridTravelTimes | None = None
         self.viewpoints: Viewpoints = Viewpoints.empty()
 
@@ -72,6 +73,7 @@ class MergedMapPlanning:
         grid = self.planner.grid(vmap, boundary, robots_xy)
         blocked = self.planner.blocked(grid, [], margin_m)
         self._grid, self._blocked = grid, blocked
+        self.narrow = margin_m is not None and margin_m < self.settings.planning.inflation_margin_m
         self._unknown_near: np.ndarray | None = None  # see seen_blocked
         lim = self.settings.limits
         self.travel_times = GridTravelTimes(

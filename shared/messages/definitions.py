@@ -192,6 +192,9 @@ class GoalsMsg(Message):
     goal_route: dict[str, np.ndarray] | None = _f(
         _NameMap(_Array(2, cols=2, max_side=MAX_ROUTE_POINTS)), optional=True
     )
+    # Optional: the robots whose way was planned at the planner's narrow margin (nothing was reachable at the
+    # full one); a robot takes such a way where only that margin leaves it clear.
+    goal_route_narrow: tuple[str, ...] | None = _f(_NameList(), optional=True)
 
     def _validate(self) -> None:
         """Manual robots must be among the goals; a goal yaw or route belongs to a robot with a goal."""
@@ -204,6 +207,8 @@ class GoalsMsg(Message):
                 raise MessageError("goals.goal_route: robot without a goal")
             if any(len(r) < 2 for r in self.goal_route.values()):
                 raise MessageError("goals.goal_route: fewer than 2 points")
+        if not set(self.goal_route_narrow or ()) <= set(self.goal_route or {}):
+            raise MessageError("goals.goal_route_narrow: robot without a goal route")
 
 
 @dataclass(frozen=True, eq=False)

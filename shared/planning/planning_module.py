@@ -169,17 +169,19 @@ class PlanningModule:
         swept: SweptArea | None = None,
         current: list[tuple[float, float]] | None = None,
         hint: np.ndarray | None = None,
+        hint_narrow: bool = False,
     ) -> PlanResult:
         """Plan from ``start_xy`` to the free cell nearest ``goal_xy`` (Algorithm 5, lines 5-15); given the
         ``current`` route's remaining waypoints to the same goal, keep it when only another robot's disc
         closes it, by less than ``route_keep_slack_m``, and the new route is not shorter (``kept``). Given a
         ``hint`` (N, 2), the way to the goal on a map that knows more (the server's), follow it from its
-        segment nearest the start while it is clear on this map (``hinted``)."""
+        segment nearest the start while it is clear on this map (``hinted``): at the full margin, or at the
+        narrow one when the server planned it there (``hint_narrow``), then as a narrow route."""
         grid = self.grid(vmap, boundary, [start_xy, goal_xy], memory, swept)
         static, others = self.blocked(grid, []), list(neighbours)
         result = self._plan_on(grid, static, start_xy, goal_xy, others)
         if hint is not None and result.waypoints is not None:
-            result = self._hinted(grid, static, start_xy, result, hint, others)
+            result = self._hinted(grid, static, start_xy, result, hint, others, hint_narrow)
         keep = current and result.waypoints is not None
         if keep and self._keeps(grid, static, start_xy, current, result, others):
             return PlanResult(list(current), target=result.target, kept=True)
@@ -191,9 +193,12 @@ class PlanningModule:
         """Plan on a given projected grid and blocked mask (the server's merged map), with no robots."""
         return self._plan_on(grid, static, start_xy, goal_xy, [])
 
-    def _hinted(self, grid, static, start_xy, own: PlanResult, hint: np.ndarray, neighbours) -> PlanResult:
+    def _hinted(
+        self, grid, static, start_xy, own: PlanResult, hint: np.ndarray, neighbours, narrow_ok: bool = False
+    ) -> PlanResult:
         """Return the way along ``hint`` from the end of its segment nearest the start to ``own``'s target,
-        when this map and the other robots' discs leave it clear; else ``own``."""
+        when this map and the other robots' discs leave it clear (``narrow_ok``: at the narrow margin will
+        do); else ``own``."""
         s = self.settings
         pts = np.asarray(hint, dtype=float).reshape(-1, 2)
         if len(pts) < 2 or not np.isfinite(pts).all():
@@ -209,11 +214,25 @@ class PlanningModule:
         cells = route_cells(grid, start_xy, way)
         if cells is None:
             return own
+        narrow = not self._clear_way(grid, static, cells, neighbours)
+        # A way the server planned at the narrow margin (nothing was reachable at the full one) is taken when
+        # clear at that margin, as a narrow route: checked at the full margin alone, the way to a viewpoint in
+        # a 0.55 m slot was refused near the slot, and the robot's own plan led it round through unseen floor,
+        # twice (depot-unseen-20x20, 8 robots, seed 3: 70 s while seven robots stood idle, session 27). Any
+        # other way is taken at the full margin only: taking every way at the narrow one held robots in tight
+        # routes (clinic-unseen, 2 robots, seed 1: 98 -> 198 s, session 28).
+        if narrow and not (narrow_ok and s.narrows and self._clear_way(
+                grid, self.blocked(grid, [], s.narrow_margin_m), cells, neighbours)):
+            return own
+        return PlanResult(way, target=own.target, blocked_by_robots=own.blocked_by_robots, hinted=True,
+                          narrow=narrow)
+
+    def _clear_way(self, grid, static: np.ndarray, cells, neighbours) -> bool:
+        """Return True when ``cells`` (the first: the robot's own) are clear of ``static`` and the robots."""
+        s = self.settings
         mask = mark_discs(static.copy(), grid, neighbours, s.neighbour_radius_m + s.body.radius_m)
         mask[cells[0]] = False  # the robot stands where it stands
-        if not cells_clear(mask, cells):
-            return own
-        return PlanResult(way, target=own.target, blocked_by_robots=own.blocked_by_robots, hinted=True)
+        return cells_clear(mask, cells)
 
     def _plan_narrow(self, grid, start_xy, goal_xy, neighbours, current, full: PlanResult) -> PlanResult:
         """Plan again with the narrow margin after the full one found no path, or found the start inside

@@ -8,6 +8,7 @@ the robot explores alone with stage 1, and takes the server's goals again when t
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from enum import StrEnum
 
 import numpy as np
@@ -34,6 +35,7 @@ class ClientModule:
         self.server_goal: np.ndarray | None = None
         self.server_goal_yaw_rad: float | None = None  # the yaw to face at the server goal (own frame)
         self.server_goal_route: np.ndarray | None = None  # the server's way to it, (N, 2) m (own frame)
+        self.server_goal_route_narrow = False  # that way was planned at the planner's narrow margin
         self.goal_is_manual = False
         self.server_done = False
         self.last_goals_s: float | None = None
@@ -42,10 +44,11 @@ class ClientModule:
 
     def on_goals(
         self, now_s: float, goals: dict, manual: list[str], done: bool, yaws: dict | None = None,
-        routes: dict | None = None,
+        routes: dict | None = None, narrow_routes: Collection[str] = (),
     ) -> np.ndarray | None:
-        """Take a goals message (``yaws``, ``routes``: the optional goal yaws and ways by robot); return this
-        robot's goal (own frame) or None."""
+        """Take a goals message (``yaws``, ``routes``: the optional goal yaws and ways by robot;
+        ``narrow_routes``: the robots whose way was planned at the narrow margin); return this robot's goal
+        (own frame) or None."""
         self.last_goals_s = now_s
         self.goals_received += 1
         self.server_done = bool(done)
@@ -58,6 +61,7 @@ class ClientModule:
         self.server_goal_yaw_rad = None if self.server_goal is None else (yaws or {}).get(self.name)
         route = None if self.server_goal is None else (routes or {}).get(self.name)
         self.server_goal_route = None if route is None else np.asarray(route, dtype=float).reshape(-1, 2)
+        self.server_goal_route_narrow = route is not None and self.name in narrow_routes
         return self.server_goal
 
     def server_alive(self, now_s: float) -> bool:

@@ -44,6 +44,7 @@ class ActiveGoal:
     yaw_rad: float | None = None  # the yaw to turn to at the end of the path (None: none)
     narrow: bool = False  # a route to it needed the narrow margin (PlanningSettings.narrow_margin_m)
     hint: np.ndarray | None = None  # the server's way to it on the merged map, (N, 2) m (own frame)
+    hint_narrow: bool = False  # the server planned that way at the planner's narrow margin
 
 
 class GoalReport(NamedTuple):
@@ -81,6 +82,7 @@ class GoalPursuit:
         self.routes_kept = 0  # periodic replans that kept the route being followed (route hysteresis)
         self.narrow_routes = 0  # new routes planned with the narrow margin (PlanningSettings.narrow_margin_m)
         self.hinted_routes = 0  # plans that took the server's way to its goal (PlanResult.hinted)
+        self.narrow_hinted_routes = 0  # ... a way the server planned at the narrow margin, taken at that one
 
     def context(self, now_s: float) -> ExplorationContext:
         """Return what the strategy may look at now."""
@@ -180,7 +182,9 @@ class GoalPursuit:
         server = source is GoalSource.SERVER
         yaw = self.client.server_goal_yaw_rad if server else None
         hint = self.client.server_goal_route if server else None
-        self.active = ActiveGoal(source, np.asarray(goal, dtype=float), yaw_rad=yaw, hint=hint)
+        hint_narrow = server and self.client.server_goal_route_narrow
+        self.active = ActiveGoal(source, np.asarray(goal, dtype=float), yaw_rad=yaw, hint=hint,
+                                 hint_narrow=hint_narrow)
         route = self._route_to_active(now_s)
         if route is not None:
             return route
@@ -218,8 +222,10 @@ class GoalPursuit:
         fault of the goal, which must not be marked unreachable."""
         p = self.fusion.fused()
         goal = (self.active.goal[0], self.active.goal[1])
-        result = self.maps.plan((p.x, p.y), goal, self.neighbours.xy(now_s), current, self.active.hint)
+        a = self.active
+        result = self.maps.plan((p.x, p.y), goal, self.neighbours.xy(now_s), current, a.hint, a.hint_narrow)
         self.hinted_routes += result.hinted
+        self.narrow_hinted_routes += result.hinted and result.narrow
         if result.kept:
             self.routes_kept += 1
             self.active.narrow |= result.narrow

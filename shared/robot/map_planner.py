@@ -49,10 +49,12 @@ class MapPlanner:
         others_xy: list[tuple[float, float]],
         current: list[tuple[float, float]] | None = None,
         hint: np.ndarray | None = None,
+        hint_narrow: bool = False,
     ) -> PlanResult:
         """Plan from ``start_xy`` to ``goal_xy`` around the other robots (Algorithm 5, lines 5-15), keeping
         the ``current`` route to it while that is still good, along the server's ``hint`` while it is clear
-        (PlanningModule.plan)."""
+        (PlanningModule.plan; ``hint_narrow``: the server planned it at the narrow margin)."""
         return self.planner.plan(
-            self.vmap, self.boundary, start_xy, goal_xy, others_xy, self.memory, self.swept, current, hint
+            self.vmap, self.boundary, start_xy, goal_xy, others_xy, self.memory, self.swept, current, hint,
+            hint_narrow,
         )

@@ -16,6 +16,7 @@ is the phase machine; its collaborators decide, and it carries their decisions o
 from __future__ import annotations
 
 import math
+from collections.abc import Collection
 from dataclasses import dataclass, field
 from enum import StrEnum
 
@@ -186,10 +187,10 @@ class RobotSystem:
 
     def on_goals(
         self, now_s: float, goals: dict, manual: list[str], done: bool, yaws: dict | None = None,
-        routes: dict | None = None,
+        routes: dict | None = None, narrow_routes: Collection[str] = (),
     ) -> None:
         """Take the server's goals message; widen the boundary so this robot's goal fits (Fig. 4.15)."""
-        goal = self.client.on_goals(now_s, goals, manual, done, yaws, routes)
+        goal = self.client.on_goals(now_s, goals, manual, done, yaws, routes, narrow_routes)
         if goal is not None:
             self.maps.boundary = self.maps.boundary.widened_to(goal[0], goal[1], self.cfg.boundary_margin_m)
 

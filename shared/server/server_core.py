@@ -124,6 +124,7 @@ class GoalsOut:
     candidates: int
     yaws: dict[str, float] = field(default_factory=dict)  # goal yaw (rad, own frame) where there is one
     routes: dict[str, np.ndarray] = field(default_factory=dict)  # the way to the goal, (N, 2) m, own frame
+    narrow_routes: list[str] = field(default_factory=list)  # robots whose way was planned at the narrow one
 
 
 def no_stopwatch() -> float:
@@ -398,7 +399,8 @@ class ServerCore:
         }
         routes = self._routes(chosen, out, poses)
         manual = sorted(n for n in self.manual_root if n in self.robots)
-        return GoalsOut(out, manual, done, len(goals), yaws, routes)
+        narrow = sorted(n for n in routes if self.goal_routes.narrow(n))
+        return GoalsOut(out, manual, done, len(goals), yaws, routes, narrow)
 
     def _routes(self, chosen: dict, out: dict, poses: dict[str, Pose2D]) -> dict[str, np.ndarray]:
         """Return each coordinated robot's way to its viewpoint goal on the merged map (own frame)."""

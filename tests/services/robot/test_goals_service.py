@@ -37,6 +37,15 @@ def test_a_goal_with_its_yaw_and_way_reaches_the_robot_s_client():
     assert client.server_goal == pytest.approx(GOAL)
     assert client.server_goal_yaw_rad == pytest.approx(0.5)
     assert np.allclose(client.server_goal_route, WAY)
+    assert not client.server_goal_route_narrow
+
+
+def test_a_way_marked_narrow_reaches_the_robot_s_client_marked():
+    svc, bus = _service()
+    msg = GoalsMsg(1, 1.0, {"r1": GOAL}, goal_route={"r1": WAY}, goal_route_narrow=("r1",))
+    bus.put(Keys(FLEET).server_goals, msg.encode())
+    svc.step(1.0)
+    assert svc.system.client.server_goal_route_narrow
 
 
 def test_a_goal_without_the_optional_fields_has_no_yaw_nor_way():

@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from shared.boundary import Boundary
+from shared.coordination.goal_routes import GoalRoutes
 from shared.coordination.merged_map_planning import MergedMapPlanning, MergedMapPlanningSettings
 from shared.exploration.goal_set import GoalSet
 from shared.geometry import Aabb, Pose2D
@@ -33,6 +34,15 @@ def test_a_room_behind_a_gap_only_the_narrow_margin_passes_keeps_its_viewpoints(
     assert np.isfinite(planning.travel_times(np.array([ROBOT_XY]), None, beyond, None)).all()  # narrow grid
     _, without = _find(vmap, None)  # no narrow margin: nothing reachable, the test can fail
     assert without == 0
+
+
+def test_a_way_planned_on_the_narrow_search_s_grid_is_marked_narrow():
+    planning, _ = _find(room_behind_a_gap(0.5), PlanningSettings().narrow_margin_m)
+    routes = GoalRoutes()
+    goal = planning.viewpoints.xyz[int(np.argmax(planning.viewpoints.xyz[:, 0]))]
+    assert routes.route("r1", ROBOT_XY, goal, planning) is not None and routes.narrow("r1")
+    wide, _ = _find(room_behind_a_gap(1.0), PlanningSettings().narrow_margin_m)
+    assert routes.route("r2", ROBOT_XY, wide.viewpoints.xyz[0], wide) is not None and not routes.narrow("r2")
 
 
 def test_a_wide_gap_needs_no_second_search():

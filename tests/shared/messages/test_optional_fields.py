@@ -153,6 +153,28 @@ def test_a_bad_route_is_rejected(route, reason):
     reject(GoalsMsg, mutated(OLD_GOALS, goal_route=route), reason)
 
 
+def test_a_narrow_route_mark_round_trips_and_must_name_a_robot_with_a_route():
+    assert "goal_route_narrow" not in raw(OLD_GOALS)
+    assert GoalsMsg.decode(pack(raw(OLD_GOALS))).goal_route_narrow is None
+    way = np.array([[0.0, 0.0], [1.0, 2.0]])
+    goals = {"r1": (1.0, 2.0, 0.3), "r2": None}
+    msg = GoalsMsg(4, 6.0, goals, goal_route={"r1": way}, goal_route_narrow=("r1",))
+    assert GoalsMsg.decode(msg.encode()).goal_route_narrow == ("r1",)
+    reject(GoalsMsg, mutated(OLD_GOALS, goal_route_narrow=["r1"]), "robot without a goal route")
+    reject(GoalsMsg, mutated(OLD_GOALS, goal_route_narrow="r1"), "not a list")
+
+
+def test_the_robot_client_marks_a_narrow_way_only_for_itself_and_with_a_way():
+    client = ClientModule("r1", Pose2D(), server_timeout_s=5.0)
+    way = np.array([[0.0, 0.0], [1.0, 0.0]])
+    client.on_goals(1.0, {"r1": (1.0, 0.0, 0.3)}, [], False, None, {"r1": way}, ("r1",))
+    assert client.server_goal_route_narrow
+    client.on_goals(2.0, {"r1": (1.0, 0.0, 0.3)}, [], False, None, {"r1": way}, ("r2",))
+    assert not client.server_goal_route_narrow
+    client.on_goals(3.0, {"r1": (1.0, 0.0, 0.3)}, [], False, None, None, ("r1",))
+    assert not client.server_goal_route_narrow
+
+
 def test_the_robot_client_keeps_its_goal_s_route_and_drops_it_with_the_goal():
     client = ClientModule("r1", Pose2D(), server_timeout_s=5.0)
     way = np.array([[0.0, 0.0], [1.0, 0.0]])

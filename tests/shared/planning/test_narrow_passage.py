@@ -118,3 +118,24 @@ def test_the_narrow_margin_is_validated_and_off_when_not_narrower():
     same = dataclasses.replace(SETTINGS, narrow_margin_m=SETTINGS.inflation_margin_m)
     assert not same.narrows and SETTINGS.narrows and not OFF.narrows
     assert PlanningModule(same).plan(wall_with_gap(0.5), ROOM, WEST, EAST).failure is PlanFailure.NO_PATH
+
+
+def test_a_server_way_planned_at_the_narrow_margin_is_followed_through_a_gap_only_that_margin_opens():
+    """The wall's upper end is unseen, so the full margin plans round it through unknown floor; the server's
+    way over seen floor goes through the 0.5 m gap. Planned by the server at the narrow margin, it is taken,
+    marked narrow; any other way is checked at the full margin and refused."""
+    vmap = VoxelMap(RES)
+    free_box(vmap, -0.5, 4.5, -1.5, 0.6)  # the floor north of y = 0.6 stays unknown
+    wall_x(vmap, 2.02, -2.0, -0.25, from_x=0.0)
+    wall_x(vmap, 2.02, 0.25, 0.6, from_x=0.0)
+    through = np.array([WEST, (2.0, 0.0), EAST])
+    own = PlanningModule(SETTINGS).plan(vmap, ROOM, WEST, EAST)
+    assert own.waypoints is not None and not own.narrow and max(y for _, y in own.waypoints) > 0.6
+    r = PlanningModule(SETTINGS).plan(vmap, ROOM, WEST, EAST, hint=through, hint_narrow=True)
+    assert r.hinted and r.narrow and r.waypoints[-1] == r.target
+    assert not PlanningModule(SETTINGS).plan(vmap, ROOM, WEST, EAST, hint=through).hinted  # a full-margin way
+    off = PlanningModule(OFF).plan(vmap, ROOM, WEST, EAST, hint=through, hint_narrow=True)
+    assert not off.hinted  # no narrow margin
+    gap_04 = wall_with_gap(0.4)
+    closed = PlanningModule(SETTINGS).plan(gap_04, ROOM, WEST, EAST, hint=through, hint_narrow=True)
+    assert not closed.hinted  # narrower than the body and the narrow margin

@@ -162,6 +162,14 @@ def test_the_strategy_may_ask_for_the_planner_grid_at_the_narrow_margin():
     assert (full >= narrow).all() and full.sum() > narrow.sum()  # the narrow mask blocks less, no more
 
 
+def test_a_server_goal_s_way_marked_narrow_is_kept_with_the_active_goal():
+    p = pursuit(room(), Listed([]))
+    way = np.array([[0.5, 0.0], [1.5, 1.0]])
+    p.client.on_goals(0.0, {"r1": (1.5, 1.0, 0.3)}, [], False, None, {"r1": way}, ("r1",))
+    p.step(0.0, following=False)
+    assert p.active is not None and p.active.hint_narrow and p.active.hint is not None
+
+
 def test_a_robot_held_in_the_narrow_gap_gives_the_goal_up_instead_of_backing_out():
     s = Listed([(3.0, 0.0, 0.3)])
     p = pursuit(room_with_gap(), s)
@@ -190,7 +198,8 @@ def test_a_periodic_replan_offers_the_route_being_followed_and_the_stuck_watchs_
     offered = []
     real_plan = p.maps.plan
 
-    def plan(start, goal, others, current=None, hint=None):  # the planner keeps whatever it is offered
+    # the planner keeps whatever it is offered
+    def plan(start, goal, others, current=None, hint=None, hint_narrow=False):
         offered.append(current)
         r = real_plan(start, goal, others)
         return PlanResult(current, target=r.target, kept=True) if current else r

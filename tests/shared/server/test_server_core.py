@@ -543,6 +543,7 @@ def test_viewpoint_goals_go_out_with_their_way_on_the_merged_map_in_each_robot_s
         reach_m = RobotBody().radius_m + ROUTE_SEEN_MARGIN_M
         off_start = np.hypot(*(fleet - (start.x, start.y)).T) > reach_m + RES
         assert not any(_within_of_patch(p, reach_m - RES) for p in fleet[off_start])
+    assert out.narrow_routes == []  # planned at the full margin
     planned = s.goal_routes.planned
     s.cycle(2.0)  # the same goals: their ways are kept, not planned again
     assert s.goal_routes.planned == planned
