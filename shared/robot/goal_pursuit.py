@@ -220,9 +220,8 @@ class GoalPursuit:
 
         Raises RobotBoxedInError when the robot's own cell is blocked with no free cell nearby: that is no
         fault of the goal, which must not be marked unreachable."""
-        p = self.fusion.fused()
-        goal = (self.active.goal[0], self.active.goal[1])
-        a = self.active
+        p, a = self.fusion.fused(), self.active
+        goal = (a.goal[0], a.goal[1])
         result = self.maps.plan((p.x, p.y), goal, self.neighbours.xy(now_s), current, a.hint, a.hint_narrow)
         self.hinted_routes += result.hinted
         self.narrow_hinted_routes += result.hinted and result.narrow

@@ -10,9 +10,12 @@ from shared.boundary import Boundary
 from shared.exploration.goal_set import GoalSet
 from shared.geometry import Aabb, Pose2D
 from shared.planning.planning_module import PlanningModule, PlanningSettings
+from shared.robot.map_planner import MapPlanner
+from shared.robot.obstacle_memory import ObstacleMemory
+from shared.robot.safety import SweptArea
 from shared.strategies.base import ExplorationContext
 from shared.strategies.tour import Tour
-from tests.shared.robot.map_builders import room_behind_a_gap
+from tests.shared.robot.map_builders import BAND_M, RADIUS_M, RES, room_behind_a_gap
 
 AREA = Aabb((0.0, -2.0, 0.0), (5.5, 2.0, 0.5))
 POSE = Pose2D(0.6, 0.0, 0.0)
@@ -22,12 +25,12 @@ def _context(gap_m: float, planner: PlanningModule | None = None) -> Exploration
     vmap = room_behind_a_gap(gap_m)
     boundary = Boundary(AREA, Pose2D())
     plan_grid = None
-    if planner is not None:  # as a robot's pursuit builds it (GoalPursuit.context)
+    if planner is not None:  # the robot's own maps, as its pursuit asks them (GoalPursuit.context)
+        maps = MapPlanner(planner, vmap, ObstacleMemory(RES, *BAND_M), SweptArea(RES, RADIUS_M), boundary)
 
         def plan_grid(narrow: bool = False):
-            grid = planner.grid(vmap, boundary, [(POSE.x, POSE.y)])
-            margin_m = planner.settings.narrow_margin_m if narrow else None
-            return grid, planner.blocked(grid, [], margin_m)
+            grid = maps.grid([(POSE.x, POSE.y)])
+            return grid, maps.blocked(grid, [], narrow)
 
     return ExplorationContext(vmap, POSE, boundary, GoalSet(0.15), 0.0, np.random.default_rng(0), plan_grid)
 
