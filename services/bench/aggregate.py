@@ -78,6 +78,14 @@ def system_cells(runs: list[dict]) -> dict[str, Cell]:
     return out
 
 
+def mean_cell(systems: dict, strategy: str, robots: int, key: str) -> Cell | None:
+    """Return one measure's cell of the system running ``strategy`` with ``robots``, if it ran."""
+    for (_t, _w, n, s), runs in systems.items():
+        if s == strategy and n == robots:
+            return system_cells(runs)[key]
+    return None
+
+
 def oracle_time(groups: dict, world: str) -> float | None:
     """Return the mean time of the one-robot oracle on ``world``, if it ran."""
     for (_table, w, robots, strategy), runs in groups.items():

@@ -15,6 +15,7 @@ from services.bench.aggregate import (
     Cell,
     bound_rows,
     group_runs,
+    mean_cell,
     oracle_defects,
     oracle_time,
     robot_level,
@@ -22,6 +23,7 @@ from services.bench.aggregate import (
 )
 from services.bench.plots import fastest, highest_ep, plot_runs, time_to_reach
 from services.bench.thesis_numbers import TABLE_5_1, TABLE_5_2, TABLE_5_3
+from services.bench.tour_floors import fleet_floor_lines, one_robot_floor_lines
 
 RUN_FIELDS = [
     "table",
@@ -132,12 +134,6 @@ def _thesis_md(numbers: dict, measures: list[tuple[str, str]]) -> list[str]:
     return lines
 
 
-def _mean(systems: dict, strategy: str, robots: int, key: str) -> Cell | None:
-    for (_t, _w, n, s), runs in systems.items():
-        if s == strategy and n == robots:
-            return system_cells(runs)[key]
-    return None
-
 
 def _verdict(ok: bool) -> str:
     return "reproduced" if ok else "**not reproduced**"
@@ -146,12 +142,12 @@ def _verdict(ok: bool) -> str:
 def claims_5_1(systems: dict) -> list[str]:
     """Return the check of "a single robot is 38 % faster than explore_lite" at equal or better EP."""
     t_o, t_e = (
-        _mean(systems, "oens", 1, "time_to_explore_s"),
-        _mean(systems, "explore-lite", 1, "time_to_explore_s"),
+        mean_cell(systems, "oens", 1, "time_to_explore_s"),
+        mean_cell(systems, "explore-lite", 1, "time_to_explore_s"),
     )
     ep_o, ep_e = (
-        _mean(systems, "oens", 1, "explored_percent"),
-        _mean(systems, "explore-lite", 1, "explored_percent"),
+        mean_cell(systems, "oens", 1, "explored_percent"),
+        mean_cell(systems, "explore-lite", 1, "explored_percent"),
     )
     if None in (t_o, t_e, ep_o, ep_e):
         return []
@@ -162,8 +158,8 @@ def claims_5_1(systems: dict) -> list[str]:
         f"(thesis: {855.02 / 1377.39:.2f}). "
         f"Measured: {ratio:.2f}, EP {ep_o.mean:.2f} % vs {ep_e.mean:.2f} %: {_verdict(ok)}."
     ]
-    t95_o = _mean(systems, "oens", 1, "time_to_95_percent_s")
-    t95_e = _mean(systems, "explore-lite", 1, "time_to_95_percent_s")
+    t95_o = mean_cell(systems, "oens", 1, "time_to_95_percent_s")
+    t95_e = mean_cell(systems, "explore-lite", 1, "time_to_95_percent_s")
     if t95_o and t95_e and t95_o.n and t95_e.n:
         lines.append(
             f"- To 95 % explored: oens {t95_o.mean:.1f} s, explore-lite {t95_e.mean:.1f} s "
@@ -174,11 +170,11 @@ def claims_5_1(systems: dict) -> list[str]:
 
 def claims_5_2(systems: dict) -> list[str]:
     """Return the checks of time(2) ≤ 0.60 × time(1) and time(3) < time(2), and EP ≥ 97 %."""
-    t = {n: _mean(systems, "oens", n, "time_to_explore_s") for n in (1, 2, 3)}
+    t = {n: mean_cell(systems, "oens", n, "time_to_explore_s") for n in (1, 2, 3)}
     if None in t.values():
         return []
     r2, r3 = t[2].mean / t[1].mean, t[3].mean / t[1].mean
-    eps = {n: _mean(systems, "oens", n, "explored_percent").mean for n in (1, 2, 3)}
+    eps = {n: mean_cell(systems, "oens", n, "explored_percent").mean for n in (1, 2, 3)}
     return [
         f"- Claim: time(2) ≤ 0.60 × time(1) (thesis: {672.62 / 1294.84:.2f}). Measured: {r2:.2f}: "
         f"{_verdict(r2 <= 0.60)}.",
@@ -281,6 +277,8 @@ def _table_section(
     """Return the markdown of one table (and of Table 5.3 after Table 5.2), figures included."""
     lines = [f"## {TITLES.get(table, f'Comparison on {table}')}", ""]
     lines += _table_md(systems, FLEET_MEASURES, oracle_s, bounds) + [""]
+    floors = one_robot_floor_lines(systems) + fleet_floor_lines(systems)
+    lines += floors + ([""] if floors else [])
     if table == "5.1":
         lines += _thesis_md(TABLE_5_1, FLEET_MEASURES) + [""] + claims_5_1(systems) + [""]
     if table == "5.2":

@@ -48,6 +48,7 @@ def thesis_systems() -> list[System]:
     t51 += [System("5.1", THESIS_SINGLE, 1, s) for s in tour_systems()]
     t52 = [System("5.2", THESIS_MULTI, n, "oens") for n in (1, 2, 3)]
     t52 += [System("5.2", THESIS_MULTI, n, s) for s in ("burgard", "oens-independent") for n in (2, 3)]
+    t52 += [System("5.2", THESIS_MULTI, n, s) for s in tour_systems()[:1] for n in (2, 3)]
     return t51 + t52 + [System("5.2", THESIS_MULTI, 1, REFERENCE)]
 
 
@@ -71,7 +72,7 @@ def all_systems(other_worlds: list[str], max_robots: dict[str, int]) -> list[Sys
         out += [System("5.2", THESIS_MULTI, 4, s) for s in ("oens", "burgard", "oens-independent")]
     for w in other_worlds:
         counts = list(range(1, min(4, max_robots[w]) + 1))
-        out += comparison_systems(w, counts, ["oens", "burgard", "oens-independent"], w)
+        out += comparison_systems(w, counts, ["oens", "burgard", "oens-independent", *tour_systems()[:1]], w)
         out.append(System(w, w, 1, "explore-lite"))
     return [s for s in out if not (s.robots == 1 and s.strategy in ("burgard", "oens-independent"))]
 
