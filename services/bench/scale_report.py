@@ -22,6 +22,7 @@ from services.bench.plots import time_to_reach  # noqa: E402
 EVENT_KEYS = ("yields", "stalls", "peeks", "boxed_in", "recoveries", "goals_finished")
 BEND_EFFICIENCY = 0.7  # the curve "bends" at the first robot count whose efficiency falls below this
 NO_BOUND = "n/a (bound not available)"
+ORACLE = "oracle"  # the known-map reference that must be the fastest system in the table
 
 
 def run_scale_job(job, out_root: str) -> dict:
@@ -122,7 +123,8 @@ def write_scale_report(
     world = summaries[0]["world"] if summaries else "?"
     bounds = _bounds(world, counts)
     lines = [
-        "# OctoFleet scaling report", "", f"Command: `{command}`", "",
+        "# OctoFleet scaling report", "", *_oracle_lines(rows, strategies, counts),
+        f"Command: `{command}`", "",
         ("" if planned is None or planned == len(summaries) else f"**{len(summaries)} of {planned} planned "
          "runs done** (the report is rewritten after each). ")
         + f"{len(summaries)} runs on {world}, {wall_s / 60:.1f} min wall. Each cell is the mean over the "
@@ -180,6 +182,27 @@ def write_scale_report(
     path = out_dir / "report.md"
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+def _oracle_lines(rows: dict, strategies: list[str], counts: list[int]) -> list[str]:
+    """Return the report's first lines on the oracle: every strategy faster than it at a robot count (a
+    defect of the oracle), and the counts where it did not run (so it is not shown to be the fastest)."""
+    out = []
+    for n in counts:
+        ref = rows.get((ORACLE, n))
+        if ref is None:
+            out.append(f"- The oracle did not run with {n} robot(s): this report does not show it is the "
+                       "fastest there.")
+            continue
+        for s in strategies:
+            r = rows.get((s, n))
+            if s == ORACLE or r is None:
+                continue
+            for key, what in (("time_s", "to explore"), ("t95_s", "to 95 %")):
+                if r[key] < ref[key]:
+                    out.append(f"- Defect of the oracle: {s} ({n} robot(s)) is faster {what} than the "
+                               f"oracle: {r[key]:.1f} s vs {ref[key]:.1f} s.")
+    return ["**Defects and gaps found by this report:**", "", *out, ""] if out else []
 
 
 def _bends(rows: dict, strategies: list[str], counts: list[int]) -> list[str]:

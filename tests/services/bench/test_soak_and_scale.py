@@ -88,6 +88,22 @@ def test_scale_rows_give_speedup_efficiency_and_the_bend(tmp_path: Path):
     assert json.dumps(rows[("oens", 4)]["events"])  # the events are plain numbers
 
 
+def test_the_scale_report_opens_with_the_oracles_defects_and_the_counts_it_did_not_run(tmp_path: Path):
+    runs = [_run(tmp_path, "oracle", 1, 1, 700.0, 0.0), _run(tmp_path, "tour", 1, 1, 650.0, 0.0),
+            _run(tmp_path, "tour", 2, 1, 400.0, 0.0)]
+    text = write_scale_report(runs, tmp_path, "octofleet bench --suite scale", 1.0).read_text()
+    head = text.split("Command:")[0]
+    assert "Defect of the oracle: tour (1 robot(s)) is faster to explore than the oracle: 650.0 s" in head
+    assert "faster to 95 % than the oracle: 520.0 s vs 560.0 s" in head
+    assert "The oracle did not run with 2 robot(s)" in head
+
+
+def test_a_scale_report_whose_oracle_is_fastest_everywhere_opens_with_its_command(tmp_path: Path):
+    runs = [_run(tmp_path, "oracle", 1, 1, 500.0, 0.0), _run(tmp_path, "tour", 1, 1, 650.0, 0.0)]
+    text = write_scale_report(runs, tmp_path, "octofleet bench --suite scale", 1.0).read_text()
+    assert "Defect" not in text and text.splitlines()[2].startswith("Command:")
+
+
 def test_scale_systems_cover_every_count_and_skip_unregistered_strategies():
     names = scale_strategies(["oens", "burgard", "oracle", "explore-lite"])
     assert names == ["oens", "burgard", "oracle"]
