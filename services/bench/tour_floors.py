@@ -40,20 +40,23 @@ def one_robot_floor_lines(systems: dict) -> list[str]:
             f"{MIN_EXPLORED_PERCENT:.0f} % and ≥ explore-lite's. Measured: {ratio:.2f} "
             f"({t.mean:.1f} s vs {lite_t.mean:.1f} s), EP {ep:.2f} % vs {lite_ep.mean:.2f} %: {_verdict(ok)}."
         )
-        lines += _time_to_95_line(systems, strategy, lite_95)
+        lines += _time_to_95_line(systems, strategy, lite_95, lite_t.n)
     return lines
 
 
-def _time_to_95_line(systems: dict, strategy: str, lite_95) -> list[str]:
-    """Return the check of tour's time to 95 % ≤ 0.6 × explore-lite's, when both runs reached 95 %."""
+def _time_to_95_line(systems: dict, strategy: str, lite_95, lite_runs: int) -> list[str]:
+    """Return the check of tour's time to 95 % ≤ 0.6 × explore-lite's, when runs of both reached 95 %
+    (the means are over those runs; the line says how many of each system's runs they are)."""
     t95 = mean_cell(systems, strategy, 1, "time_to_95_percent_s")
     if not (t95 and lite_95 and t95.n and lite_95.n):
         return []
+    runs = mean_cell(systems, strategy, 1, "time_to_explore_s").n
     ratio = t95.mean / lite_95.mean
     ok = ratio <= TIME_TO_95_RATIO_FLOOR
     return [
         f"- Floor (issue 13): {strategy} time to 95 % ≤ {TIME_TO_95_RATIO_FLOOR} × explore-lite's. Measured: "
-        f"{ratio:.2f} ({t95.mean:.1f} s vs {lite_95.mean:.1f} s): {_verdict(ok)}."
+        f"{ratio:.2f} ({t95.mean:.1f} s over {t95.n} of {runs} runs vs {lite_95.mean:.1f} s over "
+        f"{lite_95.n} of {lite_runs}; a run that never reached 95 % is left out): {_verdict(ok)}."
     ]
 
 

@@ -26,7 +26,8 @@ def test_one_robot_floor_is_met_at_half_explore_lites_time_and_enough_explored()
     lines = one_robot_floor_lines(group_runs(runs))
     assert len(lines) == 2
     assert "Measured: 0.40 (40.0 s vs 100.0 s)" in lines[0] and lines[0].endswith(": met.")
-    assert "Measured: 0.50 (30.0 s vs 60.0 s)" in lines[1] and lines[1].endswith(": met.")
+    assert "Measured: 0.50 (30.0 s over 1 of 1 runs vs 60.0 s over 1 of 1" in lines[1]
+    assert lines[1].endswith(": met.")
 
 
 def test_one_robot_floor_is_missed_when_slow_or_when_it_explores_too_little():
@@ -35,6 +36,13 @@ def test_one_robot_floor_is_missed_when_slow_or_when_it_explores_too_little():
     assert "**missed**" in slow[0] and "**missed**" in slow[1]
     short = one_robot_floor_lines(group_runs(lite + [_run("tour", 1, 1, 40.0, 30.0, ep=98.9)]))
     assert "**missed**" in short[0]  # fast, but under 99 % explored
+
+
+def test_the_time_to_95_line_says_how_many_runs_reached_95_percent():
+    lite = [_run("explore-lite", 1, 1, 100.0, 60.0, 98.0), _run("explore-lite", 1, 2, 90.0, 70.0, 98.0)]
+    lite[1].pop("time_to_95_percent_s")  # that run never reached 95 %
+    lines = one_robot_floor_lines(group_runs(lite + [_run("tour", 1, 1, 40.0, 30.0)]))
+    assert "vs 60.0 s over 1 of 2;" in lines[1]
 
 
 def test_the_charged_tour_is_checked_by_the_same_floor():
