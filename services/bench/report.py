@@ -134,7 +134,6 @@ def _thesis_md(numbers: dict, measures: list[tuple[str, str]]) -> list[str]:
     return lines
 
 
-
 def _verdict(ok: bool) -> str:
     return "reproduced" if ok else "**not reproduced**"
 

@@ -18,11 +18,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from services.bench.plots import time_to_reach  # noqa: E402
+from services.bench.suite import REFERENCE  # noqa: E402
 
 EVENT_KEYS = ("yields", "stalls", "peeks", "boxed_in", "recoveries", "goals_finished")
 BEND_EFFICIENCY = 0.7  # the curve "bends" at the first robot count whose efficiency falls below this
 NO_BOUND = "n/a (bound not available)"
-ORACLE = "oracle"  # the known-map reference that must be the fastest system in the table
 
 
 def run_scale_job(job, out_root: str) -> dict:
@@ -189,14 +189,14 @@ def _oracle_lines(rows: dict, strategies: list[str], counts: list[int]) -> list[
     defect of the oracle), and the counts where it did not run (so it is not shown to be the fastest)."""
     out = []
     for n in counts:
-        ref = rows.get((ORACLE, n))
+        ref = rows.get((REFERENCE, n))
         if ref is None:
             out.append(f"- The oracle did not run with {n} robot(s): this report does not show it is the "
                        "fastest there.")
             continue
         for s in strategies:
             r = rows.get((s, n))
-            if s == ORACLE or r is None:
+            if s == REFERENCE or r is None:
                 continue
             for key, what in (("time_s", "to explore"), ("t95_s", "to 95 %")):
                 if r[key] < ref[key]:

@@ -11,19 +11,9 @@ import numpy as np
 from services.bench.aggregate import bound_rows, group_runs, oracle_defects
 from services.bench.report import read_runs_csv, rewrite_report, write_report
 from shared.lower_bound import LowerBound
+from tests.services.bench.summaries import run_summary as _run
 
 BOUND = LowerBound(np.linspace(0.0, 20.0, 101, dtype=np.float32))  # 95 % at 19 s, 100 % at 20 s
-
-
-def _run(strategy: str, seed: int, t: float, t95: float, ep: float = 99.0) -> dict:
-    return {
-        "table": "w", "world": "w", "strategy": strategy, "robots": 1, "seed": seed,
-        "done_reason": "no_goals",
-        "explored_percent": ep, "time_to_explore_s": t, "time_to_95_percent_s": t95,
-        "path_length_total_m": 10.0, "path_length_mean_m": 10.0, "path_length_sd_m": 0.0,
-        "lateral_stress_total": 1.0, "tangential_stress_total": 1.0, "collisions_total": 0,
-        "wall_s": 1.0, "cpu_s": 1.0,
-    }  # fmt: skip
 
 
 def test_every_table_has_the_bound_for_95_and_done_and_each_systems_ratio(tmp_path: Path):

@@ -8,17 +8,12 @@ from pathlib import Path
 from services.bench.aggregate import group_runs
 from services.bench.report import write_report
 from services.bench.tour_floors import fleet_floor_lines, one_robot_floor_lines
+from tests.services.bench.summaries import run_summary
 
 
 def _run(strategy: str, robots: int, seed: int, t: float, t95: float = 0.0, ep: float = 99.5) -> dict:
-    return {
-        "table": "w", "world": "w", "strategy": strategy, "robots": robots, "seed": seed,
-        "done_reason": "no_goals",
-        "explored_percent": ep, "time_to_explore_s": t, "time_to_95_percent_s": t95 or 0.6 * t,
-        "path_length_total_m": 10.0, "path_length_mean_m": 10.0, "path_length_sd_m": 0.0,
-        "lateral_stress_total": 1.0, "tangential_stress_total": 1.0, "collisions_total": 0,
-        "wall_s": 1.0, "cpu_s": 1.0,
-    }  # fmt: skip
+    """Return a run's summary; its time to 95 % is 0.6 of its time unless given."""
+    return run_summary(strategy, seed, t, t95 or 0.6 * t, ep, robots)
 
 
 def test_one_robot_floor_is_met_at_half_explore_lites_time_and_enough_explored():
